@@ -1,0 +1,1 @@
+//! placeholder: see the issue tracker
