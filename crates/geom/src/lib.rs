@@ -1,0 +1,34 @@
+//! Object geometry for GAGrasp: meshes (STL, OBJ, PLY) with validation, area-weighted surface
+//! sampling, exact distance queries (BVH closest point, fast generalised winding number), a gridded
+//! signed distance field with an on-disk cache, k-nearest neighbours and farthest point sampling.
+//!
+//! Conventions: metres; signed distance negative inside, positive outside; triangles counter-clockwise
+//! seen from outside. Everything random takes an explicit seed (ChaCha8).
+
+mod atomic;
+mod error;
+mod fps;
+mod knn;
+mod mesh;
+mod mesh_io;
+mod mesh_query;
+pub mod primitives;
+mod sampling;
+mod sdf;
+mod sdf_cache;
+mod shared;
+mod triangle;
+pub mod vec3;
+
+pub use atomic::write_atomic;
+pub use error::{GeomError, Result};
+pub use fps::fps;
+pub use knn::{knn, KnnIndex};
+pub use mesh::{Aabb, DegeneratePolicy, Mesh, MeshReport, MeshValidation, Watertightness};
+pub use mesh_io::{load_mesh, load_mesh_with, write_binary_stl};
+pub use mesh_query::{ClosestPoint, MeshQuery, SignedDistance};
+pub use sampling::{sample_surface, SurfaceSamples, DEFAULT_OBJECT_POINTS};
+pub use sdf::{SdfOptions, SdfSample, SignedDistanceField};
+pub use sdf_cache::SdfCache;
+pub use shared::shared_data_dir;
+pub use triangle::{closest_point_on_triangle, solid_angle};
