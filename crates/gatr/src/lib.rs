@@ -9,14 +9,35 @@
 //! * [`EquiLinear`]: the 9 equivariant basis maps plus scalar channels;
 //! * [`GeometricBilinear`]: geometric product and equivariant join of learned projections;
 //! * [`SelfAttention`], [`CrossAttention`]: inner-product + distance attention;
-//! * [`EquiLayerNorm`], [`gated_gelu`], [`GeoMlp`], [`GatrBlock`], [`CrossAttentionBlock`], [`Gatr`];
+//! * [`EquiLayerNorm`], [`gated_gelu`], [`GeoMlp`]: norm, nonlinearity, MLP;
+//! * [`GatrBlock`], [`CrossAttentionBlock`], [`Gatr`]: blocks and the network;
 //! * [`downsample`]: farthest point sampling + kNN max-pool;
+//! * [`chirality`]: the pseudoscalar input that breaks mirror symmetry;
 //! * [`ParamStore`]: seeded parameters behind a `VarBuilder`.
 
+pub mod attention;
+pub mod bilinear;
+pub mod block;
+pub mod chirality;
+pub mod config;
+pub mod downsample;
 pub mod init;
 pub mod linear;
+pub mod mlp;
+pub mod net;
+pub mod nonlinearity;
+pub mod norm;
 pub mod ops;
+pub mod reference;
 mod shape;
 
+pub use attention::{CrossAttention, SelfAttention};
+pub use bilinear::{BilinearDims, GeometricBilinear};
+pub use block::{CrossAttentionBlock, GatrBlock};
+pub use config::GatrConfig;
 pub use init::ParamStore;
 pub use linear::{EquiLinear, LinearDims, LinearInit};
+pub use mlp::GeoMlp;
+pub use net::{Gatr, NetDims};
+pub use nonlinearity::gated_gelu;
+pub use norm::EquiLayerNorm;
