@@ -1,1 +1,41 @@
-fn main() {}
+//! `gagrasp`: SE(3)-equivariant geometric-algebra diffusion for dexterous grasping.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod output;
+mod selftest;
+
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
+/// Generate, refine and evaluate ShadowHand grasps with a GATr diffusion model.
+#[derive(Parser)]
+#[command(name = "gagrasp", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check this build on this machine: the G(3,0,1) algebra's identities and equivariance under
+    /// random Pin(3,0,1) elements, and the SIMD kernels against the scalar products.
+    ///
+    /// Example: gagrasp selftest --seed 7 --trials 2000 --json report.json
+    Selftest(selftest::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Selftest(args) => selftest::run(&args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -18,6 +18,7 @@ mod error;
 pub mod kernel;
 mod multivector;
 mod real;
+pub mod selfcheck;
 pub mod tables;
 mod versor;
 
