@@ -109,7 +109,7 @@ fn read_obj(path: &Path) -> Result<Soup> {
     let bytes = fs::read(path).map_err(|e| GeomError::io(path, "cannot read", e))?;
     let options = tobj::LoadOptions {
         triangulate: true,
-        single_index: true,
+        single_index: false,
         ..Default::default()
     };
     let (models, _) = tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |_| {

@@ -1,0 +1,1 @@
+//! Grasp and tensor files.
