@@ -11,15 +11,23 @@ use std::hint::black_box;
 const PAIRS: usize = 1_000_000;
 
 fn inputs() -> (Vec<f32>, Vec<f32>) {
-    let x = (0..PAIRS * 16).map(|i| ((i * 7919) % 1000) as f32 * 1e-3 - 0.5).collect();
-    let y = (0..PAIRS * 16).map(|i| ((i * 104_729) % 1000) as f32 * 1e-3 - 0.5).collect();
+    let x = (0..PAIRS * 16)
+        .map(|i| ((i * 7919) % 1000) as f32 * 1e-3 - 0.5)
+        .collect();
+    let y = (0..PAIRS * 16)
+        .map(|i| ((i * 104_729) % 1000) as f32 * 1e-3 - 0.5)
+        .collect();
     (x, y)
 }
 
 /// `out_i = sum_j x_j sum_k G[i][j][k] y_k`: 4096 + 256 multiply-adds per pair.
 #[inline(always)]
 fn dense_product(table: &[[[f32; 16]; 16]], x: &[f32], y: &[f32], out: &mut [f32]) {
-    for ((xv, yv), ov) in x.chunks_exact(16).zip(y.chunks_exact(16)).zip(out.chunks_exact_mut(16)) {
+    for ((xv, yv), ov) in x
+        .chunks_exact(16)
+        .zip(y.chunks_exact(16))
+        .zip(out.chunks_exact_mut(16))
+    {
         for i in 0..16 {
             let mut acc = 0.0f32;
             for j in 0..16 {
@@ -59,7 +67,10 @@ unsafe fn fma_peak(iters: usize, a: f32, b: f32) -> f32 {
 }
 
 fn bench(c: &mut Criterion) {
-    assert!(std::arch::is_x86_feature_detected!("avx512f"), "this benchmark measures the AVX-512 path");
+    assert!(
+        std::arch::is_x86_feature_detected!("avx512f"),
+        "this benchmark measures the AVX-512 path"
+    );
     let (x, y) = inputs();
     let mut out = vec![0.0f32; PAIRS * 16];
     let table = dense(&GEOMETRIC_PRODUCT);
@@ -67,7 +78,9 @@ fn bench(c: &mut Criterion) {
     group.throughput(Throughput::Elements(PAIRS as u64));
     group.sample_size(20);
     group.bench_function("sparse_kernel", |bench| {
-        bench.iter(|| geometric_product_batch(black_box(&x), black_box(&y), &mut out).expect("lengths match"))
+        bench.iter(|| {
+            geometric_product_batch(black_box(&x), black_box(&y), &mut out).expect("lengths match")
+        })
     });
     group.bench_function("dense_16x16x16", |bench| {
         // SAFETY: AVX-512F support is asserted at the top of this function.
@@ -83,7 +96,10 @@ fn bench(c: &mut Criterion) {
     group.throughput(Throughput::Elements(cache_pairs as u64));
     let (xs, ys) = (&x[..cache_pairs * 16], &y[..cache_pairs * 16]);
     group.bench_function("sparse_kernel", |bench| {
-        bench.iter(|| geometric_product_batch(black_box(xs), black_box(ys), &mut out[..cache_pairs * 16]).expect("lengths match"))
+        bench.iter(|| {
+            geometric_product_batch(black_box(xs), black_box(ys), &mut out[..cache_pairs * 16])
+                .expect("lengths match")
+        })
     });
     group.finish();
 }

@@ -62,7 +62,7 @@ pub const fn index_of_mask(mask: u8) -> usize {
 /// Sign of the reversal `~x` on a blade of grade k: `(-1)^(k(k-1)/2)`.
 pub const fn reverse_sign(index: usize) -> i8 {
     let k = grade(index);
-    if (k * (k.saturating_sub(1)) / 2) % 2 == 0 {
+    if (k * (k.saturating_sub(1)) / 2).is_multiple_of(2) {
         1
     } else {
         -1
@@ -71,7 +71,7 @@ pub const fn reverse_sign(index: usize) -> i8 {
 
 /// Sign of the grade involution `x^` on a blade of grade k: `(-1)^k`.
 pub const fn involution_sign(index: usize) -> i8 {
-    if grade(index) % 2 == 0 {
+    if grade(index).is_multiple_of(2) {
         1
     } else {
         -1
@@ -92,7 +92,7 @@ pub const fn blade_product(a: u8, b: u8) -> (u8, i8) {
         }
         bit += 1;
     }
-    let mut coef: i8 = if swaps % 2 == 0 { 1 } else { -1 };
+    let mut coef: i8 = if swaps.is_multiple_of(2) { 1 } else { -1 };
     let common = a & b;
     let mut bit = 0;
     while bit < 4 {

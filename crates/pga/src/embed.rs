@@ -149,7 +149,9 @@ pub fn rotation_from_matrix<T: Real>(r: [[T; 3]; 3]) -> Result<Multivector<T>, P
     let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
         - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-    if !(worst <= 1e-4) || !(det > 0.0) {
+    let orthonormal = worst <= 1e-4;
+    let proper = det > 0.0;
+    if !orthonormal || !proper {
         return Err(PgaError::Degenerate {
             what: "rotation from matrix",
             detail: format!("not a rotation: |R^T R - I|_max = {worst:.3e}, det = {det:.6}"),

@@ -75,7 +75,12 @@ const JOIN_BY_OUTPUT: [Term; 81] = by_output(JOIN);
 type Block<T, const L: usize> = [[T; L]; DIM];
 
 #[inline(always)]
-fn term<T: Real, const L: usize, const FUSED: bool>(o: &mut Block<T, L>, x: &Block<T, L>, y: &Block<T, L>, t: Term) {
+fn term<T: Real, const L: usize, const FUSED: bool>(
+    o: &mut Block<T, L>,
+    x: &Block<T, L>,
+    y: &Block<T, L>,
+    t: Term,
+) {
     let (xs, ys) = (&x[t.left as usize], &y[t.right as usize]);
     let acc = &mut o[t.out as usize];
     for l in 0..L {
@@ -100,49 +105,6 @@ fn scatter<T: Real, const L: usize>(soa: &Block<T, L>, dst: &mut [T], count: usi
     for l in 0..count {
         for c in 0..DIM {
             dst[l * DIM + c] = soa[c][l];
-        }
-    }
-}
-
-/// 16x16 in-register transposes for the AVX-512 `f32` path: one block of 16 multivectors is a
-/// 16x16 matrix, and its transpose is the structure-of-arrays block (64 shuffles).
-#[cfg(target_arch = "x86_64")]
-mod transpose {
-    use core::arch::x86_64::*;
-
-    /// Transposes the 16x16 row-major matrix at `src` into `dst`.
-    ///
-    /// # Safety
-    /// The CPU must support AVX-512F; `src` and `dst` must hold 256 values.
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    pub unsafe fn transpose16(src: *const f32, dst: *mut f32) {
-        let mut r: [__m512; 16] = core::array::from_fn(|i| _mm512_loadu_ps(src.add(16 * i)));
-        let mut t = [_mm512_setzero_ps(); 16];
-        for k in 0..8 {
-            t[2 * k] = _mm512_unpacklo_ps(r[2 * k], r[2 * k + 1]);
-            t[2 * k + 1] = _mm512_unpackhi_ps(r[2 * k], r[2 * k + 1]);
-        }
-        for k in 0..4 {
-            let (a, b, c, d) = (t[4 * k], t[4 * k + 1], t[4 * k + 2], t[4 * k + 3]);
-            let pd = |v: __m512| _mm512_castps_pd(v);
-            r[4 * k] = _mm512_castpd_ps(_mm512_unpacklo_pd(pd(a), pd(c)));
-            r[4 * k + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(pd(a), pd(c)));
-            r[4 * k + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(pd(b), pd(d)));
-            r[4 * k + 3] = _mm512_castpd_ps(_mm512_unpackhi_pd(pd(b), pd(d)));
-        }
-        for h in 0..2 {
-            for k in 0..4 {
-                t[8 * h + k] = _mm512_shuffle_f32x4::<0x88>(r[8 * h + k], r[8 * h + 4 + k]);
-                t[8 * h + 4 + k] = _mm512_shuffle_f32x4::<0xdd>(r[8 * h + k], r[8 * h + 4 + k]);
-            }
-        }
-        for k in 0..8 {
-            r[k] = _mm512_shuffle_f32x4::<0x88>(t[k], t[8 + k]);
-            r[8 + k] = _mm512_shuffle_f32x4::<0xdd>(t[k], t[8 + k]);
-        }
-        for (i, v) in r.iter().enumerate() {
-            _mm512_storeu_ps(dst.add(16 * i), *v);
         }
     }
 }
@@ -173,28 +135,6 @@ macro_rules! kernel {
     };
 }
 
-/// Loads a block of 16 `f32` multivectors with the AVX-512 transpose (scalar gather for tails).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn load16(src: &[f32], count: usize, soa: &mut Block<f32, 16>) {
-    if count < 16 {
-        return gather(src, count, soa);
-    }
-    transpose::transpose16(src.as_ptr(), soa.as_mut_ptr().cast());
-}
-
-/// Stores a block of 16 `f32` multivectors with the AVX-512 transpose (scalar scatter for tails).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn store16(soa: &Block<f32, 16>, dst: &mut [f32], count: usize) {
-    if count < 16 {
-        return scatter(soa, dst, count);
-    }
-    transpose::transpose16(soa.as_ptr().cast(), dst.as_mut_ptr());
-}
-
 macro_rules! kernels_for {
     ($module:ident, $t:ty, $l:literal, $fused:literal, $load:ident, $store:ident $(, $features:literal)?) => {
         mod $module {
@@ -220,12 +160,101 @@ macro_rules! kernels_for {
 }
 
 #[cfg(target_arch = "x86_64")]
-kernels_for!(f32_avx512, f32, 16, true, load16, store16, "avx512f,avx2,fma");
+mod f32_avx512 {
+    //! The AVX-512 `f32` path: a block of 16 row-major multivectors is a 16x16 matrix; it is
+    //! transposed in registers (64 shuffles), multiplied with one FMA per term on 16 lanes, and
+    //! transposed back. Tails shorter than 16 go through the AVX2 kernel.
+    use super::*;
+    use core::arch::x86_64::*;
+
+    /// Transposes 16 registers holding a 16x16 matrix, in place.
+    macro_rules! transpose16 {
+        ($r:ident) => {{
+            let mut t = [_mm512_setzero_ps(); 16];
+            seq!(K in 0..8 {
+                t[2 * K] = _mm512_unpacklo_ps($r[2 * K], $r[2 * K + 1]);
+                t[2 * K + 1] = _mm512_unpackhi_ps($r[2 * K], $r[2 * K + 1]);
+            });
+            seq!(K in 0..4 {
+                $r[4 * K] = _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(t[4 * K]), _mm512_castps_pd(t[4 * K + 2])));
+                $r[4 * K + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(t[4 * K]), _mm512_castps_pd(t[4 * K + 2])));
+                $r[4 * K + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(_mm512_castps_pd(t[4 * K + 1]), _mm512_castps_pd(t[4 * K + 3])));
+                $r[4 * K + 3] = _mm512_castpd_ps(_mm512_unpackhi_pd(_mm512_castps_pd(t[4 * K + 1]), _mm512_castps_pd(t[4 * K + 3])));
+            });
+            seq!(H in 0..2 {
+                seq!(K in 0..4 {
+                    t[8 * H + K] = _mm512_shuffle_f32x4::<0x88>($r[8 * H + K], $r[8 * H + 4 + K]);
+                    t[8 * H + 4 + K] = _mm512_shuffle_f32x4::<0xdd>($r[8 * H + K], $r[8 * H + 4 + K]);
+                });
+            });
+            seq!(K in 0..8 {
+                $r[K] = _mm512_shuffle_f32x4::<0x88>(t[K], t[8 + K]);
+                $r[8 + K] = _mm512_shuffle_f32x4::<0xdd>(t[K], t[8 + K]);
+            });
+        }};
+    }
+
+    macro_rules! kernel512 {
+        ($name:ident, $table:ident, $n:literal, $product:expr) => {
+            #[target_feature(enable = "avx512f,avx2,fma")]
+            unsafe fn $name(x: &[f32], y: &[f32], out: &mut [f32]) {
+                let blocks = x.len() / (16 * DIM);
+                for b in 0..blocks {
+                    let (px, py, po) = (x.as_ptr().add(b * 256), y.as_ptr().add(b * 256), out.as_mut_ptr().add(b * 256));
+                    let mut xr = [_mm512_setzero_ps(); 16];
+                    let mut yr = [_mm512_setzero_ps(); 16];
+                    seq!(I in 0..16 {
+                        xr[I] = _mm512_loadu_ps(px.add(16 * I));
+                        yr[I] = _mm512_loadu_ps(py.add(16 * I));
+                    });
+                    transpose16!(xr);
+                    transpose16!(yr);
+                    let mut o = [_mm512_setzero_ps(); 16];
+                    seq!(N in 0..$n {
+                        let t = $table[N];
+                        let (l, r, k) = (t.left as usize, t.right as usize, t.out as usize);
+                        o[k] = if t.sign > 0 { _mm512_fmadd_ps(xr[l], yr[r], o[k]) } else { _mm512_fnmadd_ps(xr[l], yr[r], o[k]) };
+                    });
+                    transpose16!(o);
+                    seq!(I in 0..16 {
+                        _mm512_storeu_ps(po.add(16 * I), o[I]);
+                    });
+                }
+                let done = blocks * 16 * DIM;
+                super::f32_avx2::run($product, &x[done..], &y[done..], &mut out[done..]);
+            }
+        };
+    }
+
+    kernel512!(geometric, GEOMETRIC_BY_OUTPUT, 192, Product::Geometric);
+    kernel512!(outer, OUTER_BY_OUTPUT, 81, Product::Outer);
+    kernel512!(join, JOIN_BY_OUTPUT, 81, Product::JoinKernel);
+
+    /// Runs one product.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F, AVX2 and FMA.
+    pub unsafe fn run(product: Product, x: &[f32], y: &[f32], out: &mut [f32]) {
+        match product {
+            Product::Geometric => geometric(x, y, out),
+            Product::Outer => outer(x, y, out),
+            Product::JoinKernel => join(x, y, out),
+        }
+    }
+}
 #[cfg(target_arch = "x86_64")]
 kernels_for!(f32_avx2, f32, 8, true, gather, scatter, "avx2,fma");
 kernels_for!(f32_base, f32, 4, false, gather, scatter);
 #[cfg(target_arch = "x86_64")]
-kernels_for!(f64_avx512, f64, 8, true, gather, scatter, "avx512f,avx2,fma");
+kernels_for!(
+    f64_avx512,
+    f64,
+    8,
+    true,
+    gather,
+    scatter,
+    "avx512f,avx2,fma"
+);
 #[cfg(target_arch = "x86_64")]
 kernels_for!(f64_avx2, f64, 4, true, gather, scatter, "avx2,fma");
 kernels_for!(f64_base, f64, 2, false, gather, scatter);
@@ -246,7 +275,9 @@ macro_rules! impl_batch {
                         // SAFETY: the CPU supports AVX-512F, checked just above.
                         return unsafe { $wide::run(product, x, y, out) };
                     }
-                    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+                    if std::arch::is_x86_feature_detected!("avx2")
+                        && std::arch::is_x86_feature_detected!("fma")
+                    {
                         // SAFETY: the CPU supports AVX2 and FMA, checked just above.
                         return unsafe { $medium::run(product, x, y, out) };
                     }
@@ -263,7 +294,7 @@ impl_batch!(f64, f64_avx512, f64_avx2, f64_base);
 
 /// Checks a batch's lengths: `x`, `y` and `out` must all hold `n * 16` values.
 fn check_lengths(what: &'static str, x: usize, y: usize, out: usize) -> Result<(), PgaError> {
-    if x % DIM != 0 {
+    if !x.is_multiple_of(DIM) {
         return Err(PgaError::Length {
             what,
             expected: DIM * (x / DIM + 1),

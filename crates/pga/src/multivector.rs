@@ -189,7 +189,7 @@ impl<T: Real> Multivector<T> {
     /// The even part (grades 0, 2, 4).
     pub fn even(&self) -> Self {
         Self(core::array::from_fn(|i| {
-            if blade::grade(i) % 2 == 0 {
+            if blade::grade(i).is_multiple_of(2) {
                 self.0[i]
             } else {
                 T::ZERO

@@ -40,7 +40,11 @@ pub fn run(seed: u64, trials: usize) -> Vec<Check> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut worst = [0.0f64; 7];
     for _ in 0..trials {
-        let (a, b, c) = (random_mv(&mut rng), random_mv(&mut rng), random_mv(&mut rng));
+        let (a, b, c) = (
+            random_mv(&mut rng),
+            random_mv(&mut rng),
+            random_mv(&mut rng),
+        );
         let u = Versor::random_pin(&mut rng);
         let (ua, ub, uc) = (u.apply(&a), u.apply(&b), u.apply(&c));
         worst[0] = worst[0].max(rel(&((a * b) * c), &(a * (b * c))));
@@ -52,7 +56,9 @@ pub fn run(seed: u64, trials: usize) -> Vec<Check> {
         let q = embed::extract_quaternion(Versor::<f64>::random_rotation(&mut rng).multivector());
         let t: [f64; 3] = core::array::from_fn(|_| rng.random_range(-1.0..1.0));
         let r = embed::quaternion_to_matrix(q);
-        let moved = Versor::rigid(q, t).map(|m| m.apply_point(p)).unwrap_or([f64::NAN; 3]);
+        let moved = Versor::rigid(q, t)
+            .map(|m| m.apply_point(p))
+            .unwrap_or([f64::NAN; 3]);
         let err = (0..3)
             .map(|i| (moved[i] - (r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2] + t[i])).abs())
             .fold(0.0, f64::max);
@@ -73,7 +79,11 @@ pub fn run(seed: u64, trials: usize) -> Vec<Check> {
         .iter()
         .zip(worst)
         .zip(tolerances)
-        .map(|((name, max_error), tolerance)| Check { name, max_error, tolerance })
+        .map(|((name, max_error), tolerance)| Check {
+            name,
+            max_error,
+            tolerance,
+        })
         .collect()
 }
 
@@ -81,7 +91,11 @@ pub fn run(seed: u64, trials: usize) -> Vec<Check> {
 fn kernel_error(rng: &mut ChaCha8Rng, n: usize) -> f64 {
     let x: Vec<Multivector<f64>> = (0..n).map(|_| random_mv(rng)).collect();
     let y: Vec<Multivector<f64>> = (0..n).map(|_| random_mv(rng)).collect();
-    let flat = |v: &[Multivector<f64>]| v.iter().flat_map(|m| m.0.map(|c| c as f32)).collect::<Vec<f32>>();
+    let flat = |v: &[Multivector<f64>]| {
+        v.iter()
+            .flat_map(|m| m.0.map(|c| c as f32))
+            .collect::<Vec<f32>>()
+    };
     let (xf, yf) = (flat(&x), flat(&y));
     let mut worst = 0.0f64;
     for product in [Product::Geometric, Product::Outer, Product::JoinKernel] {

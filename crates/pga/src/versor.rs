@@ -44,7 +44,8 @@ impl<T: Real> Versor<T> {
             });
         }
         let v = Self { mv, odd };
-        if !(v.norm_squared().abs().to_f64() > 1e-300) {
+        let invertible = v.norm_squared().abs().to_f64() > 1e-300;
+        if !invertible {
             return Err(PgaError::Degenerate {
                 what: "versor",
                 detail: "zero norm <u ~u>_0, not invertible".to_string(),

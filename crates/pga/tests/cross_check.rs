@@ -71,7 +71,8 @@ fn table_sizes_match_the_basis_rule() {
 
 #[test]
 fn unit_products_of_blades() {
-    let cases: &[(&str, &str, &[(&str, f64)])] = &[
+    type Case<'a> = (&'a str, &'a str, &'a [(&'a str, f64)]);
+    let cases: &[Case] = &[
         ("e0", "e0", &[]),
         ("e1", "e1", &[("1", 1.0)]),
         ("e12", "e12", &[("1", -1.0)]),
@@ -185,13 +186,13 @@ fn dual_sign_table_is_the_right_complement() {
     for (i, sign) in f.iter().enumerate() {
         assert_eq!(f64::from(tables::DUAL_SIGN[i]), *sign, "F[{i}]");
     }
-    for j in 0..16 {
+    for (j, name) in NAMES.iter().enumerate() {
         let b = Mv::basis(j, 1.0);
         assert_mv(
             &b.outer(&b.dual()),
             e("e0123").0,
             0.0,
-            &format!("{} ^ J({})", NAMES[j], NAMES[j]),
+            &format!("{name} ^ J({name})"),
         );
     }
 }

@@ -26,7 +26,10 @@ fn batch_matches_scalar_products() {
             let (x, y) = (random_batch(&mut rng, n), random_batch(&mut rng, n));
             let mut out64 = vec![f64::NAN; n * 16];
             bilinear_batch(product, &x, &y, &mut out64).unwrap();
-            let (x32, y32): (Vec<f32>, Vec<f32>) = (x.iter().map(|v| *v as f32).collect(), y.iter().map(|v| *v as f32).collect());
+            let (x32, y32): (Vec<f32>, Vec<f32>) = (
+                x.iter().map(|v| *v as f32).collect(),
+                y.iter().map(|v| *v as f32).collect(),
+            );
             let mut out32 = vec![f32::NAN; n * 16];
             bilinear_batch(product, &x32, &y32, &mut out32).unwrap();
             for b in 0..n {
@@ -35,8 +38,16 @@ fn batch_matches_scalar_products() {
                 let want = reference(product, &a, &c);
                 for i in 0..16 {
                     let (g64, g32) = (out64[b * 16 + i], f64::from(out32[b * 16 + i]));
-                    assert!((g64 - want[i]).abs() < 1e-12, "{product:?} n={n} b={b} i={i}: {g64} vs {}", want[i]);
-                    assert!((g32 - want[i]).abs() < 1e-4, "{product:?} f32 n={n} b={b} i={i}: {g32} vs {}", want[i]);
+                    assert!(
+                        (g64 - want[i]).abs() < 1e-12,
+                        "{product:?} n={n} b={b} i={i}: {g64} vs {}",
+                        want[i]
+                    );
+                    assert!(
+                        (g32 - want[i]).abs() < 1e-4,
+                        "{product:?} f32 n={n} b={b} i={i}: {g32} vs {}",
+                        want[i]
+                    );
                 }
             }
         }
@@ -48,9 +59,20 @@ fn batch_lengths_are_checked() {
     let x = vec![0.0f32; 32];
     let mut out = vec![0.0f32; 32];
     let err = geometric_product_batch(&x, &x[..16], &mut out).unwrap_err();
-    assert_eq!(err, PgaError::Mismatch { what: "batched geometric product", left: 32, right: 16 });
+    assert_eq!(
+        err,
+        PgaError::Mismatch {
+            what: "batched geometric product",
+            left: 32,
+            right: 16
+        }
+    );
     let err = geometric_product_batch(&x[..17], &x[..17], &mut out[..17]).unwrap_err();
-    assert!(err.to_string().starts_with("batched geometric product: expected 32 values, got 17"), "{err}");
+    assert!(
+        err.to_string()
+            .starts_with("batched geometric product: expected 32 values, got 17"),
+        "{err}"
+    );
     let err = geometric_product_batch(&x, &x, &mut out[..16]).unwrap_err();
     assert!(matches!(err, PgaError::Mismatch { .. }));
 }
@@ -62,6 +84,12 @@ fn batch_propagates_nan() {
     x[16 * 19] = f32::NAN;
     let mut out = vec![0.0f32; 16 * 20];
     geometric_product_batch(&x, &y, &mut out).unwrap();
-    assert!(out[16 * 19..].iter().all(|v| v.is_nan()), "the NaN scalar reaches every component");
-    assert!(out[..16 * 19].iter().all(|v| *v == 0.0), "other multivectors are untouched");
+    assert!(
+        out[16 * 19..].iter().all(|v| v.is_nan()),
+        "the NaN scalar reaches every component"
+    );
+    assert!(
+        out[..16 * 19].iter().all(|v| *v == 0.0),
+        "other multivectors are untouched"
+    );
 }
