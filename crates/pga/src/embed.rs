@@ -89,6 +89,21 @@ pub fn extract_plane_normal<T: Real>(x: &Multivector<T>) -> [T; 3] {
     [x[2], x[3], x[4]]
 }
 
+/// The reflection in the plane with normal `n` through `p`: the plane with its normal scaled to
+/// unit length (so that it squares to 1 and acts as a versor). A zero or non-finite normal is an
+/// error.
+pub fn reflection<T: Real>(normal: [T; 3], through: [T; 3]) -> Result<Multivector<T>, PgaError> {
+    let n2 = normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2];
+    if !(n2.is_finite() && n2 > T::ZERO) {
+        return Err(PgaError::Degenerate {
+            what: "reflection",
+            detail: format!("plane normal {normal:?} has no direction"),
+        });
+    }
+    let inv = T::ONE / n2.sqrt();
+    Ok(plane(normal.map(|v| v * inv), through))
+}
+
 /// The translation versor `T(t) = 1 - (t1 e01 + t2 e02 + t3 e03) / 2`.
 pub fn translation<T: Real>(t: [T; 3]) -> Multivector<T> {
     let half = T::from_f64(0.5);

@@ -85,18 +85,7 @@ impl<T: Real> Versor<T> {
 
     /// The reflection in the plane with normal `n` through `p` (normal normalised first).
     pub fn reflection(normal: [T; 3], through: [T; 3]) -> Result<Self, PgaError> {
-        let n2 = normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2];
-        if !(n2.is_finite() && n2 > T::ZERO) {
-            return Err(PgaError::Degenerate {
-                what: "reflection",
-                detail: format!("plane normal {normal:?} has no direction"),
-            });
-        }
-        let inv = T::ONE / n2.sqrt();
-        Ok(Self {
-            mv: embed::plane(normal.map(|v| v * inv), through),
-            odd: true,
-        })
+        Ok(Self { mv: embed::reflection(normal, through)?, odd: true })
     }
 
     /// The underlying multivector.
