@@ -56,22 +56,48 @@ struct AttentionCore {
 }
 
 impl AttentionCore {
-    fn new(vb: VarBuilder, cfg: GatrConfig, q_in: (usize, usize), kv_in: (usize, usize), out: (usize, usize)) -> Result<Self> {
+    fn new(
+        vb: VarBuilder,
+        cfg: GatrConfig,
+        q_in: (usize, usize),
+        kv_in: (usize, usize),
+        out: (usize, usize),
+    ) -> Result<Self> {
         let (h, hc, hs) = (cfg.heads, cfg.head_mv, cfg.head_s);
-        let dims = |(in_mv, in_s): (usize, usize), out_mv, out_s| LinearDims { in_mv, out_mv, in_s, out_s };
+        let dims = |(in_mv, in_s): (usize, usize), out_mv, out_s| LinearDims {
+            in_mv,
+            out_mv,
+            in_s,
+            out_s,
+        };
         Ok(Self {
             cfg,
-            q: EquiLinear::new(vb.pp("q_linear"), dims(q_in, h * hc, h * hs), LinearInit::Default)?,
+            q: EquiLinear::new(
+                vb.pp("q_linear"),
+                dims(q_in, h * hc, h * hs),
+                LinearInit::Default,
+            )?,
             k: EquiLinear::new(vb.pp("k_linear"), dims(kv_in, hc, hs), LinearInit::Default)?,
             v: EquiLinear::new(vb.pp("v_linear"), dims(kv_in, hc, hs), LinearInit::Default)?,
-            out: EquiLinear::new(vb.pp("out_linear"), dims((h * hc, h * hs), out.0, out.1), LinearInit::Small)?,
+            out: EquiLinear::new(
+                vb.pp("out_linear"),
+                dims((h * hc, h * hs), out.0, out.1),
+                LinearInit::Small,
+            )?,
             log_weights: vb.get_with_hints((h, 1, hc), "log_weights", Init::Const(0.0))?,
         })
     }
 
     /// Attention of queries `(q_mv [B, Nq, Cq, 16], q_s [B, Nq, Sq])` over keys/values
     /// `(kv_mv [Bk, Nk, Ck, 16], kv_s)`, `Bk` equal to `B` or 1 (shared keys).
-    fn forward(&self, layer: &str, q_mv: &Tensor, q_s: &Tensor, kv_mv: &Tensor, kv_s: &Tensor) -> Result<(Tensor, Tensor)> {
+    fn forward(
+        &self,
+        layer: &str,
+        q_mv: &Tensor,
+        q_s: &Tensor,
+        kv_mv: &Tensor,
+        kv_s: &Tensor,
+    ) -> Result<(Tensor, Tensor)> {
         let (h, hc, hs) = (self.cfg.heads, self.cfg.head_mv, self.cfg.head_s);
         let qd = self.q.dims();
         let kd = self.k.dims();
@@ -80,7 +106,11 @@ impl AttentionCore {
         check_scalars(layer, Some(q_s), lead_q, qd.in_s)?;
         check_scalars(layer, Some(kv_s), lead_k, kd.in_s)?;
         let (&[b, nq], &[bk, nk]) = (lead_q, lead_k) else {
-            candle_core::bail!("{layer}: tokens must be [batch, tokens, channels, 16], got {:?} and {:?}", q_mv.dims(), kv_mv.dims());
+            candle_core::bail!(
+                "{layer}: tokens must be [batch, tokens, channels, 16], got {:?} and {:?}",
+                q_mv.dims(),
+                kv_mv.dims()
+            );
         };
         if (bk != b && bk != 1) || nk == 0 {
             candle_core::bail!("{layer}: key batch {bk} must equal the query batch {b} or be 1, with keys present ({nk})");
@@ -97,24 +127,55 @@ impl AttentionCore {
         let qm = qm.reshape((b, nq, hc, h, 16))?.permute((0, 3, 1, 2, 4))?;
         let w = self.log_weights.exp()?.reshape((1, h, 1, hc, 1))?;
         let q_feat = Tensor::cat(
-            &[qm.contiguous()?.index_select(&idx, 4)?, distance_features(&qm, eps, true)?.broadcast_mul(&w)?],
+            &[
+                qm.contiguous()?.index_select(&idx, 4)?,
+                distance_features(&qm, eps, true)?.broadcast_mul(&w)?,
+            ],
             D::Minus1,
         )?
         .reshape((b, h, nq, 12 * hc))?;
         let qs = qs.reshape((b, nq, hs, h))?.permute((0, 3, 1, 2))?;
         let q_feat = Tensor::cat(&[q_feat, qs.contiguous()?], D::Minus1)?;
-        let k_feat = Tensor::cat(&[km.index_select(&idx, 3)?, distance_features(&km, eps, false)?], D::Minus1)?
-            .reshape((bk, 1, nk, 12 * hc))?;
+        let k_feat = Tensor::cat(
+            &[
+                km.index_select(&idx, 3)?,
+                distance_features(&km, eps, false)?,
+            ],
+            D::Minus1,
+        )?
+        .reshape((bk, 1, nk, 12 * hc))?;
         let k_feat = Tensor::cat(&[k_feat, ks.reshape((bk, 1, nk, hs))?], D::Minus1)?;
-        let v_feat = Tensor::cat(&[vm.reshape((bk, 1, nk, 16 * hc))?, vs.reshape((bk, 1, nk, hs))?], D::Minus1)?;
+        let v_feat = Tensor::cat(
+            &[
+                vm.reshape((bk, 1, nk, 16 * hc))?,
+                vs.reshape((bk, 1, nk, hs))?,
+            ],
+            D::Minus1,
+        )?;
         let (dq, dv) = (12 * hc + hs, 16 * hc + hs);
-        let k_feat = k_feat.broadcast_as((b, h, nk, dq))?.reshape((b * h, nk, dq))?;
-        let v_feat = v_feat.broadcast_as((b, h, nk, dv))?.reshape((b * h, nk, dv))?;
-        let o = attention(&q_feat.reshape((b * h, nq, dq))?, &k_feat, &v_feat, 1.0 / (dq as f64).sqrt())?
-            .reshape((b, h, nq, dv))?;
+        let k_feat = k_feat
+            .broadcast_as((b, h, nk, dq))?
+            .reshape((b * h, nk, dq))?;
+        let v_feat = v_feat
+            .broadcast_as((b, h, nk, dv))?
+            .reshape((b * h, nk, dv))?;
+        let o = attention(
+            &q_feat.reshape((b * h, nq, dq))?,
+            &k_feat,
+            &v_feat,
+            1.0 / (dq as f64).sqrt(),
+        )?
+        .reshape((b, h, nq, dv))?;
         // Head-major merge: [B, Nq, H, Hc, 16] -> [B, Nq, H Hc, 16].
-        let om = o.narrow(3, 0, 16 * hc)?.reshape((b, h, nq, hc, 16))?.permute((0, 2, 1, 3, 4))?.reshape((b, nq, h * hc, 16))?;
-        let os = o.narrow(3, 16 * hc, hs)?.permute((0, 2, 1, 3))?.reshape((b, nq, h * hs))?;
+        let om = o
+            .narrow(3, 0, 16 * hc)?
+            .reshape((b, h, nq, hc, 16))?
+            .permute((0, 2, 1, 3, 4))?
+            .reshape((b, nq, h * hc, 16))?;
+        let os = o
+            .narrow(3, 16 * hc, hs)?
+            .permute((0, 2, 1, 3))?
+            .reshape((b, nq, h * hs))?;
         let (mv, s) = self.out.forward(&om, Some(&os))?;
         let s = s.ok_or_else(|| candle_core::Error::Msg(format!("{layer}: no output scalars")))?;
         Ok((mv, s))
@@ -153,7 +214,13 @@ impl CrossAttention {
 
     /// Queries `(mv [B, Nq, C, 16], s [B, Nq, S])` over `(kv_mv [Bk, Nk, Ck, 16], kv_s [Bk, Nk, Sk])`
     /// with `Bk = B` or `Bk = 1` (one object shared by a batch of grasps).
-    pub fn forward(&self, mv: &Tensor, s: &Tensor, kv_mv: &Tensor, kv_s: &Tensor) -> Result<(Tensor, Tensor)> {
+    pub fn forward(
+        &self,
+        mv: &Tensor,
+        s: &Tensor,
+        kv_mv: &Tensor,
+        kv_s: &Tensor,
+    ) -> Result<(Tensor, Tensor)> {
         self.0.forward("CrossAttention", mv, s, kv_mv, kv_s)
     }
 }

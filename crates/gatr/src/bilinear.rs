@@ -46,7 +46,12 @@ impl GeometricBilinear {
         if d.hidden_mv == 0 || d.hidden_mv % 2 != 0 || d.in_s == 0 {
             candle_core::bail!("GeometricBilinear: hidden_mv must be even and positive and in_s positive, got {d:?}");
         }
-        let proj = LinearDims { in_mv: d.in_mv, out_mv: d.hidden_mv / 2, in_s: d.in_s, out_s: 0 };
+        let proj = LinearDims {
+            in_mv: d.in_mv,
+            out_mv: d.hidden_mv / 2,
+            in_s: d.in_s,
+            out_s: 0,
+        };
         Ok(Self {
             left: EquiLinear::new(vb.pp("linear_left"), proj, LinearInit::Default)?,
             right: EquiLinear::new(vb.pp("linear_right"), proj, LinearInit::AlmostUnitScalar)?,
@@ -54,7 +59,12 @@ impl GeometricBilinear {
             join_right: EquiLinear::new(vb.pp("linear_join_right"), proj, LinearInit::Default)?,
             out: EquiLinear::new(
                 vb.pp("linear_out"),
-                LinearDims { in_mv: d.hidden_mv, out_mv: d.out_mv, in_s: d.in_s, out_s: d.out_s },
+                LinearDims {
+                    in_mv: d.hidden_mv,
+                    out_mv: d.out_mv,
+                    in_s: d.in_s,
+                    out_s: d.out_s,
+                },
                 LinearInit::Default,
             )?,
         })
@@ -62,7 +72,12 @@ impl GeometricBilinear {
 
     /// `mv [..., in_mv, 16]`, `s [..., in_s]`, `reference [batch, 1, ..., 1, 16]` (broadcastable
     /// to `mv`) to `mv [..., out_mv, 16]`, `s [..., out_s]`.
-    pub fn forward(&self, mv: &Tensor, s: &Tensor, reference: &Tensor) -> Result<(Tensor, Option<Tensor>)> {
+    pub fn forward(
+        &self,
+        mv: &Tensor,
+        s: &Tensor,
+        reference: &Tensor,
+    ) -> Result<(Tensor, Option<Tensor>)> {
         if reference.rank() != mv.rank() || reference.dims().last() != Some(&16) {
             candle_core::bail!(
                 "GeometricBilinear: reference {:?} must have the rank of the multivectors {:?} and 16 components",
@@ -71,10 +86,15 @@ impl GeometricBilinear {
             );
         }
         let h = self.left.dims().out_mv;
-        let proj = EquiLinear::forward_mv(&[&self.left, &self.right, &self.join_left, &self.join_right], mv, Some(s))?;
+        let proj = EquiLinear::forward_mv(
+            &[&self.left, &self.right, &self.join_left, &self.join_right],
+            mv,
+            Some(s),
+        )?;
         let part = |i: usize| proj.narrow(D::Minus2, i * h, h);
         let gp = geometric_product(&part(0)?, &part(1)?)?;
         let jn = join_kernel(&part(2)?, &part(3)?)?.broadcast_mul(&join_factor(reference)?)?;
-        self.out.forward(&Tensor::cat(&[gp, jn], D::Minus2)?, Some(s))
+        self.out
+            .forward(&Tensor::cat(&[gp, jn], D::Minus2)?, Some(s))
     }
 }

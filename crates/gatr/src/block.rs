@@ -15,7 +15,8 @@ use candle_nn::VarBuilder;
 
 fn normed(norm: &EquiLayerNorm, mv: &Tensor, s: &Tensor) -> Result<(Tensor, Tensor)> {
     let (mv, s) = norm.forward(mv, Some(s))?;
-    let s = s.ok_or_else(|| candle_core::Error::Msg("block: the norm dropped the scalars".into()))?;
+    let s =
+        s.ok_or_else(|| candle_core::Error::Msg("block: the norm dropped the scalars".into()))?;
     Ok((mv, s))
 }
 
@@ -68,7 +69,14 @@ impl CrossAttentionBlock {
 
     /// Queries `(mv [B, Nq, C, 16], s [B, Nq, S])`, keys `(kv_mv [Bk, Nk, Ck, 16], kv_s)` with
     /// `Bk` = `B` or 1, `reference [B, 1, 1, 16]`; returns the queries' new state.
-    pub fn forward(&self, mv: &Tensor, s: &Tensor, kv_mv: &Tensor, kv_s: &Tensor, reference: &Tensor) -> Result<(Tensor, Tensor)> {
+    pub fn forward(
+        &self,
+        mv: &Tensor,
+        s: &Tensor,
+        kv_mv: &Tensor,
+        kv_s: &Tensor,
+        reference: &Tensor,
+    ) -> Result<(Tensor, Tensor)> {
         let (h, hs) = normed(&self.norm, mv, s)?;
         let (kv, kvs) = normed(&self.norm, kv_mv, kv_s)?;
         let (h, hs) = self.attention.forward(&h, &hs, &kv, &kvs)?;

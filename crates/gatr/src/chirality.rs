@@ -20,6 +20,8 @@ pub fn append_pseudoscalar(mv: &Tensor) -> Result<Tensor> {
     e[pga::blade::E0123] = 1.0;
     let mut shape = d.to_vec();
     shape[d.len() - 2] = 1;
-    let channel = Tensor::new(&e, mv.device())?.to_dtype(mv.dtype())?.broadcast_as(shape)?;
+    let channel = Tensor::new(&e, mv.device())?
+        .to_dtype(mv.dtype())?
+        .broadcast_as(shape)?;
     Tensor::cat(&[mv, &channel], D::Minus2)
 }

@@ -34,7 +34,12 @@ impl GatrConfig {
 
     /// Checks the widths, naming `layer` in the error.
     pub(crate) fn check(&self, layer: &str) -> candle_core::Result<()> {
-        if self.mv_channels == 0 || self.s_channels == 0 || self.heads == 0 || self.head_mv == 0 || self.head_s == 0 {
+        if self.mv_channels == 0
+            || self.s_channels == 0
+            || self.heads == 0
+            || self.head_mv == 0
+            || self.head_s == 0
+        {
             candle_core::bail!("{layer}: every width of the config must be positive, got {self:?}");
         }
         Ok(())

@@ -53,9 +53,20 @@ const LAYER: &str = "downsample";
 /// FPS from the point farthest from the centroid, in f64.
 fn fps_from_centroid(points: &[[f64; 3]], k: usize) -> Vec<usize> {
     let n = points.len() as f64;
-    let c = points.iter().fold([0.0; 3], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]);
-    let d2 = |a: &[f64; 3], b: &[f64; 3]| (0..3).map(|i| (a[i] - b[i]) * (a[i] - b[i])).sum::<f64>();
-    let argmax = |v: &[f64]| v.iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (i, &x)| if x > b.1 { (i, x) } else { b }).0;
+    let c = points.iter().fold([0.0; 3], |a, p| {
+        [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]
+    });
+    let d2 =
+        |a: &[f64; 3], b: &[f64; 3]| (0..3).map(|i| (a[i] - b[i]) * (a[i] - b[i])).sum::<f64>();
+    let argmax = |v: &[f64]| {
+        v.iter()
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |b, (i, &x)| if x > b.1 { (i, x) } else { b },
+            )
+            .0
+    };
     let mut current = argmax(&points.iter().map(|p| d2(p, &c)).collect::<Vec<_>>());
     let mut min_d2 = vec![f64::INFINITY; points.len()];
     let mut chosen = Vec::with_capacity(k);
@@ -75,8 +86,15 @@ fn geom_err(e: impl std::fmt::Display) -> candle_core::Error {
 
 /// Down-samples `(positions [B, N, 3], mv [B, N, C, 16], s [B, N, S])` to `M = cfg.samples`
 /// tokens per batch element.
-pub fn downsample(positions: &Tensor, mv: &Tensor, s: &Tensor, cfg: DownsampleConfig) -> Result<Downsampled> {
-    let (&[b, n, three], &[bm, nm, c, sixteen], &[bs, ns, sc]) = (positions.dims(), mv.dims(), s.dims()) else {
+pub fn downsample(
+    positions: &Tensor,
+    mv: &Tensor,
+    s: &Tensor,
+    cfg: DownsampleConfig,
+) -> Result<Downsampled> {
+    let (&[b, n, three], &[bm, nm, c, sixteen], &[bs, ns, sc]) =
+        (positions.dims(), mv.dims(), s.dims())
+    else {
         candle_core::bail!(
             "{LAYER}: expected positions [B, N, 3], mv [B, N, C, 16], s [B, N, S], got {:?}, {:?}, {:?}",
             positions.dims(),
@@ -85,18 +103,40 @@ pub fn downsample(positions: &Tensor, mv: &Tensor, s: &Tensor, cfg: DownsampleCo
         );
     };
     if three != 3 || sixteen != 16 || (bm, nm) != (b, n) || (bs, ns) != (b, n) {
-        candle_core::bail!("{LAYER}: shapes disagree: positions {:?}, mv {:?}, s {:?}", positions.dims(), mv.dims(), s.dims());
+        candle_core::bail!(
+            "{LAYER}: shapes disagree: positions {:?}, mv {:?}, s {:?}",
+            positions.dims(),
+            mv.dims(),
+            s.dims()
+        );
     }
     if cfg.samples == 0 || cfg.samples > n || cfg.neighbours == 0 || cfg.neighbours > n {
-        candle_core::bail!("{LAYER}: need 0 < samples ({}) <= N ({n}) and 0 < neighbours ({}) <= N", cfg.samples, cfg.neighbours);
+        candle_core::bail!(
+            "{LAYER}: need 0 < samples ({}) <= N ({n}) and 0 < neighbours ({}) <= N",
+            cfg.samples,
+            cfg.neighbours
+        );
     }
     let (m, k) = (cfg.samples, cfg.neighbours);
-    let pos = positions.to_dtype(DType::F64)?.flatten_all()?.to_vec1::<f64>()?;
-    let mv0 = mv.narrow(3, 0, 1)?.to_dtype(DType::F64)?.flatten_all()?.to_vec1::<f64>()?;
+    let pos = positions
+        .to_dtype(DType::F64)?
+        .flatten_all()?
+        .to_vec1::<f64>()?;
+    let mv0 = mv
+        .narrow(3, 0, 1)?
+        .to_dtype(DType::F64)?
+        .flatten_all()?
+        .to_vec1::<f64>()?;
     let sv = s.to_dtype(DType::F64)?.flatten_all()?.to_vec1::<f64>()?;
-    let (mut mv_rows, mut s_rows, mut indices) = (Vec::with_capacity(b * m * c), Vec::with_capacity(b * m * sc), Vec::with_capacity(b));
+    let (mut mv_rows, mut s_rows, mut indices) = (
+        Vec::with_capacity(b * m * c),
+        Vec::with_capacity(b * m * sc),
+        Vec::with_capacity(b),
+    );
     for bi in 0..b {
-        let pts: Vec<[f64; 3]> = (0..n).map(|i| core::array::from_fn(|a| pos[(bi * n + i) * 3 + a])).collect();
+        let pts: Vec<[f64; 3]> = (0..n)
+            .map(|i| core::array::from_fn(|a| pos[(bi * n + i) * 3 + a]))
+            .collect();
         let pts32: Vec<[f32; 3]> = pts.iter().map(|p| p.map(|v| v as f32)).collect();
         let chosen = match cfg.start {
             FpsStart::FarthestFromCentroid => fps_from_centroid(&pts, m),
@@ -106,7 +146,16 @@ pub fn downsample(positions: &Tensor, mv: &Tensor, s: &Tensor, cfg: DownsampleCo
         let nbrs = geom::knn(&pts32, &queries, k).map_err(geom_err)?;
         for hood in nbrs.chunks_exact(k) {
             let best = |value: &dyn Fn(usize) -> f64| {
-                hood.iter().copied().fold((hood[0], f64::NEG_INFINITY), |acc, j| if value(j) > acc.1 { (j, value(j)) } else { acc }).0
+                hood.iter()
+                    .copied()
+                    .fold((hood[0], f64::NEG_INFINITY), |acc, j| {
+                        if value(j) > acc.1 {
+                            (j, value(j))
+                        } else {
+                            acc
+                        }
+                    })
+                    .0
             };
             for ch in 0..c {
                 let j = best(&|j| mv0[(bi * n + j) * c + ch]);
@@ -126,9 +175,18 @@ pub fn downsample(positions: &Tensor, mv: &Tensor, s: &Tensor, cfg: DownsampleCo
     };
     let mv_out = gather(mv_rows, mv.reshape((b * n * c, 16))?)?.reshape((b, m, c, 16))?;
     let s_out = gather(s_rows, s.flatten_all()?)?.reshape((b, m, sc))?;
-    let prow: Vec<u32> = indices.iter().enumerate().flat_map(|(bi, ch)| ch.iter().map(move |&i| (bi * n + i) as u32)).collect();
+    let prow: Vec<u32> = indices
+        .iter()
+        .enumerate()
+        .flat_map(|(bi, ch)| ch.iter().map(move |&i| (bi * n + i) as u32))
+        .collect();
     let positions = gather(prow, positions.reshape((b * n, 3))?)?.reshape((b, m, 3))?;
-    Ok(Downsampled { mv: mv_out, s: s_out, positions, indices })
+    Ok(Downsampled {
+        mv: mv_out,
+        s: s_out,
+        positions,
+        indices,
+    })
 }
 
 /// Positions `[B, N, 3]` from Rust arrays (a convenience for callers and tests).

@@ -80,16 +80,27 @@ impl EquiLinear {
     /// Builds the layer from `vb` (creating parameters with GATr's initialisation `init`).
     pub fn new(vb: VarBuilder, dims: LinearDims, init: LinearInit) -> Result<Self> {
         if dims.in_mv == 0 || dims.out_mv == 0 {
-            candle_core::bail!("{LAYER}: multivector channel counts must be positive, got {dims:?}");
+            candle_core::bail!(
+                "{LAYER}: multivector channel counts must be positive, got {dims:?}"
+            );
         }
         let (mvf, sf, centre) = init.factors();
         if centre != 0.0 && dims.in_s == 0 {
-            candle_core::bail!("{LAYER}: initialisation {init:?} needs scalar inputs, got {dims:?}");
+            candle_core::bail!(
+                "{LAYER}: initialisation {init:?} needs scalar inputs, got {dims:?}"
+            );
         }
         let uni = |b: f64| Init::Uniform { lo: -b, up: b };
-        let weight = vb.get_with_hints((dims.out_mv, dims.in_mv, 9), "weight", uni(mvf / (dims.in_mv as f64).sqrt()))?;
+        let weight = vb.get_with_hints(
+            (dims.out_mv, dims.in_mv, 9),
+            "weight",
+            uni(mvf / (dims.in_mv as f64).sqrt()),
+        )?;
         let (bias, s2mvs) = if dims.in_s == 0 {
-            (Some(vb.get_with_hints((dims.out_mv, 1), "bias", Init::Const(0.0))?), None)
+            (
+                Some(vb.get_with_hints((dims.out_mv, 1), "bias", Init::Const(0.0))?),
+                None,
+            )
         } else {
             let w = vb.get_with_hints(
                 (dims.out_mv, dims.in_s),
@@ -97,26 +108,50 @@ impl EquiLinear {
                 uni(mvf / (dims.in_s as f64).sqrt() / 2f64.sqrt()),
             )?;
             let b0 = 1.0 / ((dims.in_s + dims.in_mv) as f64).sqrt();
-            let b = vb.get_with_hints(dims.out_mv, "s2mvs.bias", Init::Uniform { lo: centre - b0, up: centre + b0 })?;
+            let b = vb.get_with_hints(
+                dims.out_mv,
+                "s2mvs.bias",
+                Init::Uniform {
+                    lo: centre - b0,
+                    up: centre + b0,
+                },
+            )?;
             (None, Some((w, b)))
         };
         let (mvs2s, s2s) = if dims.out_s == 0 {
             (None, None)
         } else {
             let parts = if dims.in_s > 0 { 2f64.sqrt() } else { 1.0 };
-            let w = vb.get_with_hints((dims.out_s, dims.in_mv), "mvs2s.weight", uni(sf / (dims.in_mv as f64).sqrt() / parts))?;
+            let w = vb.get_with_hints(
+                (dims.out_s, dims.in_mv),
+                "mvs2s.weight",
+                uni(sf / (dims.in_mv as f64).sqrt() / parts),
+            )?;
             let fan = dims.in_mv + dims.in_s;
             let b = vb.get_with_hints(dims.out_s, "mvs2s.bias", uni(sf / (fan as f64).sqrt()))?;
             let s2s = if dims.in_s > 0 {
-                Some(vb.get_with_hints((dims.out_s, dims.in_s), "s2s.weight", uni(sf / (dims.in_s as f64).sqrt() / parts))?)
+                Some(vb.get_with_hints(
+                    (dims.out_s, dims.in_s),
+                    "s2s.weight",
+                    uni(sf / (dims.in_s as f64).sqrt() / parts),
+                )?)
             } else {
                 None
             };
             (Some((w, b)), s2s)
         };
-        let factors = Tensor::new(&Self::map_factors(dims.in_s > 0), vb.device())?.to_dtype(vb.dtype())?;
+        let factors =
+            Tensor::new(&Self::map_factors(dims.in_s > 0), vb.device())?.to_dtype(vb.dtype())?;
         let expand = expansion(vb.dtype(), vb.device())?.broadcast_mul(&factors.unsqueeze(1)?)?;
-        Ok(Self { dims, weight, bias, s2mvs, mvs2s, s2s, expand })
+        Ok(Self {
+            dims,
+            weight,
+            bias,
+            s2mvs,
+            mvs2s,
+            s2s,
+            expand,
+        })
     }
 
     /// The factor each map's stored weight is multiplied by in the forward pass:
@@ -147,9 +182,14 @@ impl EquiLinear {
     /// The multivector outputs of several layers with the same inputs, concatenated along the
     /// channel axis in one sparse op (their scalar outputs are ignored).
     pub fn forward_mv(layers: &[&EquiLinear], mv: &Tensor, s: Option<&Tensor>) -> Result<Tensor> {
-        let first = layers.first().ok_or_else(|| candle_core::Error::Msg(format!("{LAYER}: no layers")))?;
+        let first = layers
+            .first()
+            .ok_or_else(|| candle_core::Error::Msg(format!("{LAYER}: no layers")))?;
         let d = first.dims;
-        if layers.iter().any(|l| l.dims.in_mv != d.in_mv || l.dims.in_s != d.in_s) {
+        if layers
+            .iter()
+            .any(|l| l.dims.in_mv != d.in_mv || l.dims.in_s != d.in_s)
+        {
             candle_core::bail!("{LAYER}: fused layers must share their input channel counts");
         }
         let lead = mv_lead(LAYER, mv, d.in_mv)?.to_vec();
@@ -159,7 +199,11 @@ impl EquiLinear {
         let cat = |what: &str, f: &dyn Fn(&EquiLinear) -> Option<Tensor>| -> Result<Tensor> {
             let parts = layers
                 .iter()
-                .map(|l| f(l).ok_or_else(|| candle_core::Error::Msg(format!("{LAYER}: a fused layer lacks {what}"))))
+                .map(|l| {
+                    f(l).ok_or_else(|| {
+                        candle_core::Error::Msg(format!("{LAYER}: a fused layer lacks {what}"))
+                    })
+                })
                 .collect::<Result<Vec<_>>>()?;
             Tensor::cat(&parts, 0)
         };
@@ -174,7 +218,9 @@ impl EquiLinear {
                 same_dtype(LAYER, mv, s)?;
                 let w = cat("s2mvs.weight", &|l| l.s2mvs.as_ref().map(|p| p.0.clone()))?;
                 let b = cat("s2mvs.bias", &|l| l.s2mvs.as_ref().map(|p| p.1.clone()))?;
-                s.reshape((tokens, d.in_s))?.matmul(&w.t()?)?.broadcast_add(&b)?
+                s.reshape((tokens, d.in_s))?
+                    .matmul(&w.t()?)?
+                    .broadcast_add(&b)?
             }
             None => {
                 let b = cat("bias", &|l| l.bias.clone())?;
@@ -189,10 +235,14 @@ impl EquiLinear {
     }
 
     fn scalars_out(&self, mv: &Tensor, s: Option<&Tensor>) -> Result<Option<Tensor>> {
-        let Some((w, b)) = &self.mvs2s else { return Ok(None) };
+        let Some((w, b)) = &self.mvs2s else {
+            return Ok(None);
+        };
         let lead = &mv.dims()[..mv.rank() - 2];
         let tokens: usize = lead.iter().product();
-        let mv0 = mv.narrow(D::Minus1, 0, 1)?.reshape((tokens, self.dims.in_mv))?;
+        let mv0 = mv
+            .narrow(D::Minus1, 0, 1)?
+            .reshape((tokens, self.dims.in_mv))?;
         let mut out = mv0.matmul(&w.t()?)?.broadcast_add(b)?;
         if let (Some(s), Some(w)) = (s, &self.s2s) {
             out = (out + s.reshape((tokens, self.dims.in_s))?.matmul(&w.t()?)?)?;

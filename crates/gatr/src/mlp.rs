@@ -23,11 +23,22 @@ impl GeoMlp {
         Ok(Self {
             bilinear: GeometricBilinear::new(
                 vb.pp("bilinear"),
-                BilinearDims { in_mv: c, out_mv: 2 * c, hidden_mv: 2 * c, in_s: s, out_s: 2 * s },
+                BilinearDims {
+                    in_mv: c,
+                    out_mv: 2 * c,
+                    hidden_mv: 2 * c,
+                    in_s: s,
+                    out_s: 2 * s,
+                },
             )?,
             linear: EquiLinear::new(
                 vb.pp("linear"),
-                LinearDims { in_mv: 2 * c, out_mv: c, in_s: 2 * s, out_s: s },
+                LinearDims {
+                    in_mv: 2 * c,
+                    out_mv: c,
+                    in_s: 2 * s,
+                    out_s: s,
+                },
                 LinearInit::Default,
             )?,
         })
@@ -38,7 +49,8 @@ impl GeoMlp {
         let (h, hs) = self.bilinear.forward(mv, s, reference)?;
         let (h, hs) = gated_gelu(&h, hs.as_ref())?;
         let (out, out_s) = self.linear.forward(&h, hs.as_ref())?;
-        let out_s = out_s.ok_or_else(|| candle_core::Error::Msg("GeoMlp: no output scalars".into()))?;
+        let out_s =
+            out_s.ok_or_else(|| candle_core::Error::Msg("GeoMlp: no output scalars".into()))?;
         Ok((out, out_s))
     }
 }

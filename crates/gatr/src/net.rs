@@ -37,32 +37,64 @@ pub struct Gatr {
 
 impl Gatr {
     /// `blocks` blocks of width `cfg`; `symmetry_breaking` adds the pseudoscalar input channel.
-    pub fn new(vb: VarBuilder, cfg: GatrConfig, dims: NetDims, blocks: usize, symmetry_breaking: bool) -> Result<Self> {
+    pub fn new(
+        vb: VarBuilder,
+        cfg: GatrConfig,
+        dims: NetDims,
+        blocks: usize,
+        symmetry_breaking: bool,
+    ) -> Result<Self> {
         cfg.check("Gatr")?;
         let extra = usize::from(symmetry_breaking);
         let linear_in = EquiLinear::new(
             vb.pp("linear_in"),
-            LinearDims { in_mv: dims.in_mv + extra, out_mv: cfg.mv_channels, in_s: dims.in_s, out_s: cfg.s_channels },
+            LinearDims {
+                in_mv: dims.in_mv + extra,
+                out_mv: cfg.mv_channels,
+                in_s: dims.in_s,
+                out_s: cfg.s_channels,
+            },
             LinearInit::Default,
         )?;
-        let blocks = (0..blocks).map(|i| GatrBlock::new(vb.pp(format!("blocks.{i}")), cfg)).collect::<Result<Vec<_>>>()?;
+        let blocks = (0..blocks)
+            .map(|i| GatrBlock::new(vb.pp(format!("blocks.{i}")), cfg))
+            .collect::<Result<Vec<_>>>()?;
         let linear_out = EquiLinear::new(
             vb.pp("linear_out"),
-            LinearDims { in_mv: cfg.mv_channels, out_mv: dims.out_mv, in_s: cfg.s_channels, out_s: dims.out_s },
+            LinearDims {
+                in_mv: cfg.mv_channels,
+                out_mv: dims.out_mv,
+                in_s: cfg.s_channels,
+                out_s: dims.out_s,
+            },
             LinearInit::Default,
         )?;
-        Ok(Self { dims, linear_in, blocks, linear_out, symmetry_breaking })
+        Ok(Self {
+            dims,
+            linear_in,
+            blocks,
+            linear_out,
+            symmetry_breaking,
+        })
     }
 
     /// `mv [B, N, in_mv, 16]`, `s [B, N, in_s]` (absent iff `in_s == 0`) to
     /// `mv [B, N, out_mv, 16]`, `s [B, N, out_s]` (absent iff `out_s == 0`).
     pub fn forward(&self, mv: &Tensor, s: Option<&Tensor>) -> Result<(Tensor, Option<Tensor>)> {
         if mv.rank() != 4 {
-            candle_core::bail!("Gatr: multivectors must be [batch, tokens, {}, 16], got {:?}", self.dims.in_mv, mv.dims());
+            candle_core::bail!(
+                "Gatr: multivectors must be [batch, tokens, {}, 16], got {:?}",
+                self.dims.in_mv,
+                mv.dims()
+            );
         }
         crate::shape::mv_lead("Gatr", mv, self.dims.in_mv)?;
         let reference = data_reference(mv)?;
-        let input = if self.symmetry_breaking { append_pseudoscalar(mv)? } else { mv.clone() };
+        let input = if self.symmetry_breaking {
+            append_pseudoscalar(mv)?
+        } else {
+            mv.clone()
+        };
         let (mut x, hs) = self.linear_in.forward(&input, s)?;
         let mut hs = hs.ok_or_else(|| candle_core::Error::Msg("Gatr: no hidden scalars".into()))?;
         for block in &self.blocks {

@@ -7,10 +7,16 @@ use candle_core::{Result, Tensor, D};
 /// Applies GATr's gated GELU to `mv [..., C, 16]` and the erf GELU to `s`.
 pub fn gated_gelu(mv: &Tensor, s: Option<&Tensor>) -> Result<(Tensor, Option<Tensor>)> {
     if mv.dims().last() != Some(&16) {
-        candle_core::bail!("gated_gelu: multivectors must be [..., 16], got {:?}", mv.dims());
+        candle_core::bail!(
+            "gated_gelu: multivectors must be [..., 16], got {:?}",
+            mv.dims()
+        );
     }
     let gate = mv.narrow(D::Minus1, 0, 1)?.gelu()?;
-    Ok((mv.broadcast_mul(&gate)?, s.map(Tensor::gelu_erf).transpose()?))
+    Ok((
+        mv.broadcast_mul(&gate)?,
+        s.map(Tensor::gelu_erf).transpose()?,
+    ))
 }
 
 #[cfg(test)]
@@ -39,7 +45,9 @@ mod tests {
         let (y, ys) = gated_gelu(&mv, Some(&s)).unwrap();
         let y = y.flatten_all().unwrap().to_vec1::<f64>().unwrap();
         assert!((y[5] - 2.0 * 0.841192).abs() < 1e-6);
-        let g = -0.5 * 0.5 * (1.0 + ((2.0 / std::f64::consts::PI).sqrt() * (-0.5 + 0.044715 * -0.125)).tanh());
+        let g = -0.5
+            * 0.5
+            * (1.0 + ((2.0 / std::f64::consts::PI).sqrt() * (-0.5 + 0.044715 * -0.125)).tanh());
         assert!((y[30] - 3.0 * g).abs() < 1e-12);
         assert!((ys.unwrap().to_vec1::<f64>().unwrap()[0] - 0.841345).abs() < 5e-7);
     }

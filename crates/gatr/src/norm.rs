@@ -21,7 +21,10 @@ pub struct EquiLayerNorm {
 
 impl Default for EquiLayerNorm {
     fn default() -> Self {
-        Self { mv_eps: MV_EPS, s_eps: S_EPS }
+        Self {
+            mv_eps: MV_EPS,
+            s_eps: S_EPS,
+        }
     }
 }
 
@@ -39,10 +42,19 @@ impl EquiLayerNorm {
         }
         let lead = mv_lead("EquiLayerNorm", mv, d[d.len() - 2])?;
         if let Some(s) = s {
-            check_scalars("EquiLayerNorm", Some(s), lead, *s.dims().last().unwrap_or(&0))?;
+            check_scalars(
+                "EquiLayerNorm",
+                Some(s),
+                lead,
+                *s.dims().last().unwrap_or(&0),
+            )?;
         }
         let mask = non_ideal_mask(mv)?;
-        let mean = mv.sqr()?.broadcast_mul(&mask)?.sum_keepdim(D::Minus1)?.mean_keepdim(D::Minus2)?;
+        let mean = mv
+            .sqr()?
+            .broadcast_mul(&mask)?
+            .sum_keepdim(D::Minus1)?
+            .mean_keepdim(D::Minus2)?;
         let mv = mv.broadcast_div(&mean.maximum(self.mv_eps)?.sqrt()?)?;
         let s = s.map(|s| scalar_layer_norm(s, self.s_eps)).transpose()?;
         Ok((mv, s))

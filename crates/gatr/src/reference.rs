@@ -9,7 +9,10 @@ use candle_core::{Result, Tensor, D};
 pub fn data_reference(mv: &Tensor) -> Result<Tensor> {
     let rank = mv.rank();
     if rank < 3 || mv.dims()[rank - 1] != 16 {
-        candle_core::bail!("reference: multivectors must be [batch, ..., 16], got {:?}", mv.dims());
+        candle_core::bail!(
+            "reference: multivectors must be [batch, ..., 16], got {:?}",
+            mv.dims()
+        );
     }
     let mut r = mv.clone();
     for axis in 1..rank - 1 {

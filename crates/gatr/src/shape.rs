@@ -12,7 +12,12 @@ pub(crate) fn mv_lead<'a>(layer: &str, mv: &'a Tensor, channels: usize) -> Resul
 }
 
 /// Checks the scalars `s [..lead, channels]` (absent exactly when `channels == 0`).
-pub(crate) fn check_scalars(layer: &str, s: Option<&Tensor>, lead: &[usize], channels: usize) -> Result<()> {
+pub(crate) fn check_scalars(
+    layer: &str,
+    s: Option<&Tensor>,
+    lead: &[usize],
+    channels: usize,
+) -> Result<()> {
     match s {
         None if channels == 0 => Ok(()),
         None => candle_core::bail!("{layer}: expects {channels} scalar channels, got none"),
@@ -32,7 +37,11 @@ pub(crate) fn check_scalars(layer: &str, s: Option<&Tensor>, lead: &[usize], cha
 /// Checks that two tensors share a dtype.
 pub(crate) fn same_dtype(layer: &str, a: &Tensor, b: &Tensor) -> Result<()> {
     if a.dtype() != b.dtype() {
-        candle_core::bail!("{layer}: dtypes differ, {:?} and {:?}", a.dtype(), b.dtype());
+        candle_core::bail!(
+            "{layer}: dtypes differ, {:?} and {:?}",
+            a.dtype(),
+            b.dtype()
+        );
     }
     Ok(())
 }

@@ -8,8 +8,9 @@ mod common;
 use candle_core::{DType, Tensor};
 use common::{randn, rel_err, rng, transform};
 use gatr::{
-    gated_gelu, BilinearDims, CrossAttention, CrossAttentionBlock, EquiLayerNorm, EquiLinear, Gatr, GatrBlock,
-    GatrConfig, GeometricBilinear, LinearDims, LinearInit, NetDims, ParamStore, SelfAttention,
+    gated_gelu, BilinearDims, CrossAttention, CrossAttentionBlock, EquiLayerNorm, EquiLinear, Gatr,
+    GatrBlock, GatrConfig, GeometricBilinear, LinearDims, LinearInit, NetDims, ParamStore,
+    SelfAttention,
 };
 use pga::Versor;
 
@@ -18,7 +19,12 @@ type Outputs = (Vec<Tensor>, Vec<Tensor>);
 
 /// The worst relative error of `f(rho x) = rho f(x)` (and invariance of the scalar outputs) over
 /// versors with 1, 2, 3 and 4 random reflections (or only the even ones with `spin_only`).
-fn equivariance_error(f: &dyn Fn(&[Tensor]) -> Outputs, mvs: &[Tensor], seed: u64, spin_only: bool) -> f64 {
+fn equivariance_error(
+    f: &dyn Fn(&[Tensor]) -> Outputs,
+    mvs: &[Tensor],
+    seed: u64,
+    spin_only: bool,
+) -> f64 {
     let mut r = rng(seed);
     let (mv0, s0) = f(mvs);
     let ks: &[usize] = if spin_only { &[2, 4] } else { &[1, 2, 3, 4] };
@@ -38,7 +44,11 @@ fn equivariance_error(f: &dyn Fn(&[Tensor]) -> Outputs, mvs: &[Tensor], seed: u6
 }
 
 fn tol(dtype: DType) -> f64 {
-    if dtype == DType::F64 { 1e-9 } else { 1e-4 }
+    if dtype == DType::F64 {
+        1e-9
+    } else {
+        1e-4
+    }
 }
 
 const DTYPES: [DType; 2] = [DType::F64, DType::F32];
@@ -49,7 +59,17 @@ fn equi_linear_is_pin_equivariant_with_and_without_scalars() {
         for in_s in [0, 3] {
             let store = ParamStore::new(11);
             let vb = store.var_builder(dtype, &candle_core::Device::Cpu);
-            let layer = EquiLinear::new(vb, LinearDims { in_mv: 4, out_mv: 5, in_s, out_s: 2 }, LinearInit::Default).unwrap();
+            let layer = EquiLinear::new(
+                vb,
+                LinearDims {
+                    in_mv: 4,
+                    out_mv: 5,
+                    in_s,
+                    out_s: 2,
+                },
+                LinearInit::Default,
+            )
+            .unwrap();
             let mut r = rng(12);
             let s = (in_s > 0).then(|| randn(&mut r, &[2, 6, in_s], dtype));
             let x = randn(&mut r, &[2, 6, 4, 16], dtype);
@@ -71,7 +91,10 @@ fn a_non_equivariant_map_fails_the_check() {
     let dual = |m: &[Tensor]| {
         let v = gatr::ops::bilinear::to_multivectors::<f64>(&m[0]).unwrap();
         let out: Vec<f64> = v.iter().flat_map(|mv| *mv.dual().coeffs()).collect();
-        (vec![Tensor::from_vec(out, m[0].shape(), m[0].device()).unwrap()], vec![])
+        (
+            vec![Tensor::from_vec(out, m[0].shape(), m[0].device()).unwrap()],
+            vec![],
+        )
     };
     assert!(equivariance_error(&dual, &[x], 15, false) > 1e-2);
 }
@@ -81,7 +104,17 @@ fn geometric_bilinear_is_pin_equivariant_with_the_data_reference() {
     for dtype in DTYPES {
         let store = ParamStore::new(21);
         let vb = store.var_builder(dtype, &candle_core::Device::Cpu);
-        let layer = GeometricBilinear::new(vb, BilinearDims { in_mv: 3, out_mv: 4, hidden_mv: 6, in_s: 2, out_s: 3 }).unwrap();
+        let layer = GeometricBilinear::new(
+            vb,
+            BilinearDims {
+                in_mv: 3,
+                out_mv: 4,
+                hidden_mv: 6,
+                in_s: 2,
+                out_s: 3,
+            },
+        )
+        .unwrap();
         let mut r = rng(22);
         let x = randn(&mut r, &[2, 5, 3, 16], dtype);
         let s = randn(&mut r, &[2, 5, 2], dtype);
@@ -96,7 +129,12 @@ fn geometric_bilinear_is_pin_equivariant_with_the_data_reference() {
         let canonical = |m: &[Tensor]| {
             let mut e = [0.0f64; 16];
             e[14] = 1.0;
-            let reference = Tensor::new(&e, m[0].device()).unwrap().to_dtype(dtype).unwrap().reshape((1, 1, 1, 16)).unwrap();
+            let reference = Tensor::new(&e, m[0].device())
+                .unwrap()
+                .to_dtype(dtype)
+                .unwrap()
+                .reshape((1, 1, 1, 16))
+                .unwrap();
             let (a, b) = layer.forward(&m[0], &s, &reference).unwrap();
             (vec![a], vec![b.unwrap()])
         };
@@ -177,7 +215,10 @@ fn attention_prefers_the_near_key() {
     let far = pga::embed::point([100.0f64, 0.0, 0.0]);
     let feats = |m: &pga::Multivector<f64>, query: bool| {
         let t = Tensor::new(m.coeffs(), &candle_core::Device::Cpu).unwrap();
-        gatr::attention::distance_features(&t, 1e-3, query).unwrap().to_vec1::<f64>().unwrap()
+        gatr::attention::distance_features(&t, 1e-3, query)
+            .unwrap()
+            .to_vec1::<f64>()
+            .unwrap()
     };
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
     let (fq, fn_, ff) = (feats(&q, true), feats(&near, false), feats(&far, false));
@@ -189,9 +230,15 @@ fn attention_prefers_the_near_key() {
 fn distance_features_match_the_notes_cross_check() {
     let p = pga::embed::point([1.0f64, 2.0, 3.0]);
     let t = Tensor::new(p.coeffs(), &candle_core::Device::Cpu).unwrap();
-    let phi = gatr::attention::distance_features(&t, 1e-3, true).unwrap().to_vec1::<f64>().unwrap();
+    let phi = gatr::attention::distance_features(&t, 1e-3, true)
+        .unwrap()
+        .to_vec1::<f64>()
+        .unwrap();
     let expected = [13.972042, 0.998003, -2.994009, 1.996006, -0.998003];
-    assert!(phi.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-6), "{phi:?}");
+    assert!(
+        phi.iter().zip(expected).all(|(a, b)| (a - b).abs() < 1e-6),
+        "{phi:?}"
+    );
 }
 
 #[test]
@@ -221,7 +268,19 @@ fn blocks_are_pin_equivariant() {
 fn network(dtype: DType, symmetry_breaking: bool) -> Gatr {
     let store = ParamStore::new(61);
     let vb = store.var_builder(dtype, &candle_core::Device::Cpu);
-    Gatr::new(vb, config(), NetDims { in_mv: 2, in_s: 1, out_mv: 3, out_s: 2 }, 2, symmetry_breaking).unwrap()
+    Gatr::new(
+        vb,
+        config(),
+        NetDims {
+            in_mv: 2,
+            in_s: 1,
+            out_mv: 3,
+            out_s: 2,
+        },
+        2,
+        symmetry_breaking,
+    )
+    .unwrap()
 }
 
 fn network_error(net: &Gatr, dtype: DType, spin_only: bool) -> f64 {
@@ -250,7 +309,10 @@ fn symmetry_breaking_keeps_se3_and_breaks_reflections() {
         let err = network_error(&net, dtype, true);
         assert!(err <= tol(dtype), "{dtype:?}: SE(3) error {err}");
         let err = network_error(&net, dtype, false);
-        assert!(err > 1e-2, "{dtype:?}: the mirrored input should give a different output, error {err}");
+        assert!(
+            err > 1e-2,
+            "{dtype:?}: the mirrored input should give a different output, error {err}"
+        );
     }
 }
 
@@ -258,16 +320,53 @@ fn symmetry_breaking_keeps_se3_and_breaks_reflections() {
 fn layers_reject_bad_shapes_with_named_errors() {
     let store = ParamStore::new(71);
     let vb = store.var_builder(DType::F64, &candle_core::Device::Cpu);
-    let layer = EquiLinear::new(vb.pp("l"), LinearDims { in_mv: 4, out_mv: 5, in_s: 3, out_s: 2 }, LinearInit::Default).unwrap();
+    let layer = EquiLinear::new(
+        vb.pp("l"),
+        LinearDims {
+            in_mv: 4,
+            out_mv: 5,
+            in_s: 3,
+            out_s: 2,
+        },
+        LinearInit::Default,
+    )
+    .unwrap();
     let mut r = rng(72);
-    let e = layer.forward(&randn(&mut r, &[2, 3, 16], DType::F64), None).unwrap_err();
-    assert!(e.to_string().contains("EquiLinear") && e.to_string().contains("[2, 3, 16]"), "{e}");
-    let e = layer.forward(&randn(&mut r, &[2, 4, 16], DType::F64), None).unwrap_err();
+    let e = layer
+        .forward(&randn(&mut r, &[2, 3, 16], DType::F64), None)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("EquiLinear") && e.to_string().contains("[2, 3, 16]"),
+        "{e}"
+    );
+    let e = layer
+        .forward(&randn(&mut r, &[2, 4, 16], DType::F64), None)
+        .unwrap_err();
     assert!(e.to_string().contains("scalar"), "{e}");
-    let e = layer.forward(&randn(&mut r, &[2, 4, 16], DType::F32), Some(&randn(&mut r, &[2, 3], DType::F32))).unwrap_err();
+    let e = layer
+        .forward(
+            &randn(&mut r, &[2, 4, 16], DType::F32),
+            Some(&randn(&mut r, &[2, 3], DType::F32)),
+        )
+        .unwrap_err();
     assert!(e.to_string().contains("dtypes differ"), "{e}");
     let sa = SelfAttention::new(vb.pp("sa"), config()).unwrap();
-    let e = sa.forward(&randn(&mut r, &[7, 4, 16], DType::F64), &randn(&mut r, &[7, 6], DType::F64)).unwrap_err();
+    let e = sa
+        .forward(
+            &randn(&mut r, &[7, 4, 16], DType::F64),
+            &randn(&mut r, &[7, 6], DType::F64),
+        )
+        .unwrap_err();
     assert!(e.to_string().contains("SelfAttention"), "{e}");
-    assert!(GeometricBilinear::new(vb.pp("g"), BilinearDims { in_mv: 2, out_mv: 2, hidden_mv: 3, in_s: 1, out_s: 1 }).is_err());
+    assert!(GeometricBilinear::new(
+        vb.pp("g"),
+        BilinearDims {
+            in_mv: 2,
+            out_mv: 2,
+            hidden_mv: 3,
+            in_s: 1,
+            out_s: 1
+        }
+    )
+    .is_err());
 }

@@ -12,14 +12,26 @@ fn geometric_product_matches_pga_and_its_backward_matches_finite_differences() {
     let mut r = rng(1);
     let x = randn(&mut r, &[3, 5, 16], DType::F64);
     let y = randn(&mut r, &[3, 5, 16], DType::F64);
-    let out = bilinear::to_multivectors::<f64>(&bilinear::geometric_product(&x, &y).unwrap()).unwrap();
-    let (xs, ys) = (bilinear::to_multivectors::<f64>(&x).unwrap(), bilinear::to_multivectors::<f64>(&y).unwrap());
+    let out =
+        bilinear::to_multivectors::<f64>(&bilinear::geometric_product(&x, &y).unwrap()).unwrap();
+    let (xs, ys) = (
+        bilinear::to_multivectors::<f64>(&x).unwrap(),
+        bilinear::to_multivectors::<f64>(&y).unwrap(),
+    );
     for ((o, a), b) in out.iter().zip(&xs).zip(&ys) {
         let reference = a.geometric_product(b);
         assert!((0..16).all(|i| (o[i] - reference[i]).abs() < 1e-12));
     }
-    let err = fd_check(&|t| bilinear::geometric_product(&t[0], &t[1]), &[x, y], 240, 2);
-    assert!(err <= 1e-6, "geometric product backward: relative error {err}");
+    let err = fd_check(
+        &|t| bilinear::geometric_product(&t[0], &t[1]),
+        &[x, y],
+        240,
+        2,
+    );
+    assert!(
+        err <= 1e-6,
+        "geometric product backward: relative error {err}"
+    );
 }
 
 #[test]
@@ -28,7 +40,10 @@ fn join_kernel_matches_pga_and_its_backward_matches_finite_differences() {
     let x = randn(&mut r, &[2, 7, 16], DType::F64);
     let y = randn(&mut r, &[2, 7, 16], DType::F64);
     let out = bilinear::to_multivectors::<f64>(&bilinear::join_kernel(&x, &y).unwrap()).unwrap();
-    let (xs, ys) = (bilinear::to_multivectors::<f64>(&x).unwrap(), bilinear::to_multivectors::<f64>(&y).unwrap());
+    let (xs, ys) = (
+        bilinear::to_multivectors::<f64>(&x).unwrap(),
+        bilinear::to_multivectors::<f64>(&y).unwrap(),
+    );
     for ((o, a), b) in out.iter().zip(&xs).zip(&ys) {
         let reference = a.join_kernel(b);
         assert!((0..16).all(|i| (o[i] - reference[i]).abs() < 1e-12));
@@ -59,7 +74,11 @@ fn sparse_linear_op_matches_the_dense_basis_and_its_backward_matches_finite_diff
     let w = randn(&mut r, &[cout, cin, 9], DType::F64);
     let add0 = randn(&mut r, &[t, cout], DType::F64);
     let m = gatr::ops::linear::expansion(DType::F64, &candle_core::Device::Cpu).unwrap();
-    let expand = |w: &Tensor| w.reshape((cout * cin, 9))?.matmul(&m)?.reshape((cout, cin, 32));
+    let expand = |w: &Tensor| {
+        w.reshape((cout * cin, 9))?
+            .matmul(&m)?
+            .reshape((cout, cin, 32))
+    };
     let de = expand(&w).unwrap();
     let out = equi_linear_expanded(&x, &de, &add0).unwrap();
     // Dense reference: out[t, y, i] = sum_x sum_a w[y, x, a] B_a[i, j] x[t, x, j] + add0 on i = 0.
@@ -76,8 +95,9 @@ fn sparse_linear_op_matches_the_dense_basis_and_its_backward_matches_finite_diff
                 for (a, map) in basis.iter().enumerate() {
                     for i in 0..16 {
                         for j in 0..16 {
-                            reference[(tt * cout + y) * 16 + i] +=
-                                wv[(y * cin + xc) * 9 + a] * map[i][j] * xv[(tt * cin + xc) * 16 + j];
+                            reference[(tt * cout + y) * 16 + i] += wv[(y * cin + xc) * 9 + a]
+                                * map[i][j]
+                                * xv[(tt * cin + xc) * 16 + j];
                         }
                     }
                 }
@@ -87,7 +107,12 @@ fn sparse_linear_op_matches_the_dense_basis_and_its_backward_matches_finite_diff
     }
     let reference = Tensor::from_vec(reference, (t, cout, 16), &candle_core::Device::Cpu).unwrap();
     assert!(rel_err(&out, &reference) < 1e-13);
-    let err = fd_check(&|v| equi_linear_expanded(&v[0], &expand(&v[1])?, &v[2]), &[x, w, add0], 200, 7);
+    let err = fd_check(
+        &|v| equi_linear_expanded(&v[0], &expand(&v[1])?, &v[2]),
+        &[x, w, add0],
+        200,
+        7,
+    );
     assert!(err <= 1e-6, "linear backward: relative error {err}");
 }
 
@@ -105,7 +130,12 @@ fn attention_op_matches_softmax_attention_and_its_backward_matches_finite_differ
     let p = candle_nn::ops::softmax_last_dim(&logits).unwrap();
     let reference = p.matmul(&v).unwrap();
     assert!(rel_err(&out, &reference) < 1e-13);
-    let err = fd_check(&|t| attention(&t[0], &t[1], &t[2], scale), &[q, k, v], 150, 9);
+    let err = fd_check(
+        &|t| attention(&t[0], &t[1], &t[2], scale),
+        &[q, k, v],
+        150,
+        9,
+    );
     assert!(err <= 1e-6, "attention backward: relative error {err}");
 }
 

@@ -87,9 +87,26 @@ fn softmax_rows<T: Scalar>(s: &mut [T], nk: usize, scale: T) {
 }
 
 /// `P` for query rows `rows` of one group: `[rows.len(), nk]`.
-fn probabilities<T: Scalar>(d: Dims, q: &[T], k: &[T], rows: std::ops::Range<usize>, scale: T, p: &mut [T]) {
+fn probabilities<T: Scalar>(
+    d: Dims,
+    q: &[T],
+    k: &[T],
+    rows: std::ops::Range<usize>,
+    scale: T,
+    p: &mut [T],
+) {
     let bq = rows.len();
-    matmul((bq, d.nk, d.d), p, d.nk, false, &q[rows.start * d.d..], (d.d, 1), k, (1, d.d), T::ONE);
+    matmul(
+        (bq, d.nk, d.d),
+        p,
+        d.nk,
+        false,
+        &q[rows.start * d.d..],
+        (d.d, 1),
+        k,
+        (1, d.d),
+        T::ONE,
+    );
     softmax_rows(&mut p[..bq * d.nk], d.nk, scale);
 }
 
@@ -99,7 +116,17 @@ fn forward_group<T: Scalar>(d: Dims, q: &[T], k: &[T], v: &[T], scale: T, o: &mu
         let rows = start..(start + BLOCK_Q).min(d.nq);
         let bq = rows.len();
         probabilities(d, q, k, rows, scale, &mut p);
-        matmul((bq, d.dv, d.nk), &mut o[start * d.dv..], d.dv, false, &p, (d.nk, 1), v, (d.dv, 1), T::ONE);
+        matmul(
+            (bq, d.dv, d.nk),
+            &mut o[start * d.dv..],
+            d.dv,
+            false,
+            &p,
+            (d.nk, 1),
+            v,
+            (d.dv, 1),
+            T::ONE,
+        );
     }
 }
 
@@ -121,7 +148,17 @@ fn backward_group<T: Scalar>(
         probabilities(d, q, k, rows.clone(), scale, &mut p);
         let (gb, ob) = (&g[start * d.dv..], &o[start * d.dv..]);
         // dP = dO V^T
-        matmul((bq, d.nk, d.dv), &mut ds, d.nk, false, gb, (d.dv, 1), v, (1, d.dv), T::ONE);
+        matmul(
+            (bq, d.nk, d.dv),
+            &mut ds,
+            d.nk,
+            false,
+            gb,
+            (d.dv, 1),
+            v,
+            (1, d.dv),
+            T::ONE,
+        );
         for i in 0..bq {
             let di = (0..d.dv).fold(T::ZERO, |s, c| s + gb[i * d.dv + c] * ob[i * d.dv + c]);
             for j in 0..d.nk {
@@ -129,10 +166,40 @@ fn backward_group<T: Scalar>(
                 ds[idx] = p[idx] * (ds[idx] - di);
             }
         }
-        matmul((bq, d.d, d.nk), &mut dq[start * d.d..], d.d, false, &ds, (d.nk, 1), k, (d.d, 1), scale);
+        matmul(
+            (bq, d.d, d.nk),
+            &mut dq[start * d.d..],
+            d.d,
+            false,
+            &ds,
+            (d.nk, 1),
+            k,
+            (d.d, 1),
+            scale,
+        );
         let qb = &q[start * d.d..];
-        matmul((d.nk, d.d, bq), dk, d.d, start > 0, &ds, (1, d.nk), qb, (d.d, 1), scale);
-        matmul((d.nk, d.dv, bq), dv, d.dv, start > 0, &p, (1, d.nk), gb, (d.dv, 1), T::ONE);
+        matmul(
+            (d.nk, d.d, bq),
+            dk,
+            d.d,
+            start > 0,
+            &ds,
+            (1, d.nk),
+            qb,
+            (d.d, 1),
+            scale,
+        );
+        matmul(
+            (d.nk, d.dv, bq),
+            dv,
+            d.dv,
+            start > 0,
+            &p,
+            (1, d.nk),
+            gb,
+            (d.dv, 1),
+            T::ONE,
+        );
     }
 }
 
@@ -164,14 +231,16 @@ impl AttentionOp {
             return o;
         }
         let scale = <T as pga::Real>::from_f64(self.scale);
-        o.par_chunks_mut(d.nq * d.dv).enumerate().for_each(|(g, og)| {
-            let (qg, kg, vg) = (
-                &q[g * d.nq * d.d..(g + 1) * d.nq * d.d],
-                &k[g * d.nk * d.d..(g + 1) * d.nk * d.d],
-                &v[g * d.nk * d.dv..(g + 1) * d.nk * d.dv],
-            );
-            forward_group(d, qg, kg, vg, scale, og)
-        });
+        o.par_chunks_mut(d.nq * d.dv)
+            .enumerate()
+            .for_each(|(g, og)| {
+                let (qg, kg, vg) = (
+                    &q[g * d.nq * d.d..(g + 1) * d.nq * d.d],
+                    &k[g * d.nk * d.d..(g + 1) * d.nk * d.d],
+                    &v[g * d.nk * d.dv..(g + 1) * d.nk * d.dv],
+                );
+                forward_group(d, qg, kg, vg, scale, og)
+            });
         o
     }
 
@@ -216,7 +285,9 @@ impl AttentionOp {
             with_slice::<T, _>(NAME, k, |ks| {
                 with_slice::<T, _>(NAME, v, |vs| {
                     with_slice::<T, _>(NAME, o, |os| {
-                        with_slice::<T, _>(NAME, g, |gs| Ok(self.bwd_slices(d, (qs, ks, vs, os, gs))))
+                        with_slice::<T, _>(NAME, g, |gs| {
+                            Ok(self.bwd_slices(d, (qs, ks, vs, os, gs)))
+                        })
                     })
                 })
             })
@@ -246,8 +317,18 @@ impl CustomOp3 for AttentionOp {
     ) -> Result<(CpuStorage, Shape)> {
         let d = dims_of(l1.dims(), l2.dims(), l3.dims())?;
         let out = match s1.dtype() {
-            DType::F32 => storage(self.fwd::<f32>(d, slice(NAME, s1, l1)?, slice(NAME, s2, l2)?, slice(NAME, s3, l3)?)),
-            DType::F64 => storage(self.fwd::<f64>(d, slice(NAME, s1, l1)?, slice(NAME, s2, l2)?, slice(NAME, s3, l3)?)),
+            DType::F32 => storage(self.fwd::<f32>(
+                d,
+                slice(NAME, s1, l1)?,
+                slice(NAME, s2, l2)?,
+                slice(NAME, s3, l3)?,
+            )),
+            DType::F64 => storage(self.fwd::<f64>(
+                d,
+                slice(NAME, s1, l1)?,
+                slice(NAME, s2, l2)?,
+                slice(NAME, s3, l3)?,
+            )),
             dt => candle_core::bail!("{NAME}: dtype {dt:?} is not supported (F32 or F64)"),
         };
         Ok((out, Shape::from((d.groups, d.nq, d.dv))))
@@ -275,7 +356,12 @@ impl CustomOp3 for AttentionOp {
 pub fn attention(q: &Tensor, k: &Tensor, v: &Tensor, scale: f64) -> Result<Tensor> {
     check_float(NAME, q.dtype())?;
     if k.dtype() != q.dtype() || v.dtype() != q.dtype() {
-        candle_core::bail!("{NAME}: dtypes differ: q {:?}, k {:?}, v {:?}", q.dtype(), k.dtype(), v.dtype());
+        candle_core::bail!(
+            "{NAME}: dtypes differ: q {:?}, k {:?}, v {:?}",
+            q.dtype(),
+            k.dtype(),
+            v.dtype()
+        );
     }
     dims_of(q.dims(), k.dims(), v.dims())?;
     q.contiguous()?

@@ -28,7 +28,12 @@ const fn grad_left<const N: usize>(table: [Term; N]) -> [Term; N] {
     let mut i = 0;
     while i < N {
         let t = table[i];
-        out[i] = Term { out: t.left, left: t.out, right: t.right, sign: t.sign };
+        out[i] = Term {
+            out: t.left,
+            left: t.out,
+            right: t.right,
+            sign: t.sign,
+        };
         i += 1;
     }
     out
@@ -40,7 +45,12 @@ const fn grad_right<const N: usize>(table: [Term; N]) -> [Term; N] {
     let mut i = 0;
     while i < N {
         let t = table[i];
-        out[i] = Term { out: t.right, left: t.left, right: t.out, sign: t.sign };
+        out[i] = Term {
+            out: t.right,
+            left: t.left,
+            right: t.out,
+            sign: t.sign,
+        };
         i += 1;
     }
     out
@@ -123,7 +133,10 @@ fn grad_body<T: Scalar, const FUSED: bool>(table: GradTable, a: &[T], b: &[T], o
     while start < n {
         let count = LANES.min(n - start);
         let range = start * DIM..(start + count) * DIM;
-        let (ga, gb) = (gather(&a[range.clone()], count), gather(&b[range.clone()], count));
+        let (ga, gb) = (
+            gather(&a[range.clone()], count),
+            gather(&b[range.clone()], count),
+        );
         scatter(&block(&ga, &gb), &mut out[range], count);
         start += count;
     }

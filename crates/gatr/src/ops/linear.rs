@@ -65,7 +65,12 @@ fn layout32() -> &'static Layout32 {
 
 /// The fixed `[9, 32]` matrix `M` that expands GATr's `[.., 9]` weights into the op's lanes.
 pub fn expansion(dtype: DType, device: &Device) -> Result<Tensor> {
-    let m = layout32().expansion.iter().flatten().copied().collect::<Vec<f64>>();
+    let m = layout32()
+        .expansion
+        .iter()
+        .flatten()
+        .copied()
+        .collect::<Vec<f64>>();
     Tensor::from_vec(m, (9, LANES), device)?.to_dtype(dtype)
 }
 
@@ -84,19 +89,17 @@ fn widen<T: Scalar>(x: &[T], x2: &mut [T]) {
     for (xc, wc) in x.chunks_exact(DIM).zip(x2.chunks_exact_mut(LANES)) {
         wc[..DIM].copy_from_slice(xc);
         for i in 0..DIM {
-            wc[DIM + i] = if src[i] == NO_SOURCE { T::ZERO } else { xc[src[i]] };
+            wc[DIM + i] = if src[i] == NO_SOURCE {
+                T::ZERO
+            } else {
+                xc[src[i]]
+            };
         }
     }
 }
 
 #[inline(always)]
-fn fwd_body<T: Scalar, const FUSED: bool>(
-    d: Dims,
-    x: &[T],
-    de: &[T],
-    add0: &[T],
-    out: &mut [T],
-) {
+fn fwd_body<T: Scalar, const FUSED: bool>(d: Dims, x: &[T], de: &[T], add0: &[T], out: &mut [T]) {
     let mut x2 = vec![T::ZERO; d.cin * LANES];
     let tokens = x.len() / (d.cin * DIM);
     for t in 0..tokens {
@@ -210,7 +213,9 @@ fn grad_w<T: Scalar>(d: Dims, g: &[T], x: &[T]) -> Vec<T> {
 
 fn dims_of(op: &str, x: &Layout, de: &Layout) -> Result<Dims> {
     match (x.dims(), de.dims()) {
-        (&[tokens, cin, DIM], &[cout, cin2, LANES]) if cin == cin2 => Ok(Dims { tokens, cin, cout }),
+        (&[tokens, cin, DIM], &[cout, cin2, LANES]) if cin == cin2 => {
+            Ok(Dims { tokens, cin, cout })
+        }
         (a, b) => candle_core::bail!(
             "{op}: expected x [tokens, in, 16] and weights [out, in, 32], got {a:?} and {b:?}"
         ),
@@ -239,11 +244,26 @@ impl CustomOp3 for LinearOp {
     ) -> Result<(CpuStorage, Shape)> {
         let d = dims_of(NAME, l1, l2)?;
         if l3.dims() != [d.tokens, d.cout] {
-            candle_core::bail!("{NAME}: additive term must be [{}, {}], got {:?}", d.tokens, d.cout, l3.dims());
+            candle_core::bail!(
+                "{NAME}: additive term must be [{}, {}], got {:?}",
+                d.tokens,
+                d.cout,
+                l3.dims()
+            );
         }
         let out = match s1.dtype() {
-            DType::F32 => storage(forward::<f32>(d, slice(NAME, s1, l1)?, slice(NAME, s2, l2)?, slice(NAME, s3, l3)?)),
-            DType::F64 => storage(forward::<f64>(d, slice(NAME, s1, l1)?, slice(NAME, s2, l2)?, slice(NAME, s3, l3)?)),
+            DType::F32 => storage(forward::<f32>(
+                d,
+                slice(NAME, s1, l1)?,
+                slice(NAME, s2, l2)?,
+                slice(NAME, s3, l3)?,
+            )),
+            DType::F64 => storage(forward::<f64>(
+                d,
+                slice(NAME, s1, l1)?,
+                slice(NAME, s2, l2)?,
+                slice(NAME, s3, l3)?,
+            )),
             dt => candle_core::bail!("{NAME}: dtype {dt:?} is not supported (F32 or F64)"),
         };
         Ok((out, Shape::from((d.tokens, d.cout, DIM))))
@@ -274,7 +294,13 @@ impl CustomOp2 for GradXOp {
         "EquiLinear backward (input)"
     }
 
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> Result<(CpuStorage, Shape)> {
         let name = self.name();
         let (tokens, cout) = (l1.dims()[0], l1.dims()[1]);
         let cin = l2.dims()[1];
@@ -299,10 +325,20 @@ impl CustomOp2 for GradWOp {
         "EquiLinear backward (weights)"
     }
 
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> Result<(CpuStorage, Shape)> {
         let name = self.name();
         let (tokens, cin) = (l2.dims()[0], l2.dims()[1]);
-        let d = Dims { tokens, cin, cout: self.cout };
+        let d = Dims {
+            tokens,
+            cin,
+            cout: self.cout,
+        };
         let out = match s1.dtype() {
             DType::F32 => storage(grad_w::<f32>(d, slice(name, s1, l1)?, slice(name, s2, l2)?)),
             DType::F64 => storage(grad_w::<f64>(d, slice(name, s1, l1)?, slice(name, s2, l2)?)),
@@ -325,5 +361,6 @@ pub fn equi_linear_expanded(x: &Tensor, de: &Tensor, add0: &Tensor) -> Result<Te
             add0.dtype()
         );
     }
-    x.contiguous()?.apply_op3(&de.contiguous()?, &add0.contiguous()?, LinearOp)
+    x.contiguous()?
+        .apply_op3(&de.contiguous()?, &add0.contiguous()?, LinearOp)
 }

@@ -35,7 +35,10 @@ impl_scalar!(f64);
 /// The contiguous slice behind a CPU storage and layout, or an error naming `op`.
 pub(crate) fn slice<'a, T: Scalar>(op: &str, s: &'a CpuStorage, l: &Layout) -> Result<&'a [T]> {
     let (start, end) = l.contiguous_offsets().ok_or_else(|| {
-        candle_core::Error::Msg(format!("{op}: input must be contiguous, got strides {:?}", l.stride()))
+        candle_core::Error::Msg(format!(
+            "{op}: input must be contiguous, got strides {:?}",
+            l.stride()
+        ))
     })?;
     Ok(&s.as_slice::<T>()?[start..end])
 }
