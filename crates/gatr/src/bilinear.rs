@@ -43,7 +43,7 @@ pub struct GeometricBilinear {
 impl GeometricBilinear {
     /// Builds the layer (right operand initialised near the unit scalar, as GATr does).
     pub fn new(vb: VarBuilder, d: BilinearDims) -> Result<Self> {
-        if d.hidden_mv == 0 || d.hidden_mv % 2 != 0 || d.in_s == 0 {
+        if d.hidden_mv == 0 || !d.hidden_mv.is_multiple_of(2) || d.in_s == 0 {
             candle_core::bail!("GeometricBilinear: hidden_mv must be even and positive and in_s positive, got {d:?}");
         }
         let proj = LinearDims {

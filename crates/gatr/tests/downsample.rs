@@ -67,7 +67,7 @@ fn downsampling_is_invariant_to_the_order_of_the_points() {
 #[test]
 fn downsampling_is_equivariant_to_rotations_translations_and_reflections() {
     let (pts, mv, s) = cloud(3, 150);
-    let pos = positions_tensor(&[pts.clone()], DType::F64, &Device::Cpu).unwrap();
+    let pos = positions_tensor(std::slice::from_ref(&pts), DType::F64, &Device::Cpu).unwrap();
     let a = downsample(&pos, &mv, &s, CFG).unwrap();
     let mut r = rng(4);
     for k in 1..=4 {

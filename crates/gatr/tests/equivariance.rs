@@ -123,7 +123,7 @@ fn geometric_bilinear_is_pin_equivariant_with_the_data_reference() {
             let (a, b) = layer.forward(&m[0], &s, &reference).unwrap();
             (vec![a], vec![b.unwrap()])
         };
-        let err = equivariance_error(&f, &[x.clone()], 23, false);
+        let err = equivariance_error(&f, std::slice::from_ref(&x), 23, false);
         assert!(err <= tol(dtype), "{dtype:?}: {err}");
         // A constant reference keeps SE(3) but loses reflections.
         let canonical = |m: &[Tensor]| {
@@ -138,7 +138,7 @@ fn geometric_bilinear_is_pin_equivariant_with_the_data_reference() {
             let (a, b) = layer.forward(&m[0], &s, &reference).unwrap();
             (vec![a], vec![b.unwrap()])
         };
-        assert!(equivariance_error(&canonical, &[x.clone()], 24, true) <= tol(dtype));
+        assert!(equivariance_error(&canonical, std::slice::from_ref(&x), 24, true) <= tol(dtype));
         assert!(equivariance_error(&canonical, &[x], 24, false) > 1e-2);
     }
 }
@@ -153,7 +153,7 @@ fn gated_gelu_and_layer_norm_are_pin_equivariant() {
             let (a, b) = gated_gelu(&m[0], Some(&s)).unwrap();
             (vec![a], vec![b.unwrap()])
         };
-        assert!(equivariance_error(&gelu, &[x.clone()], 32, false) <= tol(dtype));
+        assert!(equivariance_error(&gelu, std::slice::from_ref(&x), 32, false) <= tol(dtype));
         let norm = |m: &[Tensor]| {
             let (a, b) = EquiLayerNorm::default().forward(&m[0], Some(&s)).unwrap();
             (vec![a], vec![b.unwrap()])

@@ -130,11 +130,13 @@ fn forward_group<T: Scalar>(d: Dims, q: &[T], k: &[T], v: &[T], scale: T, o: &mu
     }
 }
 
+/// The forward inputs, output and output gradient of one group.
+type GroupData<'a, T> = (&'a [T], &'a [T], &'a [T], &'a [T], &'a [T]);
+
 /// Gradients of one group, written into `dq [nq, d]`, `dk [nk, d]`, `dv [nk, dv]`.
-#[allow(clippy::too_many_arguments)]
 fn backward_group<T: Scalar>(
     d: Dims,
-    (q, k, v, o, g): (&[T], &[T], &[T], &[T], &[T]),
+    (q, k, v, o, g): GroupData<T>,
     scale: T,
     dq: &mut [T],
     dk: &mut [T],
@@ -244,11 +246,10 @@ impl AttentionOp {
         o
     }
 
-    #[allow(clippy::type_complexity)]
     fn bwd_slices<T: Scalar>(
         &self,
         d: Dims,
-        (q, k, v, o, g): (&[T], &[T], &[T], &[T], &[T]),
+        (q, k, v, o, g): GroupData<T>,
     ) -> (Vec<T>, Vec<T>, Vec<T>) {
         let scale = <T as pga::Real>::from_f64(self.scale);
         let mut dq = vec![T::ZERO; q.len()];
