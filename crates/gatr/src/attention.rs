@@ -153,19 +153,26 @@ impl AttentionCore {
             D::Minus1,
         )?;
         let (dq, dv) = (12 * hc + hs, 16 * hc + hs);
-        let k_feat = k_feat
-            .broadcast_as((b, h, nk, dq))?
-            .reshape((b * h, nk, dq))?;
-        let v_feat = v_feat
-            .broadcast_as((b, h, nk, dv))?
-            .reshape((b * h, nk, dv))?;
-        let o = attention(
-            &q_feat.reshape((b * h, nq, dq))?,
-            &k_feat,
-            &v_feat,
-            1.0 / (dq as f64).sqrt(),
-        )?
-        .reshape((b, h, nq, dv))?;
+        let scale = 1.0 / (dq as f64).sqrt();
+        let o = if bk == 1 && b > 1 {
+            // Keys shared by the whole batch: one group per head, the batch's queries as rows,
+            // so the keys are copied H times instead of B H times.
+            let q_rows = q_feat.permute((1, 0, 2, 3))?.reshape((h, b * nq, dq))?;
+            let k_feat = k_feat.broadcast_as((h, 1, nk, dq))?.reshape((h, nk, dq))?;
+            let v_feat = v_feat.broadcast_as((h, 1, nk, dv))?.reshape((h, nk, dv))?;
+            attention(&q_rows, &k_feat, &v_feat, scale)?
+                .reshape((h, b, nq, dv))?
+                .permute((1, 0, 2, 3))?
+        } else {
+            let k_feat = k_feat
+                .broadcast_as((b, h, nk, dq))?
+                .reshape((b * h, nk, dq))?;
+            let v_feat = v_feat
+                .broadcast_as((b, h, nk, dv))?
+                .reshape((b * h, nk, dv))?;
+            attention(&q_feat.reshape((b * h, nq, dq))?, &k_feat, &v_feat, scale)?
+                .reshape((b, h, nq, dv))?
+        };
         // Head-major merge: [B, Nq, H, Hc, 16] -> [B, Nq, H Hc, 16].
         let om = o
             .narrow(3, 0, 16 * hc)?
