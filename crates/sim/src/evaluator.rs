@@ -1,0 +1,155 @@
+//! The evaluator: validates each grasp, runs the squeeze, settle and pushes in its own world, and
+//! measures penetration and contacts. Grasps run in parallel (rayon); each world is stepped on one
+//! thread from the same inputs, so results do not depend on the thread count.
+
+use hand::HandModel;
+use rayon::prelude::*;
+
+use crate::contact::{SurfaceContact, CONTACT_DISTANCE};
+use crate::error::{Result, SimError};
+use crate::object::ObjectModel;
+use crate::protocol::{Protocol, ProtocolParams};
+use crate::report::GraspReport;
+use crate::rig::HandRig;
+use crate::scene::Scene;
+use crate::squeeze::squeeze_targets;
+use crate::trial::{push_test, settle, PushOutcome};
+
+/// How far (rad, or m for prismatic joints) a joint may lie outside its limits before the grasp is
+/// rejected; within it, the joint is clamped into its limits.
+pub const JOINT_LIMIT_TOLERANCE: f64 = 0.1;
+/// Smallest accepted norm of each 6D rotation column.
+pub const MIN_ROT6D_NORM: f64 = 1e-6;
+
+/// A grasp evaluator for one hand and one protocol variant.
+pub struct Evaluator {
+    params: ProtocolParams,
+    hand: HandModel,
+    rig: HandRig,
+}
+
+/// Everything measured for one valid grasp.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspOutcome {
+    pub push: PushOutcome,
+    pub penetration_mm: f64,
+    pub contacts: usize,
+    /// The drive targets the squeeze produced.
+    pub targets: Vec<f64>,
+}
+
+impl Evaluator {
+    /// An evaluator of `protocol` with `push_steps` steps per direction.
+    pub fn new(protocol: Protocol, push_steps: usize, hand: HandModel) -> Result<Self> {
+        Self::with_params(protocol.params(push_steps), hand)
+    }
+
+    /// An evaluator with explicit parameters (for studies that vary one of them).
+    pub fn with_params(params: ProtocolParams, hand: HandModel) -> Result<Self> {
+        if params.push_steps == 0 {
+            return Err(SimError::InvalidArgument("steps per direction must be at least 1".into()));
+        }
+        let rig = HandRig::new(&hand)?;
+        Ok(Evaluator { params, hand, rig })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &ProtocolParams {
+        &self.params
+    }
+
+    /// The hand.
+    pub fn hand(&self) -> &HandModel {
+        &self.hand
+    }
+
+    /// Checks a grasp vector: length, finiteness, a usable 6D rotation, joints within their limits up to
+    /// [`JOINT_LIMIT_TOLERANCE`]. Returns it with the joints clamped into their limits.
+    pub fn validate(&self, index: usize, grasp: &[f64]) -> Result<Vec<f64>> {
+        let fault = |message: String| SimError::Grasp { index, message };
+        let d = self.hand.grasp_dim();
+        if grasp.len() != d {
+            return Err(fault(format!(
+                "{} floats, expected {d} ([t 3, r6 6, q {}])",
+                grasp.len(),
+                self.hand.dof()
+            )));
+        }
+        if let Some(k) = grasp.iter().position(|v| !v.is_finite()) {
+            return Err(fault(format!("value {k} is not finite ({})", grasp[k])));
+        }
+        for (c, col) in [&grasp[3..6], &grasp[6..9]].iter().enumerate() {
+            let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm < MIN_ROT6D_NORM {
+                return Err(fault(format!("6D rotation column {c} has norm {norm:.3e}")));
+            }
+        }
+        let limits = self.hand.limits();
+        let names = self.hand.joint_names();
+        for (j, &q) in grasp[9..].iter().enumerate() {
+            let (lo, hi) = (limits.lower[j], limits.upper[j]);
+            if q < lo - JOINT_LIMIT_TOLERANCE || q > hi + JOINT_LIMIT_TOLERANCE {
+                return Err(fault(format!(
+                    "joint {} = {q:.4} is outside its limits [{lo:.4}, {hi:.4}] by more than {JOINT_LIMIT_TOLERANCE}",
+                    names[j]
+                )));
+            }
+        }
+        let mut g = grasp.to_vec();
+        limits.clamp(&mut g[9..]);
+        Ok(g)
+    }
+
+    /// Runs the whole test on one validated grasp.
+    pub fn run(&self, object: &ObjectModel, grasp: &[f64]) -> Result<GraspOutcome> {
+        let contact = SurfaceContact::measure(&self.hand, object, grasp)?;
+        let targets = squeeze_targets(&self.params.squeeze, &self.hand, grasp, &contact)?;
+        let mut scene = Scene::with_hand(&self.params, object, &self.hand, &self.rig, grasp, &targets)?;
+        settle(&self.params, &mut scene);
+        let push = push_test(&self.params, object, &mut scene);
+        Ok(GraspOutcome {
+            push,
+            penetration_mm: contact.penetration_mm(),
+            contacts: contact.links_within(CONTACT_DISTANCE),
+            targets,
+        })
+    }
+
+    /// Evaluates one grasp into its report row; faults become the row's `error`.
+    pub fn evaluate_one(&self, object: &ObjectModel, index: usize, grasp: &[f64]) -> GraspReport {
+        let result = self.validate(index, grasp).and_then(|g| Ok((self.run(object, &g)?, g)));
+        match result {
+            Ok((o, g)) => GraspReport {
+                object: object.name().to_string(),
+                index,
+                success: o.push.success,
+                displacement_m: o.push.displacement_m,
+                rotation_deg: o.push.rotation_deg,
+                penetration_mm: o.penetration_mm,
+                contacts: o.contacts,
+                joints: g[9..].to_vec(),
+                error: None,
+            },
+            Err(e) => GraspReport {
+                object: object.name().to_string(),
+                index,
+                success: false,
+                displacement_m: [f64::NAN; 6],
+                rotation_deg: [f64::NAN; 6],
+                penetration_mm: f64::NAN,
+                contacts: 0,
+                joints: Vec::new(),
+                error: Some(e.to_string()),
+            },
+        }
+    }
+
+    /// Evaluates `grasps` (indexed from `first_index`) on `object` in parallel, in input order.
+    pub fn evaluate(&self, object: &ObjectModel, grasps: &[Vec<f64>], first_index: usize) -> Vec<GraspReport> {
+        grasps
+            .par_iter()
+            .enumerate()
+            .map(|(k, g)| self.evaluate_one(object, first_index + k, g))
+            .collect()
+    }
+}

@@ -1,0 +1,20 @@
+//! The physics grasp evaluator.
+
+pub mod contact;
+mod convert;
+pub mod error;
+pub mod evaluator;
+pub mod metrics;
+pub mod object;
+pub mod protocol;
+pub mod report;
+pub mod rig;
+pub mod scene;
+pub mod squeeze;
+pub mod trial;
+
+pub use error::{Result, SimError};
+pub use evaluator::Evaluator;
+pub use report::{EvalReport, GraspReport, ObjectSummary};
+pub use object::{ConvexDecomposition, DecompositionCache, ObjectModel};
+pub use protocol::{Protocol, ProtocolParams};

@@ -1,0 +1,264 @@
+//! The object under test: its mesh (for volume, distances and penetration) and the convex
+//! decomposition that is its collision shape, computed once per mesh and cached (in memory, and on disk
+//! when a cache folder is given).
+//!
+//! A mesh whose convex hull exceeds its volume by less than [`CONVEX_TOLERANCE`] is its own hull (one
+//! part); otherwise VHACD (parry, voxel resolution [`VHACD_RESOLUTION`], concavity
+//! [`VHACD_CONCAVITY`]) splits it, and each part's exact hull of the mesh vertices it covers is kept.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use geom::{Mesh, MeshQuery};
+use rapier3d::math::{Pose, Vector};
+use rapier3d::parry::transformation::vhacd::{VHACDParameters, VHACD};
+use rapier3d::prelude::SharedShape;
+
+use crate::convert::vector;
+use crate::error::{Result, SimError};
+
+/// Hull volume excess below which a mesh is treated as convex.
+pub const CONVEX_TOLERANCE: f64 = 0.01;
+/// VHACD voxel resolution.
+pub const VHACD_RESOLUTION: u32 = 64;
+/// VHACD concavity bound.
+pub const VHACD_CONCAVITY: f32 = 0.005;
+
+const CACHE_MAGIC: &[u8; 8] = b"GGCDv1\0\0";
+
+/// The convex parts of an object, each a point cloud whose hull is the part (object frame, metres).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConvexDecomposition {
+    pub parts: Vec<Vec<[f32; 3]>>,
+}
+
+impl ConvexDecomposition {
+    /// Decomposes `mesh` (see the module docs). Fails when no part has a non-degenerate hull.
+    pub fn compute(mesh: &Mesh) -> Result<Self> {
+        let points: Vec<Vector> = mesh.vertices().iter().map(|&v| vector(v)).collect();
+        let fail = |reason: String| SimError::Decomposition {
+            object: mesh.name().to_string(),
+            reason,
+        };
+        let hull = SharedShape::convex_hull(&points)
+            .ok_or_else(|| fail("the vertices span no volume".into()))?;
+        let hull_volume = hull.mass_properties(1.0).mass() as f64;
+        let volume = mesh.volume().abs();
+        if hull_volume <= volume * (1.0 + CONVEX_TOLERANCE) {
+            return Ok(ConvexDecomposition {
+                parts: vec![points.iter().map(|p| [p.x, p.y, p.z]).collect()],
+            });
+        }
+        let params = VHACDParameters {
+            resolution: VHACD_RESOLUTION,
+            concavity: VHACD_CONCAVITY,
+            ..VHACDParameters::default()
+        };
+        let decomposition = VHACD::decompose(&params, &points, mesh.triangles(), true);
+        let parts: Vec<Vec<[f32; 3]>> = decomposition
+            .compute_exact_convex_hulls(&points, mesh.triangles())
+            .into_iter()
+            .filter(|(v, _)| SharedShape::convex_hull(v).is_some())
+            .map(|(v, _)| v.iter().map(|p| [p.x, p.y, p.z]).collect())
+            .collect();
+        if parts.is_empty() {
+            return Err(fail("VHACD returned no part with a non-degenerate hull".into()));
+        }
+        Ok(ConvexDecomposition { parts })
+    }
+
+    /// The compound collision shape: one convex polyhedron per part.
+    pub fn shape(&self) -> Result<SharedShape> {
+        let parts: Vec<(Pose, SharedShape)> = self
+            .parts
+            .iter()
+            .filter_map(|p| {
+                let pts: Vec<Vector> = p.iter().map(|q| Vector::new(q[0], q[1], q[2])).collect();
+                SharedShape::convex_hull(&pts).map(|s| (Pose::IDENTITY, s))
+            })
+            .collect();
+        if parts.is_empty() {
+            return Err(SimError::Decomposition {
+                object: "cached decomposition".into(),
+                reason: "no part has a non-degenerate hull".into(),
+            });
+        }
+        Ok(SharedShape::compound(parts))
+    }
+
+    fn to_bytes(&self) -> Vec<u8> {
+        let mut out = CACHE_MAGIC.to_vec();
+        out.extend((self.parts.len() as u32).to_le_bytes());
+        for p in &self.parts {
+            out.extend((p.len() as u32).to_le_bytes());
+            for q in p {
+                for c in q {
+                    out.extend(c.to_le_bytes());
+                }
+            }
+        }
+        out
+    }
+
+    fn from_bytes(bytes: &[u8]) -> Option<Self> {
+        let rest = bytes.strip_prefix(CACHE_MAGIC.as_slice())?;
+        let mut words = rest
+            .chunks_exact(4)
+            .map(|c| [c[0], c[1], c[2], c[3]]);
+        let n = u32::from_le_bytes(words.next()?) as usize;
+        let mut parts = Vec::with_capacity(n.min(4096));
+        for _ in 0..n {
+            let m = u32::from_le_bytes(words.next()?) as usize;
+            let mut part = Vec::with_capacity(m.min(1 << 20));
+            for _ in 0..m {
+                let mut q = [0f32; 3];
+                for c in &mut q {
+                    *c = f32::from_le_bytes(words.next()?);
+                }
+                part.push(q);
+            }
+            parts.push(part);
+        }
+        (words.next().is_none() && !parts.is_empty()).then_some(ConvexDecomposition { parts })
+    }
+}
+
+/// Decompositions keyed by the mesh's content hash, shared by every evaluation in a process and, with
+/// a folder, across processes (`<hash>.hulls`, written atomically; unreadable files are recomputed).
+#[derive(Debug, Default)]
+pub struct DecompositionCache {
+    dir: Option<PathBuf>,
+    memory: Mutex<HashMap<String, Arc<ConvexDecomposition>>>,
+}
+
+impl DecompositionCache {
+    /// An in-memory cache.
+    pub fn in_memory() -> Self {
+        Self::default()
+    }
+
+    /// A cache that also persists in `dir`.
+    pub fn with_dir(dir: impl Into<PathBuf>) -> Self {
+        DecompositionCache {
+            dir: Some(dir.into()),
+            memory: Mutex::default(),
+        }
+    }
+
+    /// The decomposition of `mesh`, computed on the first request.
+    pub fn get(&self, mesh: &Mesh) -> Result<Arc<ConvexDecomposition>> {
+        let key = format!("{}-r{}-c{}", mesh.content_hash(), VHACD_RESOLUTION, VHACD_CONCAVITY);
+        if let Some(d) = self.memory.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return Ok(d);
+        }
+        let file = self.dir.as_ref().map(|d| d.join(format!("{key}.hulls")));
+        let loaded = file
+            .as_deref()
+            .and_then(|f| std::fs::read(f).ok())
+            .and_then(|b| ConvexDecomposition::from_bytes(&b));
+        let decomposition = Arc::new(match loaded {
+            Some(d) => d,
+            None => {
+                let d = ConvexDecomposition::compute(mesh)?;
+                if let Some(f) = &file {
+                    write_cache(f, &d.to_bytes())?;
+                }
+                d
+            }
+        });
+        if let Ok(mut m) = self.memory.lock() {
+            m.insert(key, decomposition.clone());
+        }
+        Ok(decomposition)
+    }
+}
+
+fn write_cache(path: &Path, bytes: &[u8]) -> Result<()> {
+    geom::write_atomic(path, bytes).map_err(|e| SimError::Io {
+        path: path.to_path_buf(),
+        action: "cannot write the decomposition cache",
+        message: e.to_string(),
+    })
+}
+
+/// An object ready for simulation: mesh, distance queries, volume and collision shape.
+#[derive(Clone)]
+pub struct ObjectModel {
+    name: String,
+    mesh: Arc<Mesh>,
+    query: Arc<MeshQuery>,
+    decomposition: Arc<ConvexDecomposition>,
+    shape: SharedShape,
+}
+
+impl std::fmt::Debug for ObjectModel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ObjectModel")
+            .field("name", &self.name)
+            .field("parts", &self.decomposition.parts.len())
+            .finish()
+    }
+}
+
+impl ObjectModel {
+    /// Prepares `mesh` under the name `name` (used in reports), decomposing it through `cache`.
+    pub fn new(name: impl Into<String>, mesh: Mesh, cache: &DecompositionCache) -> Result<Self> {
+        let name = name.into();
+        let decomposition = cache.get(&mesh).map_err(|e| match e {
+            SimError::Decomposition { reason, .. } => SimError::Decomposition {
+                object: name.clone(),
+                reason,
+            },
+            other => other,
+        })?;
+        let shape = decomposition.shape()?;
+        Ok(ObjectModel {
+            query: Arc::new(MeshQuery::new(&mesh)),
+            mesh: Arc::new(mesh),
+            name,
+            decomposition,
+            shape,
+        })
+    }
+
+    /// Loads a mesh file (STL, OBJ, PLY in metres) and prepares it.
+    pub fn load(name: impl Into<String>, path: &Path, cache: &DecompositionCache) -> Result<Self> {
+        let name = name.into();
+        let mesh = geom::load_mesh(path).map_err(|source| SimError::Mesh {
+            object: name.clone(),
+            source,
+        })?;
+        Self::new(name, mesh, cache)
+    }
+
+    /// The name used in reports.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The mesh.
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// Exact distance queries on the mesh.
+    pub fn query(&self) -> &MeshQuery {
+        &self.query
+    }
+
+    /// The enclosed volume of the mesh (m^3), which sizes the anchor's push force.
+    pub fn mesh_volume(&self) -> f64 {
+        self.mesh.volume().abs()
+    }
+
+    /// The convex decomposition.
+    pub fn decomposition(&self) -> &ConvexDecomposition {
+        &self.decomposition
+    }
+
+    /// The collision shape (a compound of the decomposition's hulls).
+    pub fn shape(&self) -> &SharedShape {
+        &self.shape
+    }
+}

@@ -1,0 +1,170 @@
+//! The evaluation report: per grasp, per object and overall, serialisable to JSON.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::metrics::{diversity, mean};
+use crate::protocol::Protocol;
+
+/// The outcome for one grasp. A grasp that could not be evaluated has `error` set and counts as a failure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraspReport {
+    pub object: String,
+    /// Position of the grasp in its file.
+    pub index: usize,
+    pub success: bool,
+    /// Displacement per direction (+x, -x, +y, -y, +z, -z), m.
+    pub displacement_m: [f64; 6],
+    /// Rotation per direction, degrees.
+    pub rotation_deg: [f64; 6],
+    /// Deepest hand surface point inside the object, mm.
+    pub penetration_mm: f64,
+    /// Links within 5 mm of the object.
+    pub contacts: usize,
+    /// The grasp's joint vector (for diversity; empty when the grasp was rejected).
+    #[serde(skip)]
+    pub joints: Vec<f64>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub error: Option<String>,
+}
+
+/// Aggregates over one object's grasps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectSummary {
+    /// Grasps in the file for this object.
+    pub n: usize,
+    /// Of which could not be evaluated.
+    pub errors: usize,
+    pub success_rate: f64,
+    /// Diversity over every evaluated grasp (rad).
+    pub diversity_rad: Option<f64>,
+    /// Diversity over the successful grasps (rad).
+    pub diversity_success_rad: Option<f64>,
+    /// Mean penetration over evaluated grasps (mm).
+    pub penetration_mm: Option<f64>,
+    /// Mean contact count over evaluated grasps.
+    pub contacts: Option<f64>,
+}
+
+impl ObjectSummary {
+    fn of(grasps: &[&GraspReport]) -> Self {
+        let ok: Vec<&GraspReport> = grasps.iter().copied().filter(|g| g.error.is_none()).collect();
+        let all: Vec<&[f64]> = ok.iter().map(|g| g.joints.as_slice()).collect();
+        let good: Vec<&[f64]> = ok.iter().filter(|g| g.success).map(|g| g.joints.as_slice()).collect();
+        ObjectSummary {
+            n: grasps.len(),
+            errors: grasps.len() - ok.len(),
+            success_rate: grasps.iter().filter(|g| g.success).count() as f64 / grasps.len().max(1) as f64,
+            diversity_rad: diversity(&all),
+            diversity_success_rad: diversity(&good),
+            penetration_mm: mean(ok.iter().map(|g| g.penetration_mm)),
+            contacts: mean(ok.iter().map(|g| g.contacts as f64)),
+        }
+    }
+}
+
+/// The whole evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    pub protocol: Protocol,
+    /// Steps per push direction.
+    pub steps: usize,
+    /// Grasps in the input.
+    pub n: usize,
+    /// Mean over objects of the per-object success rate.
+    pub success_rate: f64,
+    /// Diversity over every evaluated grasp (rad).
+    pub diversity_rad: Option<f64>,
+    /// Diversity over the successful grasps (rad).
+    pub diversity_success_rad: Option<f64>,
+    /// Mean penetration over evaluated grasps (mm).
+    pub penetration_mm: Option<f64>,
+    /// Mean contact count over evaluated grasps.
+    pub contacts: Option<f64>,
+    /// Grasps that could not be evaluated.
+    pub errors: usize,
+    pub per_object: BTreeMap<String, ObjectSummary>,
+    pub per_grasp: Vec<GraspReport>,
+    /// Faults of whole inputs (an object mesh that failed, an unreadable file).
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub input_errors: Vec<String>,
+}
+
+impl EvalReport {
+    /// Aggregates per-grasp results.
+    pub fn new(protocol: Protocol, steps: usize, per_grasp: Vec<GraspReport>, input_errors: Vec<String>) -> Self {
+        let mut by_object: BTreeMap<String, Vec<&GraspReport>> = BTreeMap::new();
+        for g in &per_grasp {
+            by_object.entry(g.object.clone()).or_default().push(g);
+        }
+        let per_object: BTreeMap<String, ObjectSummary> =
+            by_object.iter().map(|(k, v)| (k.clone(), ObjectSummary::of(v))).collect();
+        let all: Vec<&GraspReport> = per_grasp.iter().collect();
+        let overall = ObjectSummary::of(&all);
+        EvalReport {
+            protocol,
+            steps,
+            n: per_grasp.len(),
+            success_rate: mean(per_object.values().map(|o| o.success_rate)).unwrap_or(0.0),
+            diversity_rad: overall.diversity_rad,
+            diversity_success_rad: overall.diversity_success_rad,
+            penetration_mm: overall.penetration_mm,
+            contacts: overall.contacts,
+            errors: overall.errors,
+            per_object,
+            per_grasp,
+            input_errors,
+        }
+    }
+
+    /// The report as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    /// A plain-text table: one row per object, then the overall row.
+    pub fn table(&self) -> String {
+        let f = |v: Option<f64>, p: usize| v.map_or("-".to_string(), |x| format!("{x:.p$}"));
+        let mut out = format!(
+            "protocol {} ({} steps per direction), {} grasps, {} errors\n{:<32} {:>6} {:>8} {:>9} {:>9} {:>9} {:>8}\n",
+            self.protocol.name(),
+            self.steps,
+            self.n,
+            self.errors,
+            "object",
+            "n",
+            "success",
+            "div(all)",
+            "div(succ)",
+            "pen(mm)",
+            "contacts"
+        );
+        for (name, o) in &self.per_object {
+            out += &format!(
+                "{:<32} {:>6} {:>7.1}% {:>9} {:>9} {:>9} {:>8}\n",
+                name,
+                o.n,
+                100.0 * o.success_rate,
+                f(o.diversity_rad, 3),
+                f(o.diversity_success_rad, 3),
+                f(o.penetration_mm, 2),
+                f(o.contacts, 1)
+            );
+        }
+        out += &format!(
+            "{:<32} {:>6} {:>7.1}% {:>9} {:>9} {:>9} {:>8}\n",
+            "overall (mean over objects)",
+            self.n,
+            100.0 * self.success_rate,
+            f(self.diversity_rad, 3),
+            f(self.diversity_success_rad, 3),
+            f(self.penetration_mm, 2),
+            f(self.contacts, 1)
+        );
+        for e in &self.input_errors {
+            out += &format!("input error: {e}\n");
+        }
+        out
+    }
+}

@@ -1,0 +1,335 @@
+//! One grasp's Rapier world: the object as a free dynamic body at the origin of its own frame, the hand
+//! as a multibody whose root is fixed at the grasp's root pose and whose joints are position-driven.
+//!
+//! Drive: each joint has a force-based position motor `tau = k (q* - q) - d q'` clipped to the joint's
+//! torque limit (Rapier clips the motor's whole impulse, stiffness and damping terms together), the
+//! joint limits, an armature added to the joint-space mass matrix, and a speed clamp applied to the
+//! generalised velocities after every step (PhysX's max joint velocity). Hand links collide only with
+//! the object, not with each other.
+//!
+//! Object velocity updates (see [`ObjectStep`]) are done here rather than by Rapier, so that the
+//! damping discretisation is the anchor engine's and is stated: PhysX adds the step's velocity
+//! change, multiplies by `max(0, 1 - c dt)`, then solves contacts and drifts. Rapier's own damping
+//! (`v / (1 + c dt)` after the drift) would move a free object 5.25 cm in 60 steps instead of 3.82 cm.
+
+use hand::HandModel;
+use rapier3d::dynamics::{
+    CCDSolver, CoefficientCombineRule, GenericJointBuilder, ImpulseJointSet, IntegrationParameters, IslandManager, JointAxesMask,
+    JointAxis, MotorModel, MultibodyJointSet, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+    SoftBodySet,
+};
+use rapier3d::geometry::{
+    BroadPhaseBvh, ColliderBuilder, ColliderSet, Group, InteractionGroups,
+    InteractionTestMode, NarrowPhase,
+};
+use rapier3d::math::{Pose as RPose, Rotation, Vector};
+use rapier3d::pipeline::PhysicsPipeline;
+
+use crate::convert::{pose, vector};
+use crate::error::{Result, SimError};
+use crate::object::ObjectModel;
+use crate::protocol::{Damping, ProtocolParams};
+use crate::rig::{HandRig, RigJointKind};
+
+/// Density given to the hand's collision shapes (kg/m^3): with the ShadowHand's boxes it gives link
+/// masses of the URDF's order (proximal 13 g, palm 0.35 kg). Gravity is off, so only inertia matters.
+pub const HAND_DENSITY: f32 = 5000.0;
+/// Rapier's speculative-contact distance (m): the default 2 cm lets friction act across gaps
+/// (STACK_NOTES.md section 3); 0.5 mm does not.
+pub const PREDICTION_DISTANCE: f32 = 5e-4;
+/// Rapier solver iterations per step (PhysX's 4 position iterations in the anchor).
+pub const SOLVER_ITERATIONS: usize = 4;
+
+const HAND_GROUP: Group = Group::GROUP_1;
+const OBJECT_GROUP: Group = Group::GROUP_2;
+
+/// How the object's velocity advances in one step, besides contacts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObjectStep {
+    /// PhysX's order: `v <- (v + F/m dt) max(0, 1 - c dt)` and `w <- (w + I^-1 (r x F) dt) max(0, 1 - c_w dt)`
+    /// with `F` applied at the object's origin (offset `r` from the centre of mass), then the solve.
+    Explicit { force: [f64; 3], damping: Damping },
+    /// Kick-drift-kick for a uniform acceleration `a`: `v += a dt / 2`, solve and drift, `v += a dt / 2`.
+    /// A free body then moves exactly `a t^2 / 2`.
+    Leapfrog { acceleration: [f64; 3] },
+}
+
+/// The simulation state that a reset restores (everything but the pipeline's scratch space).
+#[derive(Clone)]
+struct State {
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    islands: IslandManager,
+    broad_phase: BroadPhaseBvh,
+    narrow_phase: NarrowPhase,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    soft_bodies: SoftBodySet,
+    ccd: CCDSolver,
+}
+
+/// A saved scene state (see [`Scene::snapshot`]).
+#[derive(Clone)]
+pub struct Snapshot(State);
+
+/// One grasp's world.
+pub struct Scene {
+    state: State,
+    pipeline: PhysicsPipeline,
+    integration: IntegrationParameters,
+    object: RigidBodyHandle,
+    hand_root: Option<RigidBodyHandle>,
+    max_joint_velocity: f32,
+}
+
+impl Scene {
+    /// A world with only the object (no hand): the free-object calibration.
+    pub fn object_only(params: &ProtocolParams, object: &ObjectModel) -> Scene {
+        let mut state = State {
+            bodies: RigidBodySet::new(),
+            colliders: ColliderSet::new(),
+            islands: IslandManager::new(),
+            broad_phase: BroadPhaseBvh::default(),
+            narrow_phase: NarrowPhase::new(),
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints: MultibodyJointSet::new(),
+            soft_bodies: SoftBodySet::new(),
+            ccd: CCDSolver::new(),
+        };
+        let handle = state
+            .bodies
+            .insert(RigidBodyBuilder::dynamic().can_sleep(false).gravity_scale(0.0));
+        state.colliders.insert_with_parent(
+            ColliderBuilder::new(object.shape().clone())
+                .density(params.object_density as f32)
+                .friction(params.friction as f32)
+                .friction_combine_rule(CoefficientCombineRule::Average)
+                .restitution(0.0)
+                .collision_groups(InteractionGroups::new(
+                    OBJECT_GROUP,
+                    HAND_GROUP,
+                    InteractionTestMode::And,
+                )),
+            handle,
+            &mut state.bodies,
+        );
+        let integration = IntegrationParameters {
+            dt: params.dt as f32,
+            normalized_prediction_distance: PREDICTION_DISTANCE,
+            num_solver_iterations: SOLVER_ITERATIONS,
+            ..IntegrationParameters::default()
+        };
+        Scene {
+            state,
+            pipeline: PhysicsPipeline::new(),
+            integration,
+            object: handle,
+            hand_root: None,
+            max_joint_velocity: params.drive.max_velocity as f32,
+        }
+    }
+
+    /// The object plus the hand at `grasp` (`[t, r6, q]`, joints already within their limits), each joint
+    /// driven towards `targets`.
+    pub fn with_hand(
+        params: &ProtocolParams,
+        object: &ObjectModel,
+        hand: &HandModel,
+        rig: &HandRig,
+        grasp: &[f64],
+        targets: &[f64],
+    ) -> Result<Scene> {
+        let mut scene = Scene::object_only(params, object);
+        let link_poses = hand.link_poses(grasp)?;
+        let q = &grasp[9..];
+        let s = &mut scene.state;
+        let mut handles = Vec::with_capacity(rig.links.len());
+        for link in &rig.links {
+            let at = pose(&link_poses[link.hand_link]);
+            let builder = if link.parent.is_none() {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::dynamic().can_sleep(false).gravity_scale(0.0)
+            };
+            let h = s.bodies.insert(builder.pose(at));
+            for (local, shape) in &link.shapes {
+                s.colliders.insert_with_parent(
+                    ColliderBuilder::new(shape.clone())
+                        .position(*local)
+                        .density(HAND_DENSITY)
+                        .friction(params.friction as f32)
+                        .friction_combine_rule(CoefficientCombineRule::Average)
+                        .restitution(0.0)
+                        .collision_groups(InteractionGroups::new(
+                            HAND_GROUP,
+                            OBJECT_GROUP,
+                            InteractionTestMode::And,
+                        )),
+                    h,
+                    &mut s.bodies,
+                );
+            }
+            handles.push(h);
+        }
+        let mut coords: Vec<(RigidBodyHandle, f32)> = Vec::new();
+        for (i, link) in rig.links.iter().enumerate() {
+            let (Some(parent), Some(joint)) = (link.parent, &link.joint) else {
+                continue;
+            };
+            // frame2 takes the joint axis to local x; frame1 = origin * frame2, so the relative pose
+            // is origin * Rot(axis, q), the URDF convention
+            let basis = RPose::from_rotation(Rotation::from_rotation_arc(Vector::X, vector(joint.axis)));
+            let (locked, axis) = match joint.kind {
+                RigJointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
+                RigJointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
+            };
+            let limit = params.torque_limits.of(&joint.name) as f32;
+            let mut builder = GenericJointBuilder::new(locked)
+                .local_frame1(pose(&joint.origin) * basis)
+                .local_frame2(basis)
+                .motor_model(axis, MotorModel::ForceBased)
+                .motor_position(
+                    axis,
+                    targets[joint.dof] as f32,
+                    params.drive.stiffness as f32,
+                    params.drive.damping as f32,
+                )
+                .motor_max_force(axis, limit)
+                .contacts_enabled(false);
+            if joint.limits.0.is_finite() && joint.limits.1.is_finite() {
+                builder = builder.limits(axis, [joint.limits.0 as f32, joint.limits.1 as f32]);
+            }
+            s.multibody_joints
+                .insert(handles[parent], handles[i], builder.build(), true)
+                .ok_or_else(|| {
+                    SimError::InvalidArgument(format!("joint {} closes a kinematic loop", joint.name))
+                })?;
+            coords.push((handles[i], q[joint.dof] as f32));
+        }
+        if let Some(root) = handles.first().copied() {
+            if let Some(id) = s.multibody_joints.rigid_body_link(root).copied() {
+                let link_of: Vec<(usize, f32)> = coords
+                    .iter()
+                    .filter_map(|(h, v)| s.multibody_joints.rigid_body_link(*h).map(|l| (l.id, *v)))
+                    .collect();
+                if let Some(mb) = s.multibody_joints.get_multibody_mut(id.multibody) {
+                    let mut disp = vec![0.0f32; mb.ndofs()];
+                    for (link_id, v) in link_of {
+                        if let Some(link) = mb.link(link_id) {
+                            disp[link.assembly_id()] = v;
+                        }
+                    }
+                    mb.apply_displacements(&disp);
+                    mb.armature_mut().fill(params.drive.armature as f32);
+                    mb.damping_mut().fill(0.0);
+                    mb.forward_kinematics(&s.bodies, true);
+                    mb.update_rigid_bodies(&mut s.bodies, true);
+                }
+            }
+            scene.hand_root = Some(root);
+        }
+        Ok(scene)
+    }
+
+    /// The object's body pose: its origin and orientation in the object frame.
+    pub fn object_pose(&self) -> RPose {
+        *self.state.bodies[self.object].position()
+    }
+
+    /// The object's mass (kg), from the density and the decomposition's volume.
+    pub fn object_mass(&self) -> f64 {
+        self.state.bodies[self.object].mass() as f64
+    }
+
+    /// World poses of the hand's bodies in rig order.
+    pub fn hand_poses(&self) -> Vec<RPose> {
+        let Some(root) = self.hand_root else {
+            return Vec::new();
+        };
+        let mut out = vec![*self.state.bodies[root].position()];
+        if let Some(id) = self.state.multibody_joints.rigid_body_link(root) {
+            if let Some(mb) = self.state.multibody_joints.get_multibody(id.multibody) {
+                out = mb
+                    .links()
+                    .map(|l| *self.state.bodies[l.rigid_body_handle()].position())
+                    .collect();
+            }
+        }
+        out
+    }
+
+    /// Sets the object's linear and angular velocity to zero.
+    pub fn stop_object(&mut self) {
+        let rb = &mut self.state.bodies[self.object];
+        rb.set_linvel(Vector::ZERO, true);
+        rb.set_angvel(Vector::ZERO, true);
+    }
+
+    /// Saves the whole state.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot(self.state.clone())
+    }
+
+    /// Restores a saved state.
+    pub fn restore(&mut self, snapshot: &Snapshot) {
+        self.state = snapshot.0.clone();
+    }
+
+    /// Advances one time step.
+    pub fn step(&mut self, object_step: ObjectStep) {
+        let dt = self.integration.dt;
+        let half_kick = |s: &mut State, h: RigidBodyHandle, a: [f64; 3]| {
+            let rb = &mut s.bodies[h];
+            let v = rb.linvel() + vector(a) * (0.5 * dt);
+            rb.set_linvel(v, true);
+        };
+        match object_step {
+            ObjectStep::Explicit { force, damping } => {
+                let rb = &mut self.state.bodies[self.object];
+                let origin = rb.position().translation;
+                rb.apply_impulse_at_point(vector(force) * dt, origin, true);
+                let keep = |c: f64| (1.0 - c * dt as f64).max(0.0) as f32;
+                let (v, w) = (rb.linvel() * keep(damping.linear), rb.angvel() * keep(damping.angular));
+                rb.set_linvel(v, true);
+                rb.set_angvel(w, true);
+            }
+            ObjectStep::Leapfrog { acceleration } => half_kick(&mut self.state, self.object, acceleration),
+        }
+        let s = &mut self.state;
+        self.pipeline.step(
+            Vector::ZERO,
+            &self.integration,
+            &mut s.islands,
+            &mut s.broad_phase,
+            &mut s.narrow_phase,
+            &mut s.bodies,
+            &mut s.colliders,
+            &mut s.impulse_joints,
+            &mut s.multibody_joints,
+            &mut s.soft_bodies,
+            &mut s.ccd,
+            &(),
+            &(),
+        );
+        if let ObjectStep::Leapfrog { acceleration } = object_step {
+            half_kick(s, self.object, acceleration);
+        }
+        self.clamp_joint_speeds();
+    }
+
+    fn clamp_joint_speeds(&mut self) {
+        let Some(root) = self.hand_root else {
+            return;
+        };
+        let s = &mut self.state;
+        let Some(id) = s.multibody_joints.rigid_body_link(root).copied() else {
+            return;
+        };
+        if let Some(mb) = s.multibody_joints.get_multibody_mut(id.multibody) {
+            let m = self.max_joint_velocity;
+            for v in mb.generalized_velocity_mut().iter_mut() {
+                *v = v.clamp(-m, m);
+            }
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! The test proper: settle with the squeeze target held, then the six loads, and the success rule.
+
+use crate::convert::rotation_angle_deg;
+use crate::object::ObjectModel;
+use crate::protocol::{Load, ProtocolParams, DIRECTIONS};
+use crate::scene::{ObjectStep, Scene};
+
+/// What happened to the object in the six directions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PushOutcome {
+    /// Displacement of the object's origin over each direction (m), in the order of [`DIRECTIONS`].
+    pub displacement_m: [f64; 6],
+    /// Rotation of the object over each direction (degrees).
+    pub rotation_deg: [f64; 6],
+    /// Every displacement (and, where the variant checks it, every rotation) under its limit.
+    pub success: bool,
+}
+
+/// The object step of one load step in direction `dir`.
+fn load_step(params: &ProtocolParams, object: &ObjectModel, mass: f64, dir: [f64; 3]) -> ObjectStep {
+    let d = params.load_damping;
+    match params.load {
+        Load::ForcePerVolume(k) => ObjectStep::Explicit {
+            force: dir.map(|c| c * k * object.mesh_volume()),
+            damping: d,
+        },
+        Load::Acceleration(a) if d.linear == 0.0 && d.angular == 0.0 => ObjectStep::Leapfrog {
+            acceleration: dir.map(|c| c * a),
+        },
+        Load::Acceleration(a) => ObjectStep::Explicit {
+            force: dir.map(|c| c * a * mass),
+            damping: d,
+        },
+    }
+}
+
+/// Settles `scene` for the variant's settle steps (object damped as the variant says, no load).
+pub fn settle(params: &ProtocolParams, scene: &mut Scene) {
+    let rest = ObjectStep::Explicit {
+        force: [0.0; 3],
+        damping: params.settle_damping,
+    };
+    for _ in 0..params.settle_steps {
+        scene.step(rest);
+    }
+    if params.reset_each_direction {
+        scene.stop_object();
+    }
+}
+
+/// Runs the six loads on a settled scene: back to back (`isaac`) or each from the settled state
+/// (`strict`), and applies the success rule.
+pub fn push_test(params: &ProtocolParams, object: &ObjectModel, scene: &mut Scene) -> PushOutcome {
+    let settled = params.reset_each_direction.then(|| scene.snapshot());
+    let mass = scene.object_mass();
+    let mut displacement_m = [0.0; 6];
+    let mut rotation_deg = [0.0; 6];
+    for (k, dir) in DIRECTIONS.iter().enumerate() {
+        if let Some(s) = &settled {
+            scene.restore(s);
+        }
+        let start = scene.object_pose();
+        let step = load_step(params, object, mass, *dir);
+        for _ in 0..params.push_steps {
+            scene.step(step);
+        }
+        let end = scene.object_pose();
+        displacement_m[k] = (end.translation - start.translation).length() as f64;
+        rotation_deg[k] = rotation_angle_deg(start.rotation, end.rotation);
+    }
+    let success = displacement_m.iter().all(|&d| d < params.max_displacement)
+        && params
+            .max_rotation_deg
+            .is_none_or(|limit| rotation_deg.iter().all(|&r| r < limit));
+    PushOutcome {
+        displacement_m,
+        rotation_deg,
+        success,
+    }
+}

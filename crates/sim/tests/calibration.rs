@@ -1,0 +1,83 @@
+//! Free-object calibration: with no hand, the load alone moves the object by the protocol's figures.
+
+use sim::object::{DecompositionCache, ObjectModel};
+use sim::protocol::{Load, Protocol};
+use sim::scene::{ObjectStep, Scene};
+use sim::trial::push_test;
+
+fn box_object() -> ObjectModel {
+    let mesh = geom::primitives::box_mesh([0.025, 0.03, 0.035]).unwrap();
+    ObjectModel::new("box", mesh, &DecompositionCache::in_memory()).unwrap()
+}
+
+/// PhysX's discretisation, `v <- (v + a dt) max(0, 1 - c dt)` then `x += v dt`, summed in f64.
+fn physx_free_motion(a: f64, c: f64, dt: f64, steps: usize) -> f64 {
+    let (mut v, mut x) = (0.0, 0.0);
+    for _ in 0..steps {
+        v = (v + a * dt) * (1.0 - c * dt).max(0.0);
+        x += v * dt;
+    }
+    x
+}
+
+#[test]
+fn isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
+    let params = Protocol::Isaac.params(60);
+    let object = box_object();
+    let mut scene = Scene::object_only(&params, &object);
+    // mass = density x hull volume; the force is 5000 x mesh volume, so a = 0.5 m/s^2
+    let volume = 0.05 * 0.06 * 0.07;
+    assert!((scene.object_mass() - 10_000.0 * volume).abs() < 1e-3 * 10_000.0 * volume);
+    let expected = physx_free_motion(0.5, 10.0, 1.0 / 60.0, 60);
+    // from rest (the first direction)
+    let outcome = push_test(&params, &object, &mut scene);
+    let d = outcome.displacement_m[0];
+    assert!((0.038..=0.045).contains(&d), "{d} m");
+    assert!((d - expected).abs() < 2e-4, "{d} m vs PhysX-discretised {expected} m");
+    assert!(!outcome.success, "a free object must fail");
+    // back to back, later directions start with the previous one's velocity
+    for (k, d) in outcome.displacement_m.iter().enumerate().skip(1) {
+        assert!(*d > 0.02 && *d < 0.045, "direction {k}: {d} m");
+    }
+    // GenDexGrasp's 50 steps: 3.1-3.7 cm
+    let mut scene = Scene::object_only(&Protocol::Isaac.params(50), &object);
+    let d50 = push_test(&Protocol::Isaac.params(50), &object, &mut scene).displacement_m[0];
+    assert!((0.031..=0.037).contains(&d50), "{d50}");
+}
+
+#[test]
+fn isaac_without_damping_moves_25_cm() {
+    let mut params = Protocol::Isaac.params(60);
+    params.load_damping.linear = 0.0;
+    params.load_damping.angular = 0.0;
+    let object = box_object();
+    let mut scene = Scene::object_only(&params, &object);
+    let d = push_test(&params, &object, &mut scene).displacement_m[0];
+    assert!((d - 0.254).abs() < 0.003, "{d}");
+}
+
+#[test]
+fn strict_free_object_falls_half_a_t_squared() {
+    let params = Protocol::Strict.params(60);
+    let Load::Acceleration(a) = params.load else {
+        panic!("strict loads by acceleration");
+    };
+    let object = box_object();
+    let mut scene = Scene::object_only(&params, &object);
+    let outcome = push_test(&params, &object, &mut scene);
+    let t = 60.0 / 60.0;
+    let expected = 0.5 * a * t * t;
+    for d in outcome.displacement_m {
+        assert!((d - expected).abs() < 0.01 * expected, "{d} vs {expected}");
+    }
+    // the explicit scheme would overshoot by 1/N = 1.7 %
+    let mut scene = Scene::object_only(&params, &object);
+    for _ in 0..60 {
+        scene.step(ObjectStep::Explicit {
+            force: [a * scene.object_mass(), 0.0, 0.0],
+            damping: params.load_damping,
+        });
+    }
+    let explicit = scene.object_pose().translation.x as f64;
+    assert!((explicit / expected - 61.0 / 60.0).abs() < 2e-3, "{explicit}");
+}
