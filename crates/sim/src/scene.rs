@@ -258,6 +258,38 @@ impl Scene {
         out
     }
 
+    /// The hand's joint coordinates in rig order (body 1..), read from the multibody.
+    pub fn joint_coordinates(&self) -> Vec<f64> {
+        let Some(root) = self.hand_root else {
+            return Vec::new();
+        };
+        let mb = self
+            .state
+            .multibody_joints
+            .rigid_body_link(root)
+            .and_then(|id| self.state.multibody_joints.get_multibody(id.multibody));
+        mb.map(|mb| {
+            mb.links()
+                .skip(1)
+                .map(|l| {
+                    let c = l.joint().coords();
+                    let prismatic = l.joint().data.locked_axes.contains(JointAxesMask::ANG_X);
+                    (if prismatic { c[0] } else { c[3] }) as f64
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+    }
+
+    /// Hand-object collider pairs with at least one active contact after the last step.
+    pub fn touching_pairs(&self) -> usize {
+        self.state
+            .narrow_phase
+            .contact_pairs()
+            .filter(|p| p.has_any_active_contact())
+            .count()
+    }
+
     /// Sets the object's linear and angular velocity to zero.
     pub fn stop_object(&mut self) {
         let rb = &mut self.state.bodies[self.object];
