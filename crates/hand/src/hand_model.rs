@@ -303,7 +303,7 @@ impl HandModel {
 
     pub(crate) fn check_batch(&self, len: usize) -> Result<usize> {
         let d = self.grasp_dim();
-        if len % d != 0 {
+        if !len.is_multiple_of(d) {
             return Err(HandError::shape(
                 format!("grasp batch for {}", self.name),
                 format!("a multiple of {d} floats"),

@@ -6,6 +6,10 @@
 //! Conventions: root link `forearm`; `T_child = T_parent · [Rz Ry Rx(rpy) | xyz] · Rot(axis, q)`;
 //! joint order depth-first (WRJ2, WRJ1, FF4..1, MF4..1, RF4..1, LF5..1, TH5..1).
 
+// The numbers are the URDF's own literals, written as they appear there so that the table and the
+// parsed file give bit-identical f64 values (hence no `FRAC_PI_2` etc.).
+#![allow(clippy::approx_constant, clippy::excessive_precision)]
+
 use geom::vec3::Vec3;
 
 use crate::error::Result;

@@ -156,9 +156,9 @@ impl TorchFile {
         let mut keys = Vec::new();
         collect_storage_keys(&root, &mut keys);
         for key in keys {
-            if !storages.contains_key(&key) {
-                let data = read_entry(&format!("{prefix}data/{key}"))?;
-                storages.insert(key, data);
+            if let std::collections::hash_map::Entry::Vacant(slot) = storages.entry(key) {
+                let data = read_entry(&format!("{prefix}data/{}", slot.key()))?;
+                slot.insert(data);
             }
         }
         Ok(TorchFile {
