@@ -1,0 +1,99 @@
+//! The `gagrasp refine` entry point: read a grasp file and an object mesh, refine, write the result.
+
+use std::path::PathBuf;
+
+use geom::SdfCache;
+use hand::io::GraspFile;
+use hand::{Grasp, HandModel};
+
+use crate::error::{DiffPhysError, Result};
+use crate::field::{FieldOptions, ObjectField};
+use crate::phys::{PhysConfig, PhysLoss};
+use crate::refine::{refine, RefineOptions};
+
+/// Arguments of `gagrasp refine` (the CLI crate maps its clap struct onto this).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefineArgs {
+    /// Input grasp file (the project's JSON grasp file, [`hand::io::GraspFile`]).
+    pub grasps: PathBuf,
+    /// Object mesh (STL, OBJ or PLY, metres, object frame of the grasps).
+    pub object: PathBuf,
+    /// Gradient steps `K`.
+    pub iters: usize,
+    /// Output grasp file (written atomically).
+    pub out: PathBuf,
+    /// Step size `η` (default [`RefineOptions::default`]'s).
+    pub step: Option<f64>,
+    /// SDF grid resolution along the longest side.
+    pub sdf_resolution: usize,
+    /// Directory of the SDF cache, if any.
+    pub sdf_cache: Option<PathBuf>,
+}
+
+/// What `run_refine` did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefineReport {
+    pub grasps: usize,
+    /// Mean `L_phys` before and after (at the final padding).
+    pub mean_loss_before: f64,
+    pub mean_loss_after: f64,
+    /// Mean `L_stability` before and after.
+    pub mean_stability_before: f64,
+    pub mean_stability_after: f64,
+    pub out: PathBuf,
+}
+
+/// Runs `gagrasp refine` with the built-in ShadowHand: the output keeps the input file's objects and
+/// extra fields, with the grasps replaced (joints in the hand's order). Any grasp that cannot be
+/// evaluated fails the command with an error naming it.
+pub fn run_refine(args: &RefineArgs) -> Result<RefineReport> {
+    let hand = HandModel::shadowhand()?;
+    let mut file = GraspFile::read(&args.grasps)?;
+    let source = args.grasps.display().to_string();
+    let grasps = file
+        .grasps_for(&hand, &source)?
+        .iter()
+        .map(|g| Grasp::from_slice(g, hand.dof()))
+        .collect::<hand::Result<Vec<_>>>()?;
+    if grasps.is_empty() {
+        return Err(DiffPhysError::GraspFile {
+            path: args.grasps.clone(),
+            message: "contains no grasps".into(),
+        });
+    }
+    let mesh = geom::load_mesh(&args.object)?;
+    let options = FieldOptions {
+        resolution: args.sdf_resolution,
+        ..FieldOptions::default()
+    };
+    let field = match &args.sdf_cache {
+        Some(dir) => ObjectField::from_mesh_cached(&mesh, &options, &SdfCache::new(dir))?,
+        None => ObjectField::from_mesh(&mesh, &options)?,
+    };
+    let loss = PhysLoss::new(&field, &hand, PhysConfig::default())?;
+    let mut ro = RefineOptions {
+        iters: args.iters,
+        ..RefineOptions::default()
+    };
+    if let Some(step) = args.step {
+        ro.step = step;
+    }
+    let outcomes = refine(&loss, &grasps, &ro)?
+        .into_iter()
+        .collect::<Result<Vec<_>>>()?;
+    let n = outcomes.len() as f64;
+    let mean =
+        |f: &dyn Fn(&crate::refine::RefineOutcome) -> f64| outcomes.iter().map(f).sum::<f64>() / n;
+    let report = RefineReport {
+        grasps: outcomes.len(),
+        mean_loss_before: mean(&|o| o.before.loss),
+        mean_loss_after: mean(&|o| o.after.loss),
+        mean_stability_before: mean(&|o| o.before.stability),
+        mean_stability_after: mean(&|o| o.after.stability),
+        out: args.out.clone(),
+    };
+    file.joint_names = hand.joint_names().iter().map(|s| s.to_string()).collect();
+    file.grasps = outcomes.into_iter().map(|o| o.grasp.to_vec()).collect();
+    file.write(&args.out)?;
+    Ok(report)
+}
