@@ -8,11 +8,6 @@ pub fn vector(v: Vec3) -> Vector {
     Vector::new(v[0] as f32, v[1] as f32, v[2] as f32)
 }
 
-/// Rapier's vector to `[f64; 3]`.
-pub fn vec3(v: Vector) -> Vec3 {
-    [v.x as f64, v.y as f64, v.z as f64]
-}
-
 /// A row-major rotation matrix to a unit quaternion.
 pub fn rotation(m: &[[f64; 3]; 3]) -> Rotation {
     let col = |j: usize| Vector::new(m[0][j] as f32, m[1][j] as f32, m[2][j] as f32);

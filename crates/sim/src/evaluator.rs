@@ -130,17 +130,7 @@ impl Evaluator {
                 joints: g[9..].to_vec(),
                 error: None,
             },
-            Err(e) => GraspReport {
-                object: object.name().to_string(),
-                index,
-                success: false,
-                displacement_m: [f64::NAN; 6],
-                rotation_deg: [f64::NAN; 6],
-                penetration_mm: f64::NAN,
-                contacts: 0,
-                joints: Vec::new(),
-                error: Some(e.to_string()),
-            },
+            Err(e) => GraspReport::failed(object.name(), index, e.to_string()),
         }
     }
 

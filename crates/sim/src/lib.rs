@@ -1,9 +1,11 @@
 //! The physics grasp evaluator.
 
+pub mod cli;
 pub mod contact;
 mod convert;
 pub mod error;
 pub mod evaluator;
+pub mod grasp_input;
 pub mod metrics;
 pub mod object;
 pub mod protocol;

@@ -25,6 +25,9 @@ pub const VHACD_RESOLUTION: u32 = 64;
 /// VHACD concavity bound.
 pub const VHACD_CONCAVITY: f32 = 0.005;
 
+/// Smallest hull volume (m^3) of a usable object (a 1 mm cube).
+pub const MIN_VOLUME: f64 = 1e-9;
+
 const CACHE_MAGIC: &[u8; 8] = b"GGCDv1\0\0";
 
 /// The convex parts of an object, each a point cloud whose hull is the part (object frame, metres).
@@ -45,6 +48,9 @@ impl ConvexDecomposition {
             .ok_or_else(|| fail("the vertices span no volume".into()))?;
         let hull_volume = hull.mass_properties(1.0).mass() as f64;
         let volume = mesh.volume().abs();
+        if !(hull_volume > MIN_VOLUME) {
+            return Err(fail(format!("its convex hull has volume {hull_volume:.3e} m^3 (flat or degenerate mesh)")));
+        }
         if hull_volume <= volume * (1.0 + CONVEX_TOLERANCE) {
             return Ok(ConvexDecomposition {
                 parts: vec![points.iter().map(|p| [p.x, p.y, p.z]).collect()],

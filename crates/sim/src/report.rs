@@ -29,6 +29,23 @@ pub struct GraspReport {
     pub error: Option<String>,
 }
 
+impl GraspReport {
+    /// The row of a grasp that could not be evaluated.
+    pub fn failed(object: &str, index: usize, error: String) -> Self {
+        GraspReport {
+            object: object.to_string(),
+            index,
+            success: false,
+            displacement_m: [f64::NAN; 6],
+            rotation_deg: [f64::NAN; 6],
+            penetration_mm: f64::NAN,
+            contacts: 0,
+            joints: Vec::new(),
+            error: Some(error),
+        }
+    }
+}
+
 /// Aggregates over one object's grasps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObjectSummary {

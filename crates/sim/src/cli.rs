@@ -1,0 +1,134 @@
+//! The entry point of `gagrasp eval`: read a grasp file, resolve each grasp's object mesh, evaluate
+//! everything in parallel and build the report. Object-level faults (a missing mesh, a failed
+//! decomposition) mark that object's grasps as errors; the rest is still evaluated.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use hand::HandModel;
+
+use crate::error::{Result, SimError};
+use crate::evaluator::Evaluator;
+use crate::grasp_input::read_grasps;
+use crate::object::{DecompositionCache, ObjectModel};
+use crate::protocol::Protocol;
+use crate::report::{EvalReport, GraspReport};
+
+/// The arguments of `gagrasp eval`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalArgs {
+    /// Grasp file (.json, .npz, .npy, .pt).
+    pub grasps: PathBuf,
+    /// One mesh for every grasp the file does not attribute (or for all, without `objects`).
+    pub object: Option<PathBuf>,
+    /// Folder of MultiDex meshes: object `dataset+name` is `DIR/dataset/name/name.stl`.
+    pub objects: Option<PathBuf>,
+    pub protocol: Protocol,
+    /// Steps per push direction (60 = GAGrasp; 50 = GenDexGrasp's code).
+    pub steps: usize,
+    /// A hand URDF; the built-in ShadowHand when `None`.
+    pub hand: Option<PathBuf>,
+    /// Folder for cached convex decompositions.
+    pub cache_dir: Option<PathBuf>,
+}
+
+impl EvalArgs {
+    /// Arguments with the defaults (60 steps, built-in hand, no disk cache).
+    pub fn new(grasps: impl Into<PathBuf>, protocol: Protocol) -> Self {
+        EvalArgs {
+            grasps: grasps.into(),
+            object: None,
+            objects: None,
+            protocol,
+            steps: 60,
+            hand: None,
+            cache_dir: None,
+        }
+    }
+}
+
+/// The mesh path of a MultiDex object name under `dir`.
+pub fn multidex_mesh_path(dir: &Path, name: &str) -> PathBuf {
+    let (dataset, object) = name.split_once('+').unwrap_or(("", name));
+    dir.join(dataset).join(object).join(format!("{object}.stl"))
+}
+
+/// Loads the hand: a URDF (meshes read as Y-up decimetres when under `sr_grasp_description`) or the built-in one.
+pub fn load_hand(path: Option<&Path>) -> Result<HandModel> {
+    match path {
+        None => Ok(HandModel::shadowhand()?),
+        Some(p) => {
+            let axes = if p.to_string_lossy().contains("sr_grasp_description") {
+                hand::MeshAxes::YUp
+            } else {
+                hand::MeshAxes::AsIs
+            };
+            let options = hand::HandOptions {
+                mesh_axes: axes,
+                ..hand::HandOptions::default()
+            };
+            Ok(HandModel::from_urdf_file(p, &options)?)
+        }
+    }
+}
+
+/// Runs the evaluation `args` describe.
+pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
+    if args.object.is_none() && args.objects.is_none() {
+        return Err(SimError::InvalidArgument("give --object MESH or --objects DIR".into()));
+    }
+    let hand = load_hand(args.hand.as_deref())?;
+    let set = read_grasps(&args.grasps, &hand)?;
+    let evaluator = Evaluator::new(args.protocol, args.steps, hand)?;
+    let cache = match &args.cache_dir {
+        Some(d) => DecompositionCache::with_dir(d),
+        None => DecompositionCache::in_memory(),
+    };
+    // group grasp indices by mesh path, keeping the file's object name for reports
+    let mut groups: BTreeMap<PathBuf, (String, Vec<usize>)> = BTreeMap::new();
+    for (i, name) in set.objects.iter().enumerate() {
+        let (path, label) = match (name, &args.objects, &args.object) {
+            (Some(n), Some(dir), _) => (multidex_mesh_path(dir, n), n.clone()),
+            (_, _, Some(mesh)) => (mesh.clone(), name.clone().unwrap_or_else(|| object_label(mesh))),
+            _ => (PathBuf::new(), "(unnamed)".into()),
+        };
+        groups.entry(path).or_insert_with(|| (label, Vec::new())).1.push(i);
+    }
+    let mut rows: Vec<GraspReport> = Vec::with_capacity(set.grasps.len());
+    let mut input_errors = Vec::new();
+    for (path, (label, indices)) in &groups {
+        let object = if path.as_os_str().is_empty() {
+            Err(SimError::InvalidArgument(
+                "these grasps name no object and no --object mesh was given".into(),
+            ))
+        } else {
+            ObjectModel::load(label.clone(), path, &cache)
+        };
+        match object {
+            Ok(object) => {
+                let grasps: Vec<Vec<f64>> = indices.iter().map(|&i| set.grasps[i].clone()).collect();
+                let mut out = evaluator.evaluate(&object, &grasps, 0);
+                for (row, &i) in out.iter_mut().zip(indices) {
+                    row.index = i;
+                }
+                rows.extend(out);
+            }
+            Err(e) => {
+                let message = format!("{}: {e}", path.display());
+                rows.extend(indices.iter().map(|&i| GraspReport::failed(label, i, message.clone())));
+                input_errors.push(message);
+            }
+        }
+    }
+    rows.sort_by_key(|r| r.index);
+    Ok(EvalReport::new(args.protocol, args.steps, rows, input_errors))
+}
+
+fn object_label(mesh: &Path) -> String {
+    mesh.file_stem().map_or_else(|| mesh.display().to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The report's table (per object and overall), for the terminal.
+pub fn print_table(report: &EvalReport) -> String {
+    report.table()
+}
