@@ -18,12 +18,7 @@
 //!
 //! Every piece is C¹ in `(φ, n, v_p)` except at `φ = 0`, where only the (C¹) onset joins zero.
 //!
-//! # Leaky gradient (Fast-Grasp'D, PEERS.md §3)
-//! A point out of contact (`φ ≤ 0`) exerts no force, so its exact gradient is zero and a sparse contact
-//! set never grows. As in Fast-Grasp'D's custom adjoint, when the upstream gradient on the penetration
-//! `ψ̄ = ∂L/∂ψ` is negative (more contact would lower the loss), a fraction `r` of it is passed to `φ`:
-//! `φ̄_leak = r ψ̄`. It is reported separately, so that it moves the point but never enters the
-//! simulation's adjoint state (with `r = 0` the gradient is exact).
+//! The leaky gradient for points out of contact is in [`crate::StabilityLoss`]; `leak` is its fraction.
 
 use geom::vec3::{add, dot, scale, sub, Vec3};
 
@@ -77,10 +72,8 @@ pub struct ContactForce {
 /// Adjoints of one contact's inputs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactAdjoint {
-    /// `∂L/∂φ` (exact).
+    /// `∂L/∂φ`.
     pub phi: f64,
-    /// The leaky part `r ψ̄` for points out of contact (not part of the exact gradient).
-    pub phi_leak: f64,
     /// `∂L/∂n`.
     pub normal: Vec3,
     /// `∂L/∂v_p`.
@@ -175,7 +168,7 @@ impl ContactModel {
         }
     }
 
-    /// Reverse mode of [`ContactModel::force`]: given `∂L/∂force` and `∂L/∂weight`.
+    /// Reverse mode of [`ContactModel::force`]: given `∂L/∂force` and `∂L/∂weight` (zero out of contact).
     #[inline]
     pub fn adjoint(
         &self,
@@ -190,21 +183,8 @@ impl ContactModel {
         let kf = self.friction_viscosity;
         let mu = self.friction;
         if phi <= 0.0 {
-            // ∂force/∂f at f = 0: −n − μ v̂_t.
-            let vt2 = dot(vt, vt);
-            let mut dfdf = scale(n, -1.0);
-            if vt2 > 0.0 {
-                dfdf = sub(dfdf, scale(vt, mu / vt2.sqrt()));
-            }
-            let (h, _) = soft_max(1.0 + self.damping * rate);
-            let psi_bar = self.stiffness * h * dot(force_bar, dfdf);
             return ContactAdjoint {
                 phi: 0.0,
-                phi_leak: if psi_bar < 0.0 {
-                    self.leak * psi_bar
-                } else {
-                    0.0
-                },
                 normal: [0.0; 3],
                 velocity: [0.0; 3],
                 force: [0.0; 3],
@@ -237,7 +217,6 @@ impl ContactModel {
         let (_, dw) = self.count_weight(phi);
         ContactAdjoint {
             phi: psi_bar * dpsi + weight_bar * dw,
-            phi_leak: 0.0,
             normal: n_bar,
             velocity: vp_bar,
             force,

@@ -32,8 +32,19 @@
 //! a contact's force gets `(F̄ + τ̄ × r_i) / W`, the normaliser `W̄ = −(F̄·F + τ̄·τ)/W²`, and the chain
 //! through `φ_i(t)`, `v_p` and the levers gives the state adjoints of the previous step and the
 //! per-point adjoints `∂L/∂φ_i`, `∂L/∂n_i`, `∂L/∂r_i` (see [`ContactModel::adjoint`]).
+//! Points are visited in order of decreasing `φ_i`, and a step stops at the first point with
+//! `φ_i ≤ −(|x| + |θ| max_i |r_i|)`, which bounds `−n_i · u_i`: no later point can touch.
+//!
+//! # Leaky gradient (Fast-Grasp'D, PEERS.md §3)
+//! A point out of contact exerts no force, so its exact gradient is zero and a sparse contact set never
+//! grows. Fast-Grasp'D's custom adjoint passes a fraction `r` of a negative upstream gradient on the
+//! penetration of such points. Here the upstream gradient of a point `i` with `φ_i ≤ 0` is that of a
+//! constant frictionless penalty force `k ψ` along `−n_i` held over the whole simulation of direction
+//! `j`: `ψ̄_ij = −k (n_i · A_j + (r_i × n_i) · B_j)` with `A_j = Σ_t F̄_t / W_t`, `B_j = Σ_t τ̄_t / W_t`,
+//! and the leak is `φ̄_i^leak = r Σ_j min(ψ̄_ij, 0)` (only directions where more contact would lower the
+//! loss). It is returned separately from the exact gradient and never enters the adjoint state.
 
-use geom::vec3::{add, cross, dot, scale, Vec3};
+use geom::vec3::{add, cross, dot, norm, scale, Vec3};
 
 use crate::contact::ContactModel;
 use crate::error::{DiffPhysError, Result};
@@ -155,11 +166,15 @@ impl StabilityLoss {
         Ok(())
     }
 
-    fn load(&self, points: &[ContactPoint], s: &State) -> StepLoad {
+    fn load(&self, points: &[ContactPoint], s: &State, lever_max: f64) -> StepLoad {
         let mut force = [0.0; 3];
         let mut torque = [0.0; 3];
         let mut weight = 0.0;
+        let reach = -(norm(s.x) + norm(s.theta) * lever_max);
         for p in points {
+            if p.penetration <= reach {
+                break;
+            }
             let u = add(s.x, cross(s.theta, p.lever));
             let phi = p.penetration + dot(p.normal, u);
             if phi <= 0.0 {
@@ -181,6 +196,22 @@ impl StabilityLoss {
     /// Simulates every direction and returns `L_stability`; with `grad`, also the per-point adjoints.
     /// `radius` is the object's `ρ`.
     pub fn evaluate(&self, points: &[ContactPoint], radius: f64, grad: bool) -> StabilityEval {
+        let mut order: Vec<usize> = (0..points.len()).collect();
+        order.sort_by(|&a, &b| points[b].penetration.total_cmp(&points[a].penetration));
+        let sorted: Vec<ContactPoint> = order.iter().map(|&i| points[i]).collect();
+        let mut e = self.evaluate_sorted(&sorted, radius, grad);
+        if grad {
+            let mut grads = vec![ContactPointGrad::default(); points.len()];
+            for (g, &i) in e.grads.iter().zip(&order) {
+                grads[i] = *g;
+            }
+            e.grads = grads;
+        }
+        e
+    }
+
+    fn evaluate_sorted(&self, points: &[ContactPoint], radius: f64, grad: bool) -> StabilityEval {
+        let lever_max = points.iter().map(|p| norm(p.lever)).fold(0.0, f64::max);
         let inv_inertia = 1.0 / (0.4 * radius * radius);
         let dirs = initial_velocities(self.speed);
         let m = dirs.len() as f64;
@@ -202,7 +233,7 @@ impl StabilityLoss {
             };
             states.push(s);
             for _ in 0..self.steps {
-                let l = self.load(points, &s);
+                let l = self.load(points, &s, lever_max);
                 let a = scale(l.force, self.dt / l.normaliser);
                 let alpha = scale(l.torque, self.dt * inv_inertia / l.normaliser);
                 s.v = add(s.v, a);
@@ -235,12 +266,14 @@ impl StabilityLoss {
         grads: &mut [ContactPointGrad],
     ) {
         let inv_inertia = 1.0 / (0.4 * radius * radius);
+        let lever_max = points.iter().map(|p| norm(p.lever)).fold(0.0, f64::max);
         let dt = self.dt;
         let last = states[self.steps];
         let mut lx = [0.0; 3];
         let mut lth = [0.0; 3];
         let mut lv = scale(last.v, 2.0 / m);
         let mut lw = scale(last.w, 2.0 * radius * radius / m);
+        let (mut leak_f, mut leak_t) = ([0.0; 3], [0.0; 3]);
         for k in (0..self.steps).rev() {
             let s = &states[k];
             let l = &loads[k];
@@ -250,17 +283,22 @@ impl StabilityLoss {
             let t_bar = scale(w_tot, dt * inv_inertia);
             let wn = l.normaliser;
             let w_bar = -(dot(f_bar, l.force) + dot(t_bar, l.torque)) / (wn * wn);
+            leak_f = add(leak_f, scale(f_bar, 1.0 / wn));
+            leak_t = add(leak_t, scale(t_bar, 1.0 / wn));
             let (mut nx, mut nth, mut nv, mut nw) = (lx, lth, v_tot, w_tot);
+            let reach = -(norm(s.x) + norm(s.theta) * lever_max);
             for (p, g) in points.iter().zip(grads.iter_mut()) {
+                if p.penetration <= reach {
+                    break;
+                }
                 let u = add(s.x, cross(s.theta, p.lever));
                 let phi = p.penetration + dot(p.normal, u);
                 let vp = add(s.v, cross(s.w, p.lever));
                 let force_bar = scale(add(f_bar, cross(t_bar, p.lever)), 1.0 / wn);
-                let adj = self.contact.adjoint(phi, p.normal, vp, force_bar, w_bar);
-                g.penetration_leak += adj.phi_leak;
                 if phi <= 0.0 {
                     continue;
                 }
+                let adj = self.contact.adjoint(phi, p.normal, vp, force_bar, w_bar);
                 g.penetration += adj.phi;
                 g.normal = add(g.normal, add(adj.normal, scale(u, adj.phi)));
                 let u_bar = scale(p.normal, adj.phi);
@@ -278,6 +316,19 @@ impl StabilityLoss {
             lth = nth;
             lv = nv;
             lw = nw;
+        }
+        let r = self.contact.leak;
+        if r > 0.0 {
+            for (p, g) in points.iter().zip(grads.iter_mut()) {
+                if p.penetration > 0.0 {
+                    continue;
+                }
+                let psi_bar = -self.contact.stiffness
+                    * (dot(p.normal, leak_f) + dot(cross(p.lever, p.normal), leak_t));
+                if psi_bar < 0.0 {
+                    g.penetration_leak += r * psi_bar;
+                }
+            }
         }
     }
 }
