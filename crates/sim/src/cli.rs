@@ -75,7 +75,9 @@ pub fn load_hand(path: Option<&Path>) -> Result<HandModel> {
 /// Runs the evaluation `args` describe.
 pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
     if args.object.is_none() && args.objects.is_none() {
-        return Err(SimError::InvalidArgument("give --object MESH or --objects DIR".into()));
+        return Err(SimError::InvalidArgument(
+            "give --object MESH or --objects DIR".into(),
+        ));
     }
     let hand = load_hand(args.hand.as_deref())?;
     let set = read_grasps(&args.grasps, &hand)?;
@@ -89,10 +91,17 @@ pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
     for (i, name) in set.objects.iter().enumerate() {
         let (path, label) = match (name, &args.objects, &args.object) {
             (Some(n), Some(dir), _) => (multidex_mesh_path(dir, n), n.clone()),
-            (_, _, Some(mesh)) => (mesh.clone(), name.clone().unwrap_or_else(|| object_label(mesh))),
+            (_, _, Some(mesh)) => (
+                mesh.clone(),
+                name.clone().unwrap_or_else(|| object_label(mesh)),
+            ),
             _ => (PathBuf::new(), "(unnamed)".into()),
         };
-        groups.entry(path).or_insert_with(|| (label, Vec::new())).1.push(i);
+        groups
+            .entry(path)
+            .or_insert_with(|| (label, Vec::new()))
+            .1
+            .push(i);
     }
     let mut rows: Vec<GraspReport> = Vec::with_capacity(set.grasps.len());
     let mut input_errors = Vec::new();
@@ -106,7 +115,8 @@ pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
         };
         match object {
             Ok(object) => {
-                let grasps: Vec<Vec<f64>> = indices.iter().map(|&i| set.grasps[i].clone()).collect();
+                let grasps: Vec<Vec<f64>> =
+                    indices.iter().map(|&i| set.grasps[i].clone()).collect();
                 let mut out = evaluator.evaluate(&object, &grasps, 0);
                 for (row, &i) in out.iter_mut().zip(indices) {
                     row.index = i;
@@ -115,17 +125,29 @@ pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
             }
             Err(e) => {
                 let message = format!("{}: {e}", path.display());
-                rows.extend(indices.iter().map(|&i| GraspReport::failed(label, i, message.clone())));
+                rows.extend(
+                    indices
+                        .iter()
+                        .map(|&i| GraspReport::failed(label, i, message.clone())),
+                );
                 input_errors.push(message);
             }
         }
     }
     rows.sort_by_key(|r| r.index);
-    Ok(EvalReport::new(args.protocol, args.steps, rows, input_errors))
+    Ok(EvalReport::new(
+        args.protocol,
+        args.steps,
+        rows,
+        input_errors,
+    ))
 }
 
 fn object_label(mesh: &Path) -> String {
-    mesh.file_stem().map_or_else(|| mesh.display().to_string(), |s| s.to_string_lossy().into_owned())
+    mesh.file_stem().map_or_else(
+        || mesh.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
 }
 
 /// The report's table (per object and overall), for the terminal.

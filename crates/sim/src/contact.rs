@@ -39,7 +39,8 @@ impl SurfaceContact {
             out.links.push(lp.link);
             out.points.push(p);
             out.normals.push(pose.rotate(*n));
-            out.distances.push(object.query().signed_distance(p).distance);
+            out.distances
+                .push(object.query().signed_distance(p).distance);
         }
         Ok(out)
     }

@@ -16,8 +16,9 @@ use crate::squeeze::squeeze_targets;
 use crate::trial::{push_test, settle, PushOutcome};
 
 /// How far (rad, or m for prismatic joints) a joint may lie outside its limits before the grasp is
-/// rejected; within it, the joint is clamped into its limits.
-pub const JOINT_LIMIT_TOLERANCE: f64 = 0.1;
+/// rejected; within it, the joint is clamped into its limits (as the anchor's joint limits do silently).
+/// GenDexGrasp's unfiltered apple grasps lie up to 0.68 rad outside (median 0.23).
+pub const JOINT_LIMIT_TOLERANCE: f64 = 0.75;
 /// Smallest accepted norm of each 6D rotation column.
 pub const MIN_ROT6D_NORM: f64 = 1e-6;
 
@@ -47,7 +48,9 @@ impl Evaluator {
     /// An evaluator with explicit parameters (for studies that vary one of them).
     pub fn with_params(params: ProtocolParams, hand: HandModel) -> Result<Self> {
         if params.push_steps == 0 {
-            return Err(SimError::InvalidArgument("steps per direction must be at least 1".into()));
+            return Err(SimError::InvalidArgument(
+                "steps per direction must be at least 1".into(),
+            ));
         }
         let rig = HandRig::new(&hand)?;
         Ok(Evaluator { params, hand, rig })
@@ -104,7 +107,8 @@ impl Evaluator {
     pub fn run(&self, object: &ObjectModel, grasp: &[f64]) -> Result<GraspOutcome> {
         let contact = SurfaceContact::measure(&self.hand, object, grasp)?;
         let targets = squeeze_targets(&self.params.squeeze, &self.hand, grasp, &contact)?;
-        let mut scene = Scene::with_hand(&self.params, object, &self.hand, &self.rig, grasp, &targets)?;
+        let mut scene =
+            Scene::with_hand(&self.params, object, &self.hand, &self.rig, grasp, &targets)?;
         settle(&self.params, &mut scene);
         let push = push_test(&self.params, object, &mut scene);
         Ok(GraspOutcome {
@@ -117,7 +121,9 @@ impl Evaluator {
 
     /// Evaluates one grasp into its report row; faults become the row's `error`.
     pub fn evaluate_one(&self, object: &ObjectModel, index: usize, grasp: &[f64]) -> GraspReport {
-        let result = self.validate(index, grasp).and_then(|g| Ok((self.run(object, &g)?, g)));
+        let result = self
+            .validate(index, grasp)
+            .and_then(|g| Ok((self.run(object, &g)?, g)));
         match result {
             Ok((o, g)) => GraspReport {
                 object: object.name().to_string(),
@@ -135,7 +141,12 @@ impl Evaluator {
     }
 
     /// Evaluates `grasps` (indexed from `first_index`) on `object` in parallel, in input order.
-    pub fn evaluate(&self, object: &ObjectModel, grasps: &[Vec<f64>], first_index: usize) -> Vec<GraspReport> {
+    pub fn evaluate(
+        &self,
+        object: &ObjectModel,
+        grasps: &[Vec<f64>],
+        first_index: usize,
+    ) -> Vec<GraspReport> {
         grasps
             .par_iter()
             .enumerate()

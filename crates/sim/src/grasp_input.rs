@@ -3,7 +3,7 @@
 //!
 //! Formats: the project's JSON grasp file (`{"layout": "multidex33", "joint_names", "grasps", "objects"}`;
 //! `null` or the strings `"NaN"`/`"inf"` stand for non-finite values), its `.npz` form, a plain `.npy`
-//! `[N, 9 + n]` array, and MultiDex `.pt` files.
+//! `[..., 9 + n]` array (leading axes flattened, e.g. GenDexGrasp's `[52, 32, 33]`), and MultiDex `.pt` files.
 
 use std::path::Path;
 
@@ -47,7 +47,8 @@ pub fn read_grasps(path: &Path, hand: &HandModel) -> Result<GraspSet> {
             })
         }
         "pt" => {
-            let file = MultiDexFile::read(path, hand.grasp_dim()).map_err(|e| file_error(path, e.to_string()))?;
+            let file = MultiDexFile::read(path, hand.grasp_dim())
+                .map_err(|e| file_error(path, e.to_string()))?;
             Ok(GraspSet {
                 objects: file.items.iter().map(|i| Some(i.object.clone())).collect(),
                 grasps: file.items.into_iter().map(|i| i.q).collect(),
@@ -55,38 +56,58 @@ pub fn read_grasps(path: &Path, hand: &HandModel) -> Result<GraspSet> {
         }
         other => Err(file_error(
             path,
-            format!("unsupported grasp file extension {other:?} (expected .json, .npz, .npy or .pt)"),
+            format!(
+                "unsupported grasp file extension {other:?} (expected .json, .npz, .npy or .pt)"
+            ),
         )),
     }
 }
 
 fn rows(path: &Path, array: NpyArray) -> Result<(Vec<Vec<f64>>, usize)> {
     match array {
-        NpyArray::Numeric { shape, data } if shape.len() == 2 => Ok((
-            data.chunks(shape[1].max(1)).map(<[f64]>::to_vec).collect(),
-            shape[1],
+        NpyArray::Numeric { shape, data } if shape.len() >= 2 && shape[shape.len() - 1] > 0 => {
+            let d = shape[shape.len() - 1];
+            Ok((data.chunks(d).map(<[f64]>::to_vec).collect(), d))
+        }
+        NpyArray::Numeric { shape, .. } => Err(file_error(
+            path,
+            format!("grasp array of shape {shape:?}, expected [..., N, D] with D > 0"),
         )),
-        NpyArray::Numeric { shape, .. } => Err(file_error(path, format!("grasp array of shape {shape:?}, expected [N, D]"))),
         _ => Err(file_error(path, "the grasp array is not numeric")),
     }
 }
 
 /// Reorders each row's joints from the file's `names` to the hand's order; rows of the wrong length are
 /// kept as they are (the evaluator rejects them).
-fn reorder(path: &Path, hand: &HandModel, names: &[String], grasps: Vec<Vec<f64>>) -> Result<Vec<Vec<f64>>> {
+fn reorder(
+    path: &Path,
+    hand: &HandModel,
+    names: &[String],
+    grasps: Vec<Vec<f64>>,
+) -> Result<Vec<Vec<f64>>> {
     let hand_names = hand.joint_names();
     let perm: Vec<usize> = names
         .iter()
         .map(|n| {
             hand_names.iter().position(|h| h == n).ok_or_else(|| {
-                file_error(path, format!("unknown joint name {n:?} (the hand's joints are {})", hand_names.join(", ")))
+                file_error(
+                    path,
+                    format!(
+                        "unknown joint name {n:?} (the hand's joints are {})",
+                        hand_names.join(", ")
+                    ),
+                )
             })
         })
         .collect::<Result<_>>()?;
     if perm.len() != hand_names.len() {
         return Err(file_error(
             path,
-            format!("{} joint names, the hand has {}", perm.len(), hand_names.len()),
+            format!(
+                "{} joint names, the hand has {}",
+                perm.len(),
+                hand_names.len()
+            ),
         ));
     }
     Ok(grasps
@@ -122,10 +143,14 @@ fn read_json(path: &Path, hand: &HandModel) -> Result<GraspSet> {
         action: "cannot read",
         message: e.to_string(),
     })?;
-    let root: Value = serde_json::from_str(&text).map_err(|e| file_error(path, format!("invalid JSON: {e}")))?;
+    let root: Value =
+        serde_json::from_str(&text).map_err(|e| file_error(path, format!("invalid JSON: {e}")))?;
     if let Some(layout) = root.get("layout") {
         if layout.as_str() != Some(hand::io::LAYOUT_MULTIDEX33) {
-            return Err(file_error(path, format!("layout {layout}, expected \"multidex33\"")));
+            return Err(file_error(
+                path,
+                format!("layout {layout}, expected \"multidex33\""),
+            ));
         }
     }
     let rows = root
@@ -134,17 +159,26 @@ fn read_json(path: &Path, hand: &HandModel) -> Result<GraspSet> {
         .ok_or_else(|| file_error(path, "no \"grasps\" array"))?;
     let grasps: Vec<Vec<f64>> = rows
         .iter()
-        .map(|r| r.as_array().map(|a| a.iter().map(number).collect()).unwrap_or_default())
+        .map(|r| {
+            r.as_array()
+                .map(|a| a.iter().map(number).collect())
+                .unwrap_or_default()
+        })
         .collect();
     let grasps = match root.get("joint_names").and_then(Value::as_array) {
         Some(names) => {
-            let names: Vec<String> = names.iter().map(|n| n.as_str().unwrap_or("").to_string()).collect();
+            let names: Vec<String> = names
+                .iter()
+                .map(|n| n.as_str().unwrap_or("").to_string())
+                .collect();
             reorder(path, hand, &names, grasps)?
         }
         None => grasps,
     };
     let objects = match root.get("objects").and_then(Value::as_array) {
-        Some(o) if o.len() == grasps.len() => o.iter().map(|v| v.as_str().map(str::to_string)).collect(),
+        Some(o) if o.len() == grasps.len() => {
+            o.iter().map(|v| v.as_str().map(str::to_string)).collect()
+        }
         Some(o) => {
             return Err(file_error(
                 path,
@@ -175,7 +209,12 @@ fn read_npz_set(path: &Path, hand: &HandModel) -> Result<GraspSet> {
     };
     let objects = match objects {
         Some(o) if o.len() == grasps.len() => o.into_iter().map(Some).collect(),
-        Some(o) => return Err(file_error(path, format!("{} object names for {} grasps", o.len(), grasps.len()))),
+        Some(o) => {
+            return Err(file_error(
+                path,
+                format!("{} object names for {} grasps", o.len(), grasps.len()),
+            ))
+        }
         None => vec![None; grasps.len()],
     };
     Ok(GraspSet { grasps, objects })

@@ -17,6 +17,6 @@ pub mod trial;
 
 pub use error::{Result, SimError};
 pub use evaluator::Evaluator;
-pub use report::{EvalReport, GraspReport, ObjectSummary};
 pub use object::{ConvexDecomposition, DecompositionCache, ObjectModel};
 pub use protocol::{Protocol, ProtocolParams};
+pub use report::{EvalReport, GraspReport, ObjectSummary};

@@ -48,8 +48,10 @@ impl ConvexDecomposition {
             .ok_or_else(|| fail("the vertices span no volume".into()))?;
         let hull_volume = hull.mass_properties(1.0).mass() as f64;
         let volume = mesh.volume().abs();
-        if !(hull_volume > MIN_VOLUME) {
-            return Err(fail(format!("its convex hull has volume {hull_volume:.3e} m^3 (flat or degenerate mesh)")));
+        if hull_volume.is_nan() || hull_volume <= MIN_VOLUME {
+            return Err(fail(format!(
+                "its convex hull has volume {hull_volume:.3e} m^3 (flat or degenerate mesh)"
+            )));
         }
         if hull_volume <= volume * (1.0 + CONVEX_TOLERANCE) {
             return Ok(ConvexDecomposition {
@@ -69,7 +71,9 @@ impl ConvexDecomposition {
             .map(|(v, _)| v.iter().map(|p| [p.x, p.y, p.z]).collect())
             .collect();
         if parts.is_empty() {
-            return Err(fail("VHACD returned no part with a non-degenerate hull".into()));
+            return Err(fail(
+                "VHACD returned no part with a non-degenerate hull".into(),
+            ));
         }
         Ok(ConvexDecomposition { parts })
     }
@@ -109,9 +113,7 @@ impl ConvexDecomposition {
 
     fn from_bytes(bytes: &[u8]) -> Option<Self> {
         let rest = bytes.strip_prefix(CACHE_MAGIC.as_slice())?;
-        let mut words = rest
-            .chunks_exact(4)
-            .map(|c| [c[0], c[1], c[2], c[3]]);
+        let mut words = rest.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]);
         let n = u32::from_le_bytes(words.next()?) as usize;
         let mut parts = Vec::with_capacity(n.min(4096));
         for _ in 0..n {
@@ -154,7 +156,12 @@ impl DecompositionCache {
 
     /// The decomposition of `mesh`, computed on the first request.
     pub fn get(&self, mesh: &Mesh) -> Result<Arc<ConvexDecomposition>> {
-        let key = format!("{}-r{}-c{}", mesh.content_hash(), VHACD_RESOLUTION, VHACD_CONCAVITY);
+        let key = format!(
+            "{}-r{}-c{}",
+            mesh.content_hash(),
+            VHACD_RESOLUTION,
+            VHACD_CONCAVITY
+        );
         if let Some(d) = self.memory.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return Ok(d);
         }

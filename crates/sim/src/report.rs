@@ -66,13 +66,22 @@ pub struct ObjectSummary {
 
 impl ObjectSummary {
     fn of(grasps: &[&GraspReport]) -> Self {
-        let ok: Vec<&GraspReport> = grasps.iter().copied().filter(|g| g.error.is_none()).collect();
+        let ok: Vec<&GraspReport> = grasps
+            .iter()
+            .copied()
+            .filter(|g| g.error.is_none())
+            .collect();
         let all: Vec<&[f64]> = ok.iter().map(|g| g.joints.as_slice()).collect();
-        let good: Vec<&[f64]> = ok.iter().filter(|g| g.success).map(|g| g.joints.as_slice()).collect();
+        let good: Vec<&[f64]> = ok
+            .iter()
+            .filter(|g| g.success)
+            .map(|g| g.joints.as_slice())
+            .collect();
         ObjectSummary {
             n: grasps.len(),
             errors: grasps.len() - ok.len(),
-            success_rate: grasps.iter().filter(|g| g.success).count() as f64 / grasps.len().max(1) as f64,
+            success_rate: grasps.iter().filter(|g| g.success).count() as f64
+                / grasps.len().max(1) as f64,
             diversity_rad: diversity(&all),
             diversity_success_rad: diversity(&good),
             penetration_mm: mean(ok.iter().map(|g| g.penetration_mm)),
@@ -110,13 +119,20 @@ pub struct EvalReport {
 
 impl EvalReport {
     /// Aggregates per-grasp results.
-    pub fn new(protocol: Protocol, steps: usize, per_grasp: Vec<GraspReport>, input_errors: Vec<String>) -> Self {
+    pub fn new(
+        protocol: Protocol,
+        steps: usize,
+        per_grasp: Vec<GraspReport>,
+        input_errors: Vec<String>,
+    ) -> Self {
         let mut by_object: BTreeMap<String, Vec<&GraspReport>> = BTreeMap::new();
         for g in &per_grasp {
             by_object.entry(g.object.clone()).or_default().push(g);
         }
-        let per_object: BTreeMap<String, ObjectSummary> =
-            by_object.iter().map(|(k, v)| (k.clone(), ObjectSummary::of(v))).collect();
+        let per_object: BTreeMap<String, ObjectSummary> = by_object
+            .iter()
+            .map(|(k, v)| (k.clone(), ObjectSummary::of(v)))
+            .collect();
         let all: Vec<&GraspReport> = per_grasp.iter().collect();
         let overall = ObjectSummary::of(&all);
         EvalReport {

@@ -74,7 +74,10 @@ impl HandRig {
         // joints are listed so that a joint's parent link is placed before its child (depth-first)
         for joint in tree.joints() {
             let (parent_body, parent_in_body) = body_of[joint.parent].ok_or_else(|| {
-                SimError::InvalidArgument(format!("joint {} comes before its parent link", joint.name))
+                SimError::InvalidArgument(format!(
+                    "joint {} comes before its parent link",
+                    joint.name
+                ))
             })?;
             let origin = parent_in_body.compose(&joint.origin);
             let kind = match joint.kind {
@@ -86,7 +89,10 @@ impl HandRig {
                 JointKind::Prismatic => RigJointKind::Prismatic,
             };
             let dof = joint.dof.ok_or_else(|| {
-                SimError::InvalidArgument(format!("actuated joint {} has no coordinate", joint.name))
+                SimError::InvalidArgument(format!(
+                    "actuated joint {} has no coordinate",
+                    joint.name
+                ))
             })?;
             body_of[joint.child] = Some((links.len(), Pose::IDENTITY));
             links.push(RigLink {
@@ -142,10 +148,11 @@ fn collision_shape(shape: &Shape) -> Result<(RPose, SharedShape)> {
         Shape::Ellipsoid { .. } | Shape::Mesh { .. } => {
             let mesh = shape.to_mesh()?;
             let points: Vec<Vector> = mesh.vertices().iter().map(|&v| vector(v)).collect();
-            let hull = SharedShape::convex_hull(&points).ok_or_else(|| SimError::Decomposition {
-                object: format!("hand link mesh {}", mesh.name()),
-                reason: "its vertices span no volume".into(),
-            })?;
+            let hull =
+                SharedShape::convex_hull(&points).ok_or_else(|| SimError::Decomposition {
+                    object: format!("hand link mesh {}", mesh.name()),
+                    reason: "its vertices span no volume".into(),
+                })?;
             (RPose::IDENTITY, hull)
         }
     })

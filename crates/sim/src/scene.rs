@@ -14,13 +14,13 @@
 
 use hand::HandModel;
 use rapier3d::dynamics::{
-    CCDSolver, CoefficientCombineRule, GenericJointBuilder, ImpulseJointSet, IntegrationParameters, IslandManager, JointAxesMask,
-    JointAxis, MotorModel, MultibodyJointSet, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
-    SoftBodySet,
+    CCDSolver, CoefficientCombineRule, GenericJointBuilder, ImpulseJointSet, IntegrationParameters,
+    IslandManager, JointAxesMask, JointAxis, MotorModel, MultibodyJointSet, RigidBodyBuilder,
+    RigidBodyHandle, RigidBodySet, SoftBodySet,
 };
 use rapier3d::geometry::{
-    BroadPhaseBvh, ColliderBuilder, ColliderSet, Group, InteractionGroups,
-    InteractionTestMode, NarrowPhase,
+    BroadPhaseBvh, ColliderBuilder, ColliderSet, Group, InteractionGroups, InteractionTestMode,
+    NarrowPhase,
 };
 use rapier3d::math::{Pose as RPose, Rotation, Vector};
 use rapier3d::pipeline::PhysicsPipeline;
@@ -96,9 +96,11 @@ impl Scene {
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
         };
-        let handle = state
-            .bodies
-            .insert(RigidBodyBuilder::dynamic().can_sleep(false).gravity_scale(0.0));
+        let handle = state.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .can_sleep(false)
+                .gravity_scale(0.0),
+        );
         state.colliders.insert_with_parent(
             ColliderBuilder::new(object.shape().clone())
                 .density(params.object_density as f32)
@@ -149,7 +151,9 @@ impl Scene {
             let builder = if link.parent.is_none() {
                 RigidBodyBuilder::fixed()
             } else {
-                RigidBodyBuilder::dynamic().can_sleep(false).gravity_scale(0.0)
+                RigidBodyBuilder::dynamic()
+                    .can_sleep(false)
+                    .gravity_scale(0.0)
             };
             let h = s.bodies.insert(builder.pose(at));
             for (local, shape) in &link.shapes {
@@ -178,7 +182,8 @@ impl Scene {
             };
             // frame2 takes the joint axis to local x; frame1 = origin * frame2, so the relative pose
             // is origin * Rot(axis, q), the URDF convention
-            let basis = RPose::from_rotation(Rotation::from_rotation_arc(Vector::X, vector(joint.axis)));
+            let basis =
+                RPose::from_rotation(Rotation::from_rotation_arc(Vector::X, vector(joint.axis)));
             let (locked, axis) = match joint.kind {
                 RigJointKind::Revolute => (JointAxesMask::LOCKED_REVOLUTE_AXES, JointAxis::AngX),
                 RigJointKind::Prismatic => (JointAxesMask::LOCKED_PRISMATIC_AXES, JointAxis::LinX),
@@ -202,7 +207,10 @@ impl Scene {
             s.multibody_joints
                 .insert(handles[parent], handles[i], builder.build(), true)
                 .ok_or_else(|| {
-                    SimError::InvalidArgument(format!("joint {} closes a kinematic loop", joint.name))
+                    SimError::InvalidArgument(format!(
+                        "joint {} closes a kinematic loop",
+                        joint.name
+                    ))
                 })?;
             coords.push((handles[i], q[joint.dof] as f32));
         }
@@ -321,11 +329,16 @@ impl Scene {
                 let origin = rb.position().translation;
                 rb.apply_impulse_at_point(vector(force) * dt, origin, true);
                 let keep = |c: f64| (1.0 - c * dt as f64).max(0.0) as f32;
-                let (v, w) = (rb.linvel() * keep(damping.linear), rb.angvel() * keep(damping.angular));
+                let (v, w) = (
+                    rb.linvel() * keep(damping.linear),
+                    rb.angvel() * keep(damping.angular),
+                );
                 rb.set_linvel(v, true);
                 rb.set_angvel(w, true);
             }
-            ObjectStep::Leapfrog { acceleration } => half_kick(&mut self.state, self.object, acceleration),
+            ObjectStep::Leapfrog { acceleration } => {
+                half_kick(&mut self.state, self.object, acceleration)
+            }
         }
         let s = &mut self.state;
         self.pipeline.step(

@@ -26,7 +26,12 @@ pub fn is_finger_joint(hand: &HandModel, dof: usize) -> bool {
 }
 
 /// The squeeze's drive targets for every joint coordinate of `grasp` (`[t, r6, q]`).
-pub fn squeeze_targets(squeeze: &Squeeze, hand: &HandModel, grasp: &[f64], contact: &SurfaceContact) -> hand::Result<Vec<f64>> {
+pub fn squeeze_targets(
+    squeeze: &Squeeze,
+    hand: &HandModel,
+    grasp: &[f64],
+    contact: &SurfaceContact,
+) -> hand::Result<Vec<f64>> {
     let poses = hand.link_poses(grasp)?;
     let tree = hand.tree();
     let dof = hand.dof();

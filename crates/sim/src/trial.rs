@@ -17,7 +17,12 @@ pub struct PushOutcome {
 }
 
 /// The object step of one load step in direction `dir`.
-fn load_step(params: &ProtocolParams, object: &ObjectModel, mass: f64, dir: [f64; 3]) -> ObjectStep {
+fn load_step(
+    params: &ProtocolParams,
+    object: &ObjectModel,
+    mass: f64,
+    dir: [f64; 3],
+) -> ObjectStep {
     let d = params.load_damping;
     match params.load {
         Load::ForcePerVolume(k) => ObjectStep::Explicit {

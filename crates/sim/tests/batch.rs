@@ -34,7 +34,11 @@ fn batch(hand: &HandModel) -> (Vec<serde_json::Value>, geom::Mesh) {
     (rows, object.mesh().clone())
 }
 
-fn write_inputs(dir: &std::path::Path, rows: &[serde_json::Value], objects: Option<Vec<&str>>) -> PathBuf {
+fn write_inputs(
+    dir: &std::path::Path,
+    rows: &[serde_json::Value],
+    objects: Option<Vec<&str>>,
+) -> PathBuf {
     let mut file = serde_json::json!({"layout": "multidex33", "grasps": rows});
     if let Some(o) = objects {
         file["objects"] = serde_json::json!(o);
@@ -62,13 +66,27 @@ fn bad_grasps_are_reported_and_the_rest_evaluated() {
         assert!(r.displacement_m.iter().all(|d| d.is_finite()));
     }
     let e = |i: usize| report.per_grasp[i].error.clone().unwrap();
-    assert!(e(4).contains("grasp 4") && e(4).contains("not finite"), "{}", e(4));
+    assert!(
+        e(4).contains("grasp 4") && e(4).contains("not finite"),
+        "{}",
+        e(4)
+    );
     assert!(e(5).contains("30 floats, expected 33"), "{}", e(5));
-    assert!(e(6).contains("FFJ3") && e(6).contains("outside its limits"), "{}", e(6));
+    assert!(
+        e(6).contains("FFJ3") && e(6).contains("outside its limits"),
+        "{}",
+        e(6)
+    );
     assert!(report.per_grasp[..4].iter().any(|r| r.success));
     let json: serde_json::Value = serde_json::from_str(&report.to_json()).unwrap();
     assert_eq!(json["protocol"], "isaac");
-    assert_eq!(json["per_grasp"][0]["displacement_m"].as_array().unwrap().len(), 6);
+    assert_eq!(
+        json["per_grasp"][0]["displacement_m"]
+            .as_array()
+            .unwrap()
+            .len(),
+        6
+    );
     assert!(report.table().contains("overall"));
 }
 
@@ -85,7 +103,12 @@ fn a_mesh_that_fails_decomposition_fails_only_its_grasps() {
     geom::write_binary_stl(&good, &mesh).unwrap();
     let sheet = geom::Mesh::new(
         "flat",
-        vec![[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.05, 0.05, 0.0], [0.0, 0.05, 0.0]],
+        vec![
+            [0.0, 0.0, 0.0],
+            [0.05, 0.0, 0.0],
+            [0.05, 0.05, 0.0],
+            [0.0, 0.05, 0.0],
+        ],
         vec![[0, 1, 2], [0, 2, 3]],
     )
     .unwrap();
@@ -99,7 +122,10 @@ fn a_mesh_that_fails_decomposition_fails_only_its_grasps() {
     assert!(report.per_grasp[0].error.is_none());
     assert!(report.per_grasp[2].error.is_none());
     let flat_error = report.per_grasp[1].error.clone().unwrap();
-    assert!(flat_error.contains("convex decomposition failed"), "{flat_error}");
+    assert!(
+        flat_error.contains("convex decomposition failed"),
+        "{flat_error}"
+    );
     let missing = report.per_grasp[3].error.clone().unwrap();
     assert!(missing.contains("missing.stl"), "{missing}");
     assert_eq!(report.input_errors.len(), 2);
@@ -118,12 +144,22 @@ fn results_do_not_depend_on_the_thread_count() {
         .collect();
     let ev = sim::Evaluator::new(Protocol::Strict, 20, hand).unwrap();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| ev.evaluate(&object, &grasps, 0))
     };
     let (one, two, three) = (run(1), run(2), run(3));
     let bits = |r: &Vec<sim::GraspReport>| -> Vec<u64> {
-        r.iter().flat_map(|g| g.displacement_m.iter().chain(&g.rotation_deg).map(|v| v.to_bits())).collect()
+        r.iter()
+            .flat_map(|g| {
+                g.displacement_m
+                    .iter()
+                    .chain(&g.rotation_deg)
+                    .map(|v| v.to_bits())
+            })
+            .collect()
     };
     assert_eq!(bits(&one), bits(&two));
     assert_eq!(bits(&one), bits(&three));

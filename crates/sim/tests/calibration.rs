@@ -33,7 +33,10 @@ fn isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     let outcome = push_test(&params, &object, &mut scene);
     let d = outcome.displacement_m[0];
     assert!((0.038..=0.045).contains(&d), "{d} m");
-    assert!((d - expected).abs() < 2e-4, "{d} m vs PhysX-discretised {expected} m");
+    assert!(
+        (d - expected).abs() < 2e-4,
+        "{d} m vs PhysX-discretised {expected} m"
+    );
     assert!(!outcome.success, "a free object must fail");
     // back to back, later directions start with the previous one's velocity
     for (k, d) in outcome.displacement_m.iter().enumerate().skip(1) {
@@ -79,5 +82,8 @@ fn strict_free_object_falls_half_a_t_squared() {
         });
     }
     let explicit = scene.object_pose().translation.x as f64;
-    assert!((explicit / expected - 61.0 / 60.0).abs() < 2e-3, "{explicit}");
+    assert!(
+        (explicit / expected - 61.0 / 60.0).abs() < 2e-3,
+        "{explicit}"
+    );
 }

@@ -13,14 +13,18 @@ fn scene_places_the_hand_where_forward_kinematics_does() {
     let (grasp, object) = common::pinch(&hand, common::GAP);
     let params = Protocol::Isaac.params(60);
     let rig = sim::rig::HandRig::new(&hand).unwrap();
-    let scene = sim::scene::Scene::with_hand(&params, &object, &hand, &rig, &grasp, &grasp[9..]).unwrap();
+    let scene =
+        sim::scene::Scene::with_hand(&params, &object, &hand, &rig, &grasp, &grasp[9..]).unwrap();
     let fk = hand.link_poses(&grasp).unwrap();
     let poses = scene.hand_poses();
     assert_eq!(poses.len(), rig.links.len());
     for (link, pose) in rig.links.iter().zip(&poses) {
         let want = fk[link.hand_link].translation;
         let got = pose.translation;
-        let err = ((got.x as f64 - want[0]).powi(2) + (got.y as f64 - want[1]).powi(2) + (got.z as f64 - want[2]).powi(2)).sqrt();
+        let err = ((got.x as f64 - want[0]).powi(2)
+            + (got.y as f64 - want[1]).powi(2)
+            + (got.z as f64 - want[2]).powi(2))
+        .sqrt();
         assert!(err < 1e-5, "link {}: {err} m", link.hand_link);
     }
 }
@@ -49,7 +53,11 @@ fn pinch_moved_2_cm_away_fails_isaac() {
     let out = ev.run(&object, &g).unwrap();
     println!("{:?} contacts {}", out.push, out.contacts);
     assert!(!out.push.success);
-    assert!(out.push.displacement_m[0] > 0.03, "{:?}", out.push.displacement_m);
+    assert!(
+        out.push.displacement_m[0] > 0.03,
+        "{:?}",
+        out.push.displacement_m
+    );
 }
 
 #[test]
@@ -62,5 +70,9 @@ fn frictionless_pinch_fails_strict() {
     let out = ev.run(&object, &ev.validate(0, &grasp).unwrap()).unwrap();
     assert!(!out.push.success, "{:?}", out.push);
     // without friction nothing resists a load across the pinch axis: at least one direction runs free
-    assert!(out.push.displacement_m.iter().any(|&d| d > 1.0), "{:?}", out.push.displacement_m);
+    assert!(
+        out.push.displacement_m.iter().any(|&d| d > 1.0),
+        "{:?}",
+        out.push.displacement_m
+    );
 }

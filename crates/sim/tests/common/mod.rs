@@ -23,7 +23,11 @@ pub const GAP: f64 = 0.0025;
 
 /// A rotation (row-major) taking `u` to +x.
 fn rotation_to_x(u: Vec3) -> [[f64; 3]; 3] {
-    let helper = if u[2].abs() < 0.9 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] };
+    let helper = if u[2].abs() < 0.9 {
+        [0.0, 0.0, 1.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     let v = normalize(geom::vec3::cross(helper, u));
     let w = geom::vec3::cross(u, v);
     [u, v, w]
@@ -37,7 +41,12 @@ pub fn pinch(hand: &HandModel, gap: f64) -> (Vec<f64>, ObjectModel) {
 }
 
 /// [`pinch`] with a chosen box side and pose.
-pub fn pinch_with(hand: &HandModel, gap: f64, side: f64, pose: &[(&str, f64)]) -> (Vec<f64>, ObjectModel) {
+pub fn pinch_with(
+    hand: &HandModel,
+    gap: f64,
+    side: f64,
+    pose: &[(&str, f64)],
+) -> (Vec<f64>, ObjectModel) {
     let names = hand.joint_names();
     let mut g = vec![0.0; hand.grasp_dim()];
     g[3] = 1.0;

@@ -1,0 +1,114 @@
+//! The note's figures: the real MultiDex grasp on contactdb+alarm_clock and the 1,664 GenDexGrasp apple
+//! grasps under both variants. Needs ../shared/data. Run in release:
+//! `cargo run --release -p sim --example figures [-- --hand builtin|urdf] [--limit N]`.
+
+use std::time::Instant;
+
+use sim::cli::load_hand;
+use sim::object::{DecompositionCache, ObjectModel};
+use sim::protocol::Protocol;
+use sim::report::EvalReport;
+use sim::Evaluator;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let Some(data) = geom::shared_data_dir() else {
+        println!("skipped: ../shared/data not found");
+        return Ok(());
+    };
+    let args: Vec<String> = std::env::args().collect();
+    let flag = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let limit: usize = flag("--limit")
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(usize::MAX);
+    let urdf = data.join("shadowhand/sr_grasp_description/urdf/shadowhand.urdf");
+    let hand = match flag("--hand").as_deref() {
+        Some("urdf") => load_hand(Some(&urdf))?,
+        _ => load_hand(None)?,
+    };
+    println!(
+        "hand: {} ({} surface points)",
+        hand.name(),
+        hand.surface().points.len()
+    );
+    let cache = DecompositionCache::in_memory();
+    let objects = data.join("multidex/objects");
+
+    let reference: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(
+        data.join("reference/fk_reference.json"),
+    )?)?;
+    let q: Vec<f64> = reference["real_multidex_sample"]["q33"]
+        .as_array()
+        .ok_or("no q33")?
+        .iter()
+        .filter_map(|v| v.as_f64())
+        .collect();
+    let t0 = Instant::now();
+    let clock = ObjectModel::load(
+        "contactdb+alarm_clock",
+        &sim::cli::multidex_mesh_path(&objects, "contactdb+alarm_clock"),
+        &cache,
+    )?;
+    println!(
+        "alarm_clock: {} convex parts ({:.2} s)",
+        clock.decomposition().parts.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    for protocol in [Protocol::Isaac, Protocol::Strict] {
+        let ev = Evaluator::new(protocol, 60, hand.clone())?;
+        let r = ev.evaluate_one(&clock, 0, &q);
+        println!(
+            "alarm_clock {:>6}: success {} displacement_mm {:?} rotation_deg {:?} penetration {:.2} mm, contacts {} {}",
+            protocol.name(),
+            r.success,
+            r.displacement_m.map(|d| (d * 1e4).round() / 10.0),
+            r.rotation_deg.map(|d| (d * 10.0).round() / 10.0),
+            r.penetration_mm,
+            r.contacts,
+            r.error.unwrap_or_default()
+        );
+    }
+
+    let apple = ObjectModel::load(
+        "contactdb+apple",
+        &sim::cli::multidex_mesh_path(&objects, "contactdb+apple"),
+        &cache,
+    )?;
+    let array =
+        hand::io::read_npy(data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy"))?;
+    let hand::io::NpyArray::Numeric { shape, data: flat } = array else {
+        return Err("apple grasps are not numeric".into());
+    };
+    let grasps: Vec<Vec<f64>> = flat
+        .chunks(shape[shape.len() - 1])
+        .take(limit)
+        .map(<[f64]>::to_vec)
+        .collect();
+    println!(
+        "apple: {} grasps, {} convex parts, {} threads",
+        grasps.len(),
+        apple.decomposition().parts.len(),
+        rayon::current_num_threads()
+    );
+    for protocol in [Protocol::Isaac, Protocol::Strict] {
+        let ev = Evaluator::new(protocol, 60, hand.clone())?;
+        let t = Instant::now();
+        let rows = ev.evaluate(&apple, &grasps, 0);
+        let secs = t.elapsed().as_secs_f64();
+        let report = EvalReport::new(protocol, 60, rows, Vec::new());
+        if let Some(e) = report.per_grasp.iter().find_map(|r| r.error.clone()) {
+            println!("first error: {e}");
+        }
+        print!("{}", report.table());
+        println!(
+            "{}: {:.1} grasps/s\n",
+            protocol.name(),
+            grasps.len() as f64 / secs
+        );
+    }
+    Ok(())
+}
