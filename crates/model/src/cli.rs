@@ -1,0 +1,291 @@
+//! Entry points of `gagrasp train` and `gagrasp sample`: clap argument structs and functions that
+//! return typed results (the binary only prints them).
+
+use crate::checkpoint::{sorted_params, Checkpoint};
+use crate::config::ModelConfig;
+use crate::data::{load_dir, object_cloud, GraspDataset};
+use crate::denoiser::GraspDenoiser;
+use crate::error::{ModelError, Result};
+use crate::guidance::{Guidance, PhysGuidance};
+use crate::progress::{ProgressBar, TrainObserver};
+use crate::sampler::{Sampler, SamplerOptions};
+use crate::trainer::{TrainConfig, TrainSummary, Trainer};
+use candle_core::{DType, Device};
+use gatr::ParamStore;
+use hand::io::{GraspFile, MultiDexFile, MultiDexItem};
+use hand::HandModel;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Network size presets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelSize {
+    /// About 3.5 M parameters ([`ModelConfig::default`]).
+    Default,
+    /// A small network ([`ModelConfig::small`]).
+    Small,
+    /// A tiny network for smoke tests ([`ModelConfig::tiny`] on 256 points).
+    Tiny,
+}
+
+impl ModelSize {
+    /// The preset's config.
+    pub fn config(self) -> ModelConfig {
+        match self {
+            ModelSize::Default => ModelConfig::default(),
+            ModelSize::Small => ModelConfig::small(),
+            ModelSize::Tiny => ModelConfig::tiny(256),
+        }
+    }
+}
+
+/// `gagrasp train`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct TrainArgs {
+    /// Directory of grasp JSON files with a `meshes/` directory.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Output directory (checkpoint, metrics.csv).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Continue the run checkpointed in --out.
+    #[arg(long)]
+    pub resume: bool,
+    /// Use only the first N grasps.
+    #[arg(long)]
+    pub max_grasps: Option<usize>,
+    /// Meshes directory (default DATA/meshes).
+    #[arg(long)]
+    pub meshes: Option<PathBuf>,
+    /// Total optimiser updates.
+    #[arg(long, default_value_t = 20_000)]
+    pub steps: usize,
+    #[arg(long, value_enum, default_value_t = ModelSize::Default)]
+    pub size: ModelSize,
+    /// Add hand keypoints from forward kinematics as grasp tokens.
+    #[arg(long)]
+    pub keypoints: bool,
+    #[arg(long, default_value_t = 4)]
+    pub objects_per_batch: usize,
+    #[arg(long, default_value_t = 16)]
+    pub grasps_per_object: usize,
+    /// Peak learning rate.
+    #[arg(long, default_value_t = 3e-4)]
+    pub lr: f64,
+    #[arg(long, default_value_t = 500)]
+    pub checkpoint_every: usize,
+}
+
+/// `gagrasp sample`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct SampleArgs {
+    /// A checkpoint directory or a training output directory.
+    #[arg(long)]
+    pub checkpoint: PathBuf,
+    /// The object mesh (STL/OBJ/PLY, metres).
+    #[arg(long)]
+    pub object: PathBuf,
+    #[arg(long, default_value_t = 64)]
+    pub n: usize,
+    /// Physics guidance weight lambda (0: none).
+    #[arg(long, default_value_t = 0.0)]
+    pub guidance: f64,
+    /// Guide only the last K denoising steps.
+    #[arg(long)]
+    pub guidance_last: Option<usize>,
+    /// Clip each guidance step element to +-CLIP (normalised units).
+    #[arg(long)]
+    pub guidance_clip: Option<f64>,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output directory (grasps.json, grasps.pt).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 64)]
+    pub batch: usize,
+}
+
+/// What `train` did.
+#[derive(Clone, Debug)]
+pub struct TrainOutcome {
+    pub summary: TrainSummary,
+    pub parameters: usize,
+    pub grasps: usize,
+    pub objects: usize,
+}
+
+/// What `sample` wrote.
+#[derive(Clone, Debug)]
+pub struct SampleOutcome {
+    pub grasps: Vec<Vec<f64>>,
+    pub json: PathBuf,
+    pub pt: PathBuf,
+}
+
+fn shadowhand() -> Result<Arc<HandModel>> {
+    Ok(Arc::new(HandModel::shadowhand()?))
+}
+
+/// `gagrasp train` with a progress bar.
+pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome> {
+    run_train_with(args, &mut ProgressBar::default())
+}
+
+/// `gagrasp train` reporting to `observer`.
+pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
+    let hand = shadowhand()?;
+    let load = |cloud_points: usize, seed: u64| {
+        load_dir(
+            &args.data,
+            args.meshes.as_deref(),
+            &hand,
+            cloud_points,
+            seed,
+            args.max_grasps,
+        )
+    };
+    let mut trainer = if args.resume {
+        let ckpt = Checkpoint::open(&args.out)?;
+        if ckpt.meta.train.seed != args.seed {
+            return Err(ModelError::config(
+                "--seed",
+                format!(
+                    "{} differs from the checkpoint's {}; resume with the same seed",
+                    args.seed, ckpt.meta.train.seed
+                ),
+            ));
+        }
+        let raw = load(ckpt.meta.model.cloud_points, args.seed)?;
+        let dataset = GraspDataset::new(&raw, ckpt.meta.normaliser.clone())?;
+        Trainer::resume(&ckpt, dataset, hand.clone(), Some(args.steps))?
+    } else {
+        if Checkpoint::open(&args.out).is_ok() {
+            return Err(ModelError::config(
+                "--out",
+                format!(
+                    "{} already holds a checkpoint; pass --resume or another directory",
+                    args.out.display()
+                ),
+            ));
+        }
+        let mut cfg = args.size.config();
+        cfg.keypoints = args.keypoints;
+        let raw = load(cfg.cloud_points, args.seed)?;
+        let norm = GraspDataset::fit_normaliser(&raw, hand.limits())?;
+        let dataset = GraspDataset::new(&raw, norm)?;
+        let mut tc = TrainConfig::new(args.seed, args.steps);
+        tc.objects_per_batch = args.objects_per_batch;
+        tc.grasps_per_object = args.grasps_per_object;
+        tc.lr.peak = args.lr;
+        tc.checkpoint_every = args.checkpoint_every;
+        Trainer::new(&cfg, tc, dataset, hand.clone())?
+    };
+    let parameters = trainer.parameter_count();
+    let summary = trainer.run(&args.out, observer)?;
+    let (grasps, objects) = trainer_data_size(&trainer);
+    Ok(TrainOutcome {
+        summary,
+        parameters,
+        grasps,
+        objects,
+    })
+}
+
+fn trainer_data_size(t: &Trainer) -> (usize, usize) {
+    let d = t.dataset();
+    (d.len(), d.objects.len())
+}
+
+/// Loads a checkpoint's EMA network for sampling.
+pub fn load_denoiser(ckpt: &Checkpoint, hand: Arc<HandModel>) -> Result<GraspDenoiser> {
+    let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
+    if names != ckpt.meta.joint_names {
+        return Err(ModelError::checkpoint(
+            &ckpt.dir,
+            format!(
+                "trained for joints {:?}, the hand has {names:?}",
+                ckpt.meta.joint_names
+            ),
+        ));
+    }
+    let store = ParamStore::new(0);
+    let model = GraspDenoiser::new(
+        store.var_builder(DType::F32, &Device::Cpu),
+        &ckpt.meta.model,
+        &ckpt.meta.normaliser,
+        Some(hand),
+    )?;
+    ckpt.load_model(&sorted_params(store.var_map())?, DType::F32)?;
+    Ok(model)
+}
+
+/// `gagrasp sample`.
+pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
+    let hand = shadowhand()?;
+    let ckpt = Checkpoint::open(&args.checkpoint)?;
+    let model = load_denoiser(&ckpt, hand.clone())?;
+    let mesh = geom::load_mesh(&args.object)?;
+    let name = object_name(&args.object);
+    let cloud = object_cloud(&mesh, &name, ckpt.meta.model.cloud_points, args.seed);
+    let sampler = Sampler::new(&model, &ckpt.meta.normaliser)?;
+    let opts = SamplerOptions {
+        n: args.n,
+        seed: args.seed,
+        guidance: args.guidance,
+        guidance_last: args.guidance_last,
+        guidance_clip: args.guidance_clip,
+        batch: args.batch,
+    };
+    let grasps = if args.guidance > 0.0 {
+        let field = diffphys::ObjectField::from_mesh(&mesh, &diffphys::FieldOptions::default())
+            .map_err(|e| ModelError::Guidance(e.to_string()))?;
+        let loss = diffphys::PhysLoss::new(&field, &hand, diffphys::PhysConfig::default())
+            .map_err(|e| ModelError::Guidance(e.to_string()))?;
+        let guidance = PhysGuidance::new(loss)?;
+        sampler.sample(&cloud, &opts, Some(&guidance as &dyn Guidance))?
+    } else {
+        sampler.sample(&cloud, &opts, None)?
+    };
+    write_grasps(&args.out, &hand, &name, &grasps)
+}
+
+/// The object name of a mesh path (its file stem).
+pub fn object_name(path: &Path) -> String {
+    path.file_stem()
+        .map_or_else(|| "object".into(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Writes `grasps.json` (the project's grasp file) and `grasps.pt` (MultiDex layout) into `out`.
+pub fn write_grasps(
+    out: &Path,
+    hand: &HandModel,
+    object: &str,
+    grasps: &[Vec<f64>],
+) -> Result<SampleOutcome> {
+    std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, "cannot create", e))?;
+    let json = out.join("grasps.json");
+    GraspFile::new(
+        hand,
+        grasps.to_vec(),
+        vec![object.to_string(); grasps.len()],
+    )
+    .write(&json)?;
+    let pt = out.join("grasps.pt");
+    let items = grasps
+        .iter()
+        .map(|g| MultiDexItem {
+            q: g.clone(),
+            object: object.to_string(),
+            robot: hand.name().to_string(),
+            object_rotation: None,
+        })
+        .collect();
+    MultiDexFile::new(hand.name(), items).write(&pt)?;
+    Ok(SampleOutcome {
+        grasps: grasps.to_vec(),
+        json,
+        pt,
+    })
+}

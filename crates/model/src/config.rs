@@ -1,0 +1,162 @@
+//! `ModelConfig`: the network's widths and depths and the diffusion settings, saved as JSON with
+//! every checkpoint.
+
+use crate::ddpm::{Ddpm, ReverseVariance};
+use crate::error::{ModelError, Result};
+use crate::schedule::{BetaSchedule, NoiseSchedule};
+use serde::{Deserialize, Serialize};
+
+/// The diffusion process.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DiffusionConfig {
+    /// `T`.
+    pub steps: usize,
+    pub betas: BetaSchedule,
+    pub variance: ReverseVariance,
+}
+
+impl Default for DiffusionConfig {
+    /// SceneDiffuser's: T = 100, linear betas 1e-4 to 1e-2, posterior variance.
+    fn default() -> Self {
+        Self {
+            steps: 100,
+            betas: BetaSchedule::Linear {
+                start: 1e-4,
+                end: 1e-2,
+            },
+            variance: ReverseVariance::Posterior,
+        }
+    }
+}
+
+impl DiffusionConfig {
+    /// The DDPM this describes.
+    pub fn ddpm(&self) -> Result<Ddpm> {
+        Ok(Ddpm::new(
+            NoiseSchedule::new(self.steps, self.betas)?,
+            self.variance,
+        ))
+    }
+}
+
+/// Widths and depths of the GAGrasp network (paper Fig. 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelConfig {
+    /// Hand joints `n` (24 for the ShadowHand).
+    pub joints: usize,
+    /// Multivector channels of the residual streams.
+    pub mv_channels: usize,
+    /// Scalar channels of the residual streams.
+    pub s_channels: usize,
+    /// Attention heads.
+    pub heads: usize,
+    /// Object cloud points (2048).
+    pub cloud_points: usize,
+    /// Tokens kept by each down-sampling stage of the encoder (2048 -> 512 -> 128).
+    pub encoder_samples: Vec<usize>,
+    /// Neighbours max-pooled per kept token.
+    pub encoder_neighbours: usize,
+    /// GATr blocks after each down-sampling stage.
+    pub encoder_blocks: Vec<usize>,
+    /// Decoder blocks (cross-attention to the object, then self-attention among a grasp's
+    /// tokens when it has keypoint tokens).
+    pub decoder_blocks: usize,
+    /// Sinusoidal time features.
+    pub time_dim: usize,
+    /// Hand keypoints from forward kinematics of `x_t` as extra grasp tokens.
+    pub keypoints: bool,
+    /// The pseudoscalar input channel that breaks mirror symmetry.
+    pub symmetry_breaking: bool,
+    pub diffusion: DiffusionConfig,
+}
+
+impl Default for ModelConfig {
+    /// The default size (about 3.5 M parameters).
+    fn default() -> Self {
+        Self {
+            joints: 24,
+            mv_channels: 32,
+            s_channels: 96,
+            heads: 8,
+            cloud_points: 2048,
+            encoder_samples: vec![512, 128],
+            encoder_neighbours: 16,
+            encoder_blocks: vec![2, 3],
+            decoder_blocks: 6,
+            time_dim: 32,
+            keypoints: false,
+            symmetry_breaking: true,
+            diffusion: DiffusionConfig::default(),
+        }
+    }
+}
+
+impl ModelConfig {
+    /// A small network for laptop-CPU training runs.
+    pub fn small() -> Self {
+        Self {
+            mv_channels: 16,
+            s_channels: 48,
+            heads: 4,
+            encoder_blocks: vec![1, 2],
+            decoder_blocks: 4,
+            ..Self::default()
+        }
+    }
+
+    /// A tiny network for tests: `cloud_points` points, 2 stages of down-sampling.
+    pub fn tiny(cloud_points: usize) -> Self {
+        Self {
+            mv_channels: 4,
+            s_channels: 8,
+            heads: 2,
+            cloud_points,
+            encoder_samples: vec![cloud_points / 4, cloud_points / 16],
+            encoder_neighbours: 4,
+            encoder_blocks: vec![1, 1],
+            decoder_blocks: 2,
+            time_dim: 8,
+            ..Self::default()
+        }
+    }
+
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(ModelError::config("model config", m));
+        if self.mv_channels == 0 || self.s_channels == 0 || self.heads == 0 {
+            return bad(format!(
+                "widths must be positive: mv {}, s {}, heads {}",
+                self.mv_channels, self.s_channels, self.heads
+            ));
+        }
+        if self.encoder_samples.len() != self.encoder_blocks.len() {
+            return bad(format!(
+                "encoder_samples {:?} and encoder_blocks {:?} need one entry per stage",
+                self.encoder_samples, self.encoder_blocks
+            ));
+        }
+        let mut prev = self.cloud_points;
+        for &m in &self.encoder_samples {
+            if m == 0 || m > prev || self.encoder_neighbours > prev {
+                return bad(format!(
+                    "down-sampling {prev} -> {m} tokens with {} neighbours is impossible",
+                    self.encoder_neighbours
+                ));
+            }
+            prev = m;
+        }
+        if self.encoder_neighbours == 0 || self.decoder_blocks == 0 {
+            return bad("encoder_neighbours and decoder_blocks must be positive".into());
+        }
+        if self.time_dim == 0 || self.time_dim % 2 != 0 {
+            return bad(format!(
+                "time_dim must be even and positive, got {}",
+                self.time_dim
+            ));
+        }
+        if self.diffusion.steps == 0 {
+            return bad("the diffusion needs at least one step".into());
+        }
+        Ok(())
+    }
+}

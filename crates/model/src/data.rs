@@ -1,0 +1,220 @@
+//! `GraspDataset`: grasps grouped by object, with each object's fixed 2048-point surface cloud, in
+//! the normalised centroid frame.
+//!
+//! On disk (the synthesised dataset of issue 6): a directory of the project's grasp JSON files
+//! (`{"layout": "multidex33", "joint_names", "grasps", "objects"}`, any number, read in name
+//! order) and a `meshes/` directory where object `name` is found as `name.{stl,obj,ply}`,
+//! `name/name.*`, or for MultiDex names `dataset+object` as `dataset/object/object.*`.
+
+use crate::error::{ModelError, Result};
+use crate::normalise::{centroid, grasp_len, GraspNormaliser};
+use hand::io::GraspFile;
+use hand::HandModel;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Mesh file extensions tried, in order.
+const MESH_EXTENSIONS: [&str; 3] = ["stl", "obj", "ply"];
+
+/// One object's raw data: object-frame cloud (metres) and grasps `[t, r6, q]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RawObject {
+    pub name: String,
+    pub cloud: Vec<[f64; 3]>,
+    pub grasps: Vec<Vec<f64>>,
+}
+
+/// One object's training data in the network frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectGrasps {
+    pub name: String,
+    /// The cloud's centroid `c` (object frame, metres).
+    pub centroid: [f64; 3],
+    /// `(p - c) / s` per cloud point.
+    pub cloud: Vec<[f32; 3]>,
+    /// Normalised grasps, each `9 + n` floats.
+    pub grasps: Vec<Vec<f32>>,
+}
+
+/// The training set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraspDataset {
+    pub objects: Vec<ObjectGrasps>,
+    pub normaliser: GraspNormaliser,
+}
+
+impl GraspDataset {
+    /// Normalises `raw` with `normaliser` (objects without grasps are dropped).
+    pub fn new(raw: &[RawObject], normaliser: GraspNormaliser) -> Result<Self> {
+        let mut objects = Vec::with_capacity(raw.len());
+        for o in raw.iter().filter(|o| !o.grasps.is_empty()) {
+            if o.cloud.is_empty() {
+                return Err(ModelError::config(
+                    "dataset",
+                    format!("object {} has an empty cloud", o.name),
+                ));
+            }
+            let c = centroid(&o.cloud);
+            let cloud = o
+                .cloud
+                .iter()
+                .map(|&p| normaliser.normalise_point(p, c))
+                .collect();
+            let grasps = o
+                .grasps
+                .iter()
+                .map(|g| normaliser.normalise(g, c))
+                .collect::<Result<Vec<_>>>()?;
+            objects.push(ObjectGrasps {
+                name: o.name.clone(),
+                centroid: c,
+                cloud,
+                grasps,
+            });
+        }
+        if objects.is_empty() {
+            return Err(ModelError::config("dataset", "no object has any grasp"));
+        }
+        Ok(Self {
+            objects,
+            normaliser,
+        })
+    }
+
+    /// The normaliser fitted to `raw`: the hand's joint limits and
+    /// [`GraspNormaliser::fit_length_scale`] of the translations about each cloud's centroid.
+    pub fn fit_normaliser(
+        raw: &[RawObject],
+        limits: &hand::JointLimits,
+    ) -> Result<GraspNormaliser> {
+        let mut centred = Vec::new();
+        for o in raw {
+            let c = centroid(&o.cloud);
+            for g in &o.grasps {
+                if g.len() < 3 {
+                    return Err(ModelError::shape(
+                        "grasp",
+                        "at least 3 floats",
+                        g.len().to_string(),
+                    ));
+                }
+                centred.push([g[0] - c[0], g[1] - c[1], g[2] - c[2]]);
+            }
+        }
+        GraspNormaliser::new(GraspNormaliser::fit_length_scale(&centred)?, limits)
+    }
+
+    /// Total number of grasps.
+    pub fn len(&self) -> usize {
+        self.objects.iter().map(|o| o.grasps.len()).sum()
+    }
+
+    /// True when there are no grasps.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A stable 64-bit FNV-1a hash (seeds per object name).
+pub fn name_hash(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The candidate paths of object `name`'s mesh under `meshes`.
+pub fn mesh_candidates(meshes: &Path, name: &str) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for ext in MESH_EXTENSIONS {
+        out.push(meshes.join(format!("{name}.{ext}")));
+        out.push(meshes.join(name).join(format!("{name}.{ext}")));
+        if let Some((set, obj)) = name.split_once('+') {
+            out.push(meshes.join(set).join(obj).join(format!("{obj}.{ext}")));
+            out.push(meshes.join(set).join(format!("{obj}.{ext}")));
+        }
+    }
+    out
+}
+
+/// Finds object `name`'s mesh under `meshes`.
+pub fn find_mesh(meshes: &Path, name: &str) -> Result<PathBuf> {
+    let candidates = mesh_candidates(meshes, name);
+    candidates
+        .iter()
+        .find(|p| p.is_file())
+        .cloned()
+        .ok_or_else(|| {
+            ModelError::data(
+                meshes,
+                format!(
+                    "no mesh for object {name:?}; tried {}",
+                    candidates
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        })
+}
+
+/// The object's surface cloud: `points` area-weighted samples, seeded by `seed` and the name.
+pub fn object_cloud(mesh: &geom::Mesh, name: &str, points: usize, seed: u64) -> Vec<[f64; 3]> {
+    geom::sample_surface(mesh, points, seed ^ name_hash(name)).points
+}
+
+/// Reads every grasp JSON file in `dir` (name order), keeps the first `max_grasps` grasps, groups
+/// them by object (name order) and samples each object's cloud from `meshes` (default
+/// `dir/meshes`).
+pub fn load_dir(
+    dir: &Path,
+    meshes: Option<&Path>,
+    hand: &HandModel,
+    cloud_points: usize,
+    seed: u64,
+    max_grasps: Option<usize>,
+) -> Result<Vec<RawObject>> {
+    if !dir.is_dir() {
+        return Err(ModelError::data(dir, "the data directory does not exist"));
+    }
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| ModelError::io(dir, "cannot list", e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "json") && p.is_file())
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(ModelError::data(dir, "no grasp JSON files (*.json)"));
+    }
+    let limit = max_grasps.unwrap_or(usize::MAX);
+    let mut by_object: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
+    let mut taken = 0;
+    'files: for f in &files {
+        let file = GraspFile::read(f)?;
+        let grasps = file.grasps_for(hand, &f.display().to_string())?;
+        for (g, o) in grasps.into_iter().zip(file.objects) {
+            if taken == limit {
+                break 'files;
+            }
+            by_object.entry(o).or_default().push(g);
+            taken += 1;
+        }
+    }
+    if taken == 0 {
+        return Err(ModelError::data(dir, "the grasp files hold no grasps"));
+    }
+    let meshes = meshes.map_or_else(|| dir.join("meshes"), Path::to_path_buf);
+    let d = grasp_len(hand.dof());
+    by_object
+        .into_iter()
+        .map(|(name, grasps)| {
+            debug_assert!(grasps.iter().all(|g| g.len() == d));
+            let mesh = geom::load_mesh(find_mesh(&meshes, &name)?)?;
+            Ok(RawObject {
+                cloud: object_cloud(&mesh, &name, cloud_points, seed),
+                name,
+                grasps,
+            })
+        })
+        .collect()
+}

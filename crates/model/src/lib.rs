@@ -1,0 +1,42 @@
+//! GAGrasp's equivariant diffusion model (paper sections 3.2 to 4.3).
+//!
+//! * [`NoiseSchedule`], [`Ddpm`]: the DDPM of eq. 5-7, separate from the network;
+//! * [`GraspNormaliser`]: grasps and clouds in the normalised centroid frame;
+//! * [`GraspEmbedding`], [`ObjectEncoder`], [`GraspDenoiser`]: the SE(3)-equivariant epsilon
+//!   network (GATr encoder with down-sampling run once per object, cross-attention decoder);
+//! * [`Trainer`]: grouped-by-object batches, AdamW with warm-up + cosine, EMA, gradient clipping,
+//!   metrics CSV, atomic checkpoints and exact resume;
+//! * [`Sampler`]: ancestral sampling with physics guidance through the [`Guidance`] trait;
+//! * [`Checkpoint`]: safetensors + JSON;
+//! * [`cli`]: `gagrasp train` and `gagrasp sample`.
+
+pub mod checkpoint;
+pub mod cli;
+pub mod config;
+pub mod data;
+pub mod ddpm;
+pub mod denoiser;
+pub mod embedding;
+pub mod encoder;
+pub mod error;
+pub mod guidance;
+pub mod normalise;
+pub mod optim;
+pub mod progress;
+pub mod sampler;
+pub mod schedule;
+pub mod trainer;
+
+pub use checkpoint::Checkpoint;
+pub use config::{DiffusionConfig, ModelConfig};
+pub use data::{GraspDataset, ObjectGrasps};
+pub use ddpm::{Ddpm, ReverseVariance};
+pub use denoiser::GraspDenoiser;
+pub use embedding::{GraspEmbedding, GraspTokens};
+pub use encoder::{ObjectEncoder, ObjectTokens};
+pub use error::{ModelError, Result};
+pub use guidance::{Guidance, PhysGuidance};
+pub use normalise::GraspNormaliser;
+pub use sampler::{Sampler, SamplerOptions};
+pub use schedule::{BetaSchedule, NoiseSchedule};
+pub use trainer::{TrainConfig, Trainer};

@@ -1,0 +1,451 @@
+//! `Trainer`: the epsilon-prediction objective (paper eq. 6) on batches grouped by object.
+//!
+//! Each update draws `objects_per_batch` distinct objects and `grasps_per_object` grasps of each,
+//! a step `t ~ U{0..T-1}` and `eps ~ N(0, I)` per grasp, runs the object encoder once per object
+//! and the decoder on that object's grasps, and minimises
+//! `L = mean |eps_theta(sqrt(alpha_bar_t) x_0 + sqrt(1 - alpha_bar_t) eps, O, t) - eps|^2`
+//! with AdamW, warm-up + cosine learning rate, global-norm clipping and EMA weights.
+//!
+//! Determinism: the parameters come from `seed`; update `k` draws its batch from ChaCha8 seeded
+//! with `seed` on stream `k + 1`, so the batches depend only on `(seed, k)` and a resumed run
+//! replays exactly the updates an uninterrupted run would make.
+
+use crate::checkpoint::{self, sorted_params, Checkpoint, CheckpointMeta, TrainingState};
+use crate::config::ModelConfig;
+use crate::data::GraspDataset;
+use crate::ddpm::Ddpm;
+use crate::denoiser::GraspDenoiser;
+use crate::error::{ModelError, Result};
+use crate::normalise::grasp_len;
+use crate::optim::{AdamW, AdamWConfig, Ema, LrSchedule};
+use crate::progress::TrainObserver;
+use candle_core::{DType, Device, Tensor};
+use gatr::ParamStore;
+use hand::HandModel;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The metrics CSV's name in the output directory.
+pub const METRICS_FILE: &str = "metrics.csv";
+const METRICS_HEADER: &str = "step,loss,lr,grad_norm,seconds";
+
+/// Training hyper-parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    pub seed: u64,
+    /// Total optimiser updates.
+    pub steps: usize,
+    pub objects_per_batch: usize,
+    pub grasps_per_object: usize,
+    pub lr: LrSchedule,
+    pub adamw: AdamWConfig,
+    /// Global gradient-norm clip (0: none).
+    pub clip: f64,
+    pub ema_decay: f64,
+    /// Updates between checkpoints (0: only at the end).
+    pub checkpoint_every: usize,
+}
+
+impl TrainConfig {
+    /// Defaults for `steps` updates: 4 objects x 16 grasps, peak lr 3e-4 after a warm-up of 5 %
+    /// (at most 500 updates), cosine to 5 %, clip 1, EMA 0.999, a checkpoint every 500 updates.
+    pub fn new(seed: u64, steps: usize) -> Self {
+        Self {
+            seed,
+            steps,
+            objects_per_batch: 4,
+            grasps_per_object: 16,
+            lr: LrSchedule {
+                peak: 3e-4,
+                warmup: (steps / 20).clamp(1, 500),
+                total: steps,
+                min_ratio: 0.05,
+            },
+            adamw: AdamWConfig::default(),
+            clip: 1.0,
+            ema_decay: 0.999,
+            checkpoint_every: 500,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.steps == 0 || self.objects_per_batch == 0 || self.grasps_per_object == 0 {
+            return Err(ModelError::config(
+                "training config",
+                "steps, objects_per_batch and grasps_per_object must be positive",
+            ));
+        }
+        if !(self.lr.peak > 0.0 && self.lr.peak.is_finite()) || self.clip < 0.0 {
+            return Err(ModelError::config(
+                "training config",
+                format!("lr {} / clip {} out of range", self.lr.peak, self.clip),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.ema_decay) {
+            return Err(ModelError::config(
+                "training config",
+                format!("ema_decay {} must be in [0, 1)", self.ema_decay),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One update's figures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Updates done after this one (1-based).
+    pub step: usize,
+    pub loss: f64,
+    pub lr: f64,
+    /// Before clipping.
+    pub grad_norm: f64,
+    /// Wall time of the update.
+    pub seconds: f64,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainSummary {
+    pub first_step: usize,
+    pub last_step: usize,
+    pub losses: Vec<f64>,
+    pub seconds_per_step: f64,
+    pub checkpoint: PathBuf,
+}
+
+/// The training loop's state.
+pub struct Trainer {
+    cfg: TrainConfig,
+    dataset: GraspDataset,
+    ddpm: Ddpm,
+    model: GraspDenoiser,
+    store: ParamStore,
+    opt: AdamW,
+    ema: Ema,
+    hand: Arc<HandModel>,
+}
+
+impl Trainer {
+    /// A fresh run (parameters from `cfg.seed`).
+    pub fn new(
+        model_cfg: &ModelConfig,
+        cfg: TrainConfig,
+        dataset: GraspDataset,
+        hand: Arc<HandModel>,
+    ) -> Result<Self> {
+        cfg.validate()?;
+        if dataset.normaliser.joints() != model_cfg.joints || hand.dof() != model_cfg.joints {
+            return Err(ModelError::config(
+                "training",
+                format!(
+                    "model has {} joints, data {}, hand {}",
+                    model_cfg.joints,
+                    dataset.normaliser.joints(),
+                    hand.dof()
+                ),
+            ));
+        }
+        let store = ParamStore::new(cfg.seed);
+        let vb = store.var_builder(DType::F32, &Device::Cpu);
+        let model = GraspDenoiser::new(vb, model_cfg, &dataset.normaliser, Some(hand.clone()))?;
+        let params = sorted_params(store.var_map())?;
+        let ema = Ema::new(&params, cfg.ema_decay)?;
+        let opt = AdamW::new(params, cfg.adamw)?;
+        Ok(Self {
+            ddpm: model_cfg.diffusion.ddpm()?,
+            cfg,
+            dataset,
+            model,
+            store,
+            opt,
+            ema,
+            hand,
+        })
+    }
+
+    /// Continues the run checkpointed at `ckpt` on `dataset` (normalised with the checkpoint's
+    /// normaliser by the caller), with `steps` total updates if given.
+    pub fn resume(
+        ckpt: &Checkpoint,
+        dataset: GraspDataset,
+        hand: Arc<HandModel>,
+        steps: Option<usize>,
+    ) -> Result<Self> {
+        let meta = &ckpt.meta;
+        if dataset.normaliser != meta.normaliser {
+            return Err(ModelError::checkpoint(
+                &ckpt.dir,
+                "the dataset's normaliser differs from the checkpoint's",
+            ));
+        }
+        let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
+        if names != meta.joint_names {
+            return Err(ModelError::checkpoint(
+                &ckpt.dir,
+                format!(
+                    "joint names {:?} differ from the hand's {names:?}",
+                    meta.joint_names
+                ),
+            ));
+        }
+        let mut cfg = meta.train.clone();
+        if let Some(s) = steps {
+            cfg.steps = s;
+            cfg.lr.total = s;
+        }
+        let mut t = Self::new(&meta.model, cfg, dataset, hand)?;
+        let mut state = ckpt.tensors(checkpoint::STATE_FILE)?;
+        let params = t.opt.params().to_vec();
+        let f = checkpoint::STATE_FILE;
+        let raw = ckpt.take(f, &mut state, "param.", &params, DType::F32)?;
+        let m = ckpt.take(f, &mut state, "adam_m.", &params, DType::F32)?;
+        let v = ckpt.take(f, &mut state, "adam_v.", &params, DType::F32)?;
+        let step = state
+            .get("meta.step")
+            .map(|s| s.to_dtype(DType::F64).and_then(|s| s.to_vec1::<f64>()))
+            .transpose()?
+            .and_then(|s| s.first().copied());
+        if step != Some(meta.step as f64) {
+            return Err(ModelError::checkpoint(
+                ckpt.dir.join(f),
+                format!(
+                    "meta.step {step:?} disagrees with the config's step {}",
+                    meta.step
+                ),
+            ));
+        }
+        for ((_, p), r) in params.iter().zip(raw) {
+            p.set(&r)?;
+        }
+        let mut mtensors = ckpt.tensors(checkpoint::MODEL_FILE)?;
+        let ema = ckpt.take(
+            checkpoint::MODEL_FILE,
+            &mut mtensors,
+            "",
+            &params,
+            DType::F32,
+        )?;
+        t.ema.restore(ema)?;
+        t.opt.restore(m, v, meta.step)?;
+        Ok(t)
+    }
+
+    /// Updates done.
+    pub fn step(&self) -> usize {
+        self.opt.steps()
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+
+    /// The network (raw, not EMA, weights).
+    pub fn model(&self) -> &GraspDenoiser {
+        &self.model
+    }
+
+    /// The parameter store.
+    pub fn store(&self) -> &ParamStore {
+        &self.store
+    }
+
+    /// The training data.
+    pub fn dataset(&self) -> &GraspDataset {
+        &self.dataset
+    }
+
+    /// Number of trainable scalars.
+    pub fn parameter_count(&self) -> usize {
+        self.opt.params().iter().map(|(_, p)| p.elem_count()).sum()
+    }
+
+    /// The loss of update `k`'s batch at the current weights (and its graph).
+    fn batch_loss(&self, k: usize) -> Result<Tensor> {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
+        rng.set_stream(k as u64 + 1);
+        let n_obj = self.dataset.objects.len();
+        let mut order: Vec<usize> = (0..n_obj).collect();
+        let take = self.cfg.objects_per_batch.min(n_obj);
+        for i in 0..take {
+            let j = rng.random_range(i..n_obj);
+            order.swap(i, j);
+        }
+        let d = grasp_len(self.dataset.normaliser.joints());
+        let steps = self.ddpm.steps();
+        let mut total: Option<Tensor> = None;
+        let mut count = 0usize;
+        for &oi in &order[..take] {
+            let obj = &self.dataset.objects[oi];
+            let b = self.cfg.grasps_per_object;
+            let mut xt = Vec::with_capacity(b * d);
+            let mut eps_all = Vec::with_capacity(b * d);
+            let mut ts = Vec::with_capacity(b);
+            for _ in 0..b {
+                let g = &obj.grasps[rng.random_range(0..obj.grasps.len())];
+                let t = rng.random_range(0..steps);
+                let eps: Vec<f32> = (0..d)
+                    .map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal))
+                    .collect();
+                xt.extend(self.ddpm.q_sample(g, t, &eps));
+                eps_all.extend(eps);
+                ts.push(t);
+            }
+            let tokens = self.model.encode(&obj.cloud)?;
+            let pred = self.model.predict_noise(&tokens, &xt, &ts)?;
+            let target = Tensor::from_vec(eps_all, (b, d), &Device::Cpu)?;
+            let sq = (pred - target)?.sqr()?.sum_all()?;
+            total = Some(match total {
+                None => sq,
+                Some(t) => (t + sq)?,
+            });
+            count += b * d;
+        }
+        let total = total.ok_or_else(|| ModelError::config("training", "empty batch"))?;
+        Ok((total / count as f64)?)
+    }
+
+    /// One optimiser update.
+    pub fn train_step(&mut self) -> Result<StepReport> {
+        let start = Instant::now();
+        let k = self.opt.steps();
+        let loss = self.batch_loss(k)?;
+        let value = loss.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+        if !value.is_finite() {
+            return Err(ModelError::NonFinite {
+                what: "training loss".into(),
+                detail: format!("update {} gave {value}", k + 1),
+            });
+        }
+        let grads = loss.backward()?;
+        let norm = self.opt.grad_norm(&grads)?;
+        if !norm.is_finite() {
+            return Err(ModelError::NonFinite {
+                what: "gradient norm".into(),
+                detail: format!("update {} gave {norm}", k + 1),
+            });
+        }
+        let scale = if self.cfg.clip > 0.0 && norm > self.cfg.clip {
+            self.cfg.clip / norm
+        } else {
+            1.0
+        };
+        let lr = self.cfg.lr.at(k);
+        self.opt.step(&grads, lr, scale)?;
+        self.ema.update(self.opt.params(), k)?;
+        Ok(StepReport {
+            step: k + 1,
+            loss: value,
+            lr,
+            grad_norm: norm,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Writes a checkpoint into `out`.
+    pub fn save(&self, out: &Path) -> Result<PathBuf> {
+        let (m, v) = self.opt.moments();
+        let meta = CheckpointMeta {
+            format: checkpoint::FORMAT,
+            step: self.step(),
+            model: self.model.config().clone(),
+            normaliser: self.dataset.normaliser.clone(),
+            train: self.cfg.clone(),
+            hand: self.hand.name().to_string(),
+            joint_names: self
+                .hand
+                .joint_names()
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+        };
+        Checkpoint::save(
+            out,
+            &meta,
+            &TrainingState {
+                params: self.opt.params(),
+                ema: self.ema.weights(),
+                adam_m: m,
+                adam_v: v,
+            },
+        )
+    }
+
+    /// Trains to `cfg.steps`, appending to `out/metrics.csv` and checkpointing into `out`.
+    pub fn run(&mut self, out: &Path, observer: &mut dyn TrainObserver) -> Result<TrainSummary> {
+        std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, "cannot create", e))?;
+        let metrics = out.join(METRICS_FILE);
+        self.prepare_metrics(&metrics)?;
+        let first = self.step();
+        observer.start(first, self.cfg.steps);
+        let mut losses = Vec::new();
+        let mut seconds = 0.0;
+        let mut last_dir = None;
+        while self.step() < self.cfg.steps {
+            let r = self.train_step()?;
+            append_line(
+                &metrics,
+                &format!(
+                    "{},{},{},{},{}",
+                    r.step, r.loss, r.lr, r.grad_norm, r.seconds
+                ),
+            )?;
+            observer.step(&r);
+            losses.push(r.loss);
+            seconds += r.seconds;
+            let every = self.cfg.checkpoint_every;
+            if every > 0 && r.step % every == 0 && r.step < self.cfg.steps {
+                let dir = self.save(out)?;
+                observer.checkpoint(r.step, &dir);
+                last_dir = Some(dir);
+            }
+        }
+        if last_dir.is_none() || !losses.is_empty() {
+            let dir = self.save(out)?;
+            observer.checkpoint(self.step(), &dir);
+            last_dir = Some(dir);
+        }
+        observer.finish();
+        Ok(TrainSummary {
+            first_step: first,
+            last_step: self.step(),
+            seconds_per_step: seconds / losses.len().max(1) as f64,
+            losses,
+            checkpoint: last_dir.unwrap_or_else(|| out.join(checkpoint::DIR)),
+        })
+    }
+
+    /// Keeps the metrics rows up to the current step (dropping rows a killed run wrote after its
+    /// last checkpoint), or starts the file.
+    fn prepare_metrics(&self, path: &Path) -> Result<()> {
+        let step = self.step();
+        let mut text = format!("{METRICS_HEADER}\n");
+        if step > 0 && path.is_file() {
+            let old = std::fs::read_to_string(path)
+                .map_err(|e| ModelError::io(path, "cannot read", e))?;
+            for line in old.lines().skip(1) {
+                let s: Option<usize> = line.split(',').next().and_then(|s| s.parse().ok());
+                if s.is_some_and(|s| s <= step) {
+                    text.push_str(line);
+                    text.push('\n');
+                }
+            }
+        }
+        geom::write_atomic(path, text.as_bytes())?;
+        Ok(())
+    }
+}
+
+fn append_line(path: &Path, line: &str) -> Result<()> {
+    use std::io::Write;
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(path)
+        .map_err(|e| ModelError::io(path, "cannot open", e))?;
+    writeln!(f, "{line}").map_err(|e| ModelError::io(path, "cannot append to", e))
+}
