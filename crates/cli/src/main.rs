@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod output;
+mod refine;
 mod selftest;
 
 #[global_allocator]
@@ -24,12 +25,18 @@ enum Command {
     ///
     /// Example: gagrasp selftest --seed 7 --trials 2000 --json report.json
     Selftest(selftest::Args),
+    /// Refine grasps by gradient descent on the differentiable-physics loss
+    /// L_phys = L_stability + 0.01 L_range + 10 L_limit (paper section 4.3).
+    ///
+    /// Example: gagrasp refine --grasps grasps.json --object apple.stl --iters 100 --out refined.json
+    Refine(refine::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Selftest(args) => selftest::run(&args),
+        Command::Refine(args) => refine::run(args),
     };
     match result {
         Ok(code) => code,

@@ -19,22 +19,49 @@ fn selftest_passes_and_writes_json() {
     let dir = std::env::temp_dir().join(format!("gagrasp-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let json = dir.join("selftest.json");
-    let out = gagrasp().args(["selftest", "--trials", "200", "--seed", "3", "--json"]).arg(&json).output().expect("runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = gagrasp()
+        .args(["selftest", "--trials", "200", "--seed", "3", "--json"])
+        .arg(&json)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("7 passed, 0 failed"), "{stdout}");
-    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).expect("json written")).expect("valid JSON");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&json).expect("json written")).expect("valid JSON");
     assert_eq!(report["checks"].as_array().map(Vec::len), Some(7));
-    assert!(std::fs::read_dir(&dir).expect("dir").all(|e| !e.expect("entry").file_name().to_string_lossy().ends_with(".tmp")));
+    assert!(std::fs::read_dir(&dir).expect("dir").all(|e| !e
+        .expect("entry")
+        .file_name()
+        .to_string_lossy()
+        .ends_with(".tmp")));
     std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn unwritable_output_is_a_clear_error() {
-    let out = gagrasp().args(["selftest", "--trials", "10", "--json", "/nonexistent-dir/report.json"]).output().expect("runs");
+    let out = gagrasp()
+        .args([
+            "selftest",
+            "--trials",
+            "10",
+            "--json",
+            "/nonexistent-dir/report.json",
+        ])
+        .output()
+        .expect("runs");
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("cannot write /nonexistent-dir/report.json: directory /nonexistent-dir does not exist"), "{stderr}");
+    assert!(
+        stderr.contains(
+            "cannot write /nonexistent-dir/report.json: directory /nonexistent-dir does not exist"
+        ),
+        "{stderr}"
+    );
 }
 
 #[test]

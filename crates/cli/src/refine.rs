@@ -1,0 +1,58 @@
+//! `gagrasp refine`: descend the physics loss L_phys on every grasp of a file.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Options of `gagrasp refine`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Input grasp file (the project's JSON grasp file).
+    #[arg(long)]
+    grasps: PathBuf,
+    /// Object mesh (STL, OBJ or PLY, metres, the grasps' object frame).
+    #[arg(long)]
+    object: PathBuf,
+    /// Gradient steps.
+    #[arg(long, default_value_t = 100)]
+    iters: usize,
+    /// Output grasp file (written atomically).
+    #[arg(long)]
+    out: PathBuf,
+    /// Step size (default 1e-3).
+    #[arg(long)]
+    step: Option<f64>,
+    /// Resolution of the object's signed distance grid along its longest side.
+    #[arg(long, default_value_t = 64)]
+    sdf_resolution: usize,
+    /// Directory where signed distance grids are cached between runs.
+    #[arg(long)]
+    sdf_cache: Option<PathBuf>,
+}
+
+/// Refines, writes the output file and prints the loss before and after.
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let report = diffphys::cli::run_refine(&diffphys::cli::RefineArgs {
+        grasps: args.grasps,
+        object: args.object,
+        iters: args.iters,
+        out: args.out,
+        step: args.step,
+        sdf_resolution: args.sdf_resolution,
+        sdf_cache: args.sdf_cache,
+    })?;
+    println!("{:<14} {:>12} {:>12}", "refined", "before", "after");
+    println!(
+        "{:<14} {:>12.5} {:>12.5}",
+        "mean L_phys", report.mean_loss_before, report.mean_loss_after
+    );
+    println!(
+        "{:<14} {:>12.5} {:>12.5}",
+        "mean L_stab", report.mean_stability_before, report.mean_stability_after
+    );
+    println!(
+        "{} grasps written to {}",
+        report.grasps,
+        report.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
