@@ -1,0 +1,95 @@
+//! Shared helpers: seeded random clouds and grasps, the built-in hand, tiny datasets.
+#![allow(dead_code)]
+
+use model::data::RawObject;
+use model::GraspNormaliser;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::{Arc, OnceLock};
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+pub fn hand() -> Arc<hand::HandModel> {
+    static HAND: OnceLock<Arc<hand::HandModel>> = OnceLock::new();
+    HAND.get_or_init(|| Arc::new(hand::HandModel::shadowhand().expect("built-in hand")))
+        .clone()
+}
+
+fn normal(r: &mut ChaCha8Rng) -> f64 {
+    r.sample(rand_distr::StandardNormal)
+}
+
+/// `n` points of an anisotropic Gaussian blob about `centre` (metres).
+pub fn cloud(r: &mut ChaCha8Rng, n: usize, centre: [f64; 3]) -> Vec<[f64; 3]> {
+    (0..n)
+        .map(|_| {
+            [
+                centre[0] + 0.05 * normal(r),
+                centre[1] + 0.03 * normal(r),
+                centre[2] + 0.02 * normal(r),
+            ]
+        })
+        .collect()
+}
+
+/// A noisy grasp-like vector: translation near `centre`, two random (not orthonormal) columns,
+/// joints uniform in the limits.
+pub fn grasp(r: &mut ChaCha8Rng, centre: [f64; 3]) -> Vec<f64> {
+    let h = hand();
+    let l = h.limits();
+    let mut g: Vec<f64> = (0..3).map(|a| centre[a] + 0.1 * normal(r)).collect();
+    g.extend((0..6).map(|_| normal(r)));
+    g.extend(
+        l.lower
+            .iter()
+            .zip(&l.upper)
+            .map(|(lo, hi)| lo + (hi - lo) * r.random::<f64>()),
+    );
+    g
+}
+
+pub fn normaliser(scale: f64) -> GraspNormaliser {
+    GraspNormaliser::new(scale, hand().limits()).expect("normaliser")
+}
+
+/// A rotation matrix from a random quaternion.
+pub fn rotation(r: &mut ChaCha8Rng) -> [[f64; 3]; 3] {
+    let q: [f64; 4] = core::array::from_fn(|_| normal(r));
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    pga::embed::quaternion_to_matrix(q.map(|v| v / n))
+}
+
+/// `objects` objects with `grasps` valid grasps each (orthonormal rotations), clouds of `points`.
+pub fn tiny_raw(seed: u64, objects: usize, grasps: usize, points: usize) -> Vec<RawObject> {
+    let mut r = rng(seed);
+    (0..objects)
+        .map(|i| {
+            let centre = [0.01 * i as f64, -0.02, 0.03];
+            let cloud = cloud(&mut r, points, centre);
+            let grasps = (0..grasps)
+                .map(|_| {
+                    let mut g = grasp(&mut r, centre);
+                    let m = rotation(&mut r);
+                    g[3..9].copy_from_slice(&hand::matrix_to_rot6d(&m));
+                    g
+                })
+                .collect();
+            RawObject {
+                name: format!("object{i}"),
+                cloud,
+                grasps,
+            }
+        })
+        .collect()
+}
+
+/// `|a - b| / |b|`.
+pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    let den: f64 = b.iter().map(|y| y * y).sum();
+    assert!(den > 0.0);
+    (num / den).sqrt()
+}

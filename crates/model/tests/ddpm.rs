@@ -1,0 +1,139 @@
+//! DDPM schedule identities and the forward / reverse process consistency (f64 arithmetic).
+
+use model::{BetaSchedule, Ddpm, NoiseSchedule, ReverseVariance};
+
+#[test]
+fn linear_schedule_matches_scene_diffuser() {
+    let s = NoiseSchedule::scene_diffuser();
+    assert_eq!(s.steps(), 100);
+    assert!((s.beta(0) - 1e-4).abs() < 1e-15);
+    assert!((s.beta(99) - 1e-2).abs() < 1e-15);
+    assert!((s.beta(50) - (1e-4 + 50.0 * (1e-2 - 1e-4) / 99.0)).abs() < 1e-15);
+    // alpha_bar_t = prod (1 - beta_s), computed independently in log space
+    let mut log = 0.0;
+    for t in 0..100 {
+        log += (1.0 - (1e-4 + t as f64 * (1e-2 - 1e-4) / 99.0)).ln();
+        assert!((s.alpha_bar(t) - log.exp()).abs() < 1e-12, "t = {t}");
+    }
+    // bounds: exp(-sum b - sum b^2) < alpha_bar_99 < exp(-sum b), sum b = 0.505
+    let sum_b: f64 = (0..100).map(|t| s.beta(t)).sum();
+    let sum_b2: f64 = (0..100).map(|t| s.beta(t).powi(2)).sum();
+    assert!((sum_b - 0.505).abs() < 1e-12);
+    let ab = s.alpha_bar(99);
+    assert!((-sum_b - sum_b2).exp() < ab && ab < (-sum_b).exp(), "{ab}");
+}
+
+#[test]
+fn cosine_schedule_reaches_noise() {
+    let s = NoiseSchedule::new(100, BetaSchedule::Cosine { s: 0.008 }).unwrap();
+    assert!(s.alpha_bar(0) > 0.999);
+    assert!(s.alpha_bar(99) < 1e-3);
+    for t in 1..100 {
+        assert!(s.alpha_bar(t) < s.alpha_bar(t - 1));
+    }
+}
+
+#[test]
+fn bad_schedules_are_errors() {
+    assert!(NoiseSchedule::new(
+        0,
+        BetaSchedule::Linear {
+            start: 1e-4,
+            end: 1e-2
+        }
+    )
+    .is_err());
+    assert!(NoiseSchedule::new(
+        10,
+        BetaSchedule::Linear {
+            start: 0.0,
+            end: 1e-2
+        }
+    )
+    .is_err());
+    assert!(NoiseSchedule::new(
+        10,
+        BetaSchedule::Linear {
+            start: 0.5,
+            end: 1.5
+        }
+    )
+    .is_err());
+    assert!(NoiseSchedule::new(10, BetaSchedule::Cosine { s: f64::NAN }).is_err());
+}
+
+#[test]
+fn posterior_is_gaussian_conditioning() {
+    let s = NoiseSchedule::scene_diffuser();
+    for t in 1..100 {
+        // q(x_{t-1} | x_0) = N(sqrt(ab') x0, 1 - ab'), q(x_t | x_{t-1}) = N(sqrt(a) x_{t-1}, beta):
+        // the posterior precision is 1 / (1 - ab') + a / beta
+        let (ab_prev, a, b) = (s.alpha_bar_prev(t), s.alpha(t), s.beta(t));
+        let var = 1.0 / (1.0 / (1.0 - ab_prev) + a / b);
+        assert!(
+            (s.posterior_variance(t) - var).abs() <= 1e-12 * var.max(1e-12),
+            "t = {t}"
+        );
+        let (c0, ct) = s.posterior_mean_coefs(t);
+        assert!(
+            (c0 - var * ab_prev.sqrt() / (1.0 - ab_prev)).abs() < 1e-10,
+            "t = {t}"
+        );
+        assert!((ct - var * a.sqrt() / b).abs() < 1e-10, "t = {t}");
+    }
+    assert_eq!(s.posterior_variance(0), 0.0);
+}
+
+#[test]
+fn eps_form_mean_equals_x0_form_mean() {
+    let ddpm = Ddpm::new(NoiseSchedule::scene_diffuser(), ReverseVariance::Posterior);
+    let s = ddpm.schedule();
+    let x0 = [0.3f32, -1.2, 0.7, 2.0];
+    let eps = [1.1f32, -0.4, 0.05, -2.2];
+    for t in [0usize, 1, 17, 50, 99] {
+        let xt = ddpm.q_sample(&x0, t, &eps);
+        // q_sample then predict_x0 with the true noise recovers x0
+        let back = ddpm.predict_x0(&xt, t, &eps);
+        for (a, b) in back.iter().zip(&x0) {
+            assert!((a - b).abs() < 1e-4, "t = {t}: {a} vs {b}");
+        }
+        // eq. 7's eps form of the mean equals c0 x0 + ct x_t
+        let mean = ddpm.posterior_mean(&xt, t, &eps);
+        let (c0, ct) = s.posterior_mean_coefs(t);
+        for i in 0..4 {
+            let want = c0 * x0[i] as f64 + ct * xt[i] as f64;
+            assert!(
+                (mean[i] as f64 - want).abs() < 1e-4,
+                "t = {t}: {} vs {want}",
+                mean[i]
+            );
+        }
+    }
+    // the last step adds no noise; others add sigma_t z
+    assert_eq!(ddpm.step_from_mean(&[1.0], 0, &[5.0]), vec![1.0]);
+    let sigma = s.posterior_variance(10).sqrt();
+    let x = ddpm.step_from_mean(&[1.0], 10, &[2.0]);
+    assert!((x[0] as f64 - (1.0 + 2.0 * sigma)).abs() < 1e-6);
+}
+
+#[test]
+fn forward_marginal_statistics() {
+    // x_t of a fixed x0 over many eps has mean sqrt(ab) x0 and variance 1 - ab
+    use rand::{Rng, SeedableRng};
+    let ddpm = Ddpm::new(NoiseSchedule::scene_diffuser(), ReverseVariance::Beta);
+    let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let t = 60;
+    let ab = ddpm.schedule().alpha_bar(t);
+    let n = 20_000;
+    let xs: Vec<f64> = (0..n)
+        .map(|_| {
+            let e: f32 = r.sample(rand_distr::StandardNormal);
+            ddpm.q_sample(&[2.0], t, &[e])[0] as f64
+        })
+        .collect();
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+    assert!((mean - 2.0 * ab.sqrt()).abs() < 0.02, "{mean}");
+    assert!((var - (1.0 - ab)).abs() < 0.02, "{var}");
+    assert_eq!(ddpm.reverse_variance(t), ddpm.schedule().beta(t));
+}
