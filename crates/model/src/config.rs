@@ -148,7 +148,7 @@ impl ModelConfig {
         if self.encoder_neighbours == 0 || self.decoder_blocks == 0 {
             return bad("encoder_neighbours and decoder_blocks must be positive".into());
         }
-        if self.time_dim == 0 || self.time_dim % 2 != 0 {
+        if self.time_dim == 0 || !self.time_dim.is_multiple_of(2) {
             return bad(format!(
                 "time_dim must be even and positive, got {}",
                 self.time_dim

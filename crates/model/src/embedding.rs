@@ -64,7 +64,7 @@ impl GraspEmbedding {
         steps: usize,
         keypoints: Option<(Arc<HandModel>, GraspNormaliser)>,
     ) -> Result<Self> {
-        if time_dim % 2 != 0 || time_dim == 0 {
+        if !time_dim.is_multiple_of(2) || time_dim == 0 {
             return Err(ModelError::config(
                 "time embedding",
                 format!("time_dim must be even and positive, got {time_dim}"),

@@ -1,0 +1,123 @@
+//! `run_train` / `run_sample` on a data directory written here (a box mesh and its grasp file),
+//! and the typed errors for bad data directories.
+
+mod common;
+
+use common::{grasp, hand, rng, rotation};
+use model::cli::{run_sample, run_train_with, ModelSize, SampleArgs, TrainArgs};
+use model::progress::Silent;
+use model::ModelError;
+use std::path::{Path, PathBuf};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("model-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn args(data: &Path, out: &Path, steps: usize, resume: bool) -> TrainArgs {
+    TrainArgs {
+        data: data.to_path_buf(),
+        out: out.to_path_buf(),
+        seed: 2,
+        resume,
+        max_grasps: Some(5),
+        meshes: None,
+        steps,
+        size: ModelSize::Tiny,
+        keypoints: false,
+        objects_per_batch: 1,
+        grasps_per_object: 4,
+        lr: 1e-3,
+        checkpoint_every: 0,
+    }
+}
+
+fn write_box_data(dir: &Path) {
+    std::fs::create_dir_all(dir.join("meshes")).unwrap();
+    let mesh = geom::primitives::box_mesh([0.03, 0.04, 0.05]).unwrap();
+    geom::write_binary_stl(dir.join("meshes/box.stl"), &mesh).unwrap();
+    let mut r = rng(4);
+    let grasps: Vec<Vec<f64>> = (0..6)
+        .map(|_| {
+            let mut g = grasp(&mut r, [0.0; 3]);
+            g[3..9].copy_from_slice(&hand::matrix_to_rot6d(&rotation(&mut r)));
+            g
+        })
+        .collect();
+    let n = grasps.len();
+    hand::io::GraspFile::new(&hand(), grasps, vec!["box".into(); n])
+        .write(dir.join("box.json"))
+        .unwrap();
+}
+
+#[test]
+fn train_resume_and_sample_through_the_cli_functions() {
+    let data = tmp("data");
+    write_box_data(&data);
+    let out = tmp("out");
+    let first = run_train_with(&args(&data, &out, 2, false), &mut Silent).unwrap();
+    assert_eq!((first.grasps, first.objects), (5, 1));
+    assert_eq!(first.summary.last_step, 2);
+    // a second fresh run into the same directory is refused
+    let err = run_train_with(&args(&data, &out, 2, false), &mut Silent).unwrap_err();
+    assert!(err.to_string().contains("--resume"), "{err}");
+    // a resume with another seed is refused; with the same seed it continues
+    let mut other = args(&data, &out, 3, true);
+    other.seed = 3;
+    assert!(run_train_with(&other, &mut Silent).is_err());
+    let more = run_train_with(&args(&data, &out, 3, true), &mut Silent).unwrap();
+    assert_eq!((more.summary.first_step, more.summary.last_step), (2, 3));
+
+    let samples = tmp("samples");
+    let s = run_sample(&SampleArgs {
+        checkpoint: out.clone(),
+        object: data.join("meshes/box.stl"),
+        n: 3,
+        guidance: 0.0,
+        guidance_last: None,
+        guidance_clip: None,
+        seed: 0,
+        out: samples.clone(),
+        batch: 2,
+    })
+    .unwrap();
+    let file = hand::io::GraspFile::read(&s.json).unwrap();
+    assert_eq!(file.grasps.len(), 3);
+    assert_eq!(file.objects, vec!["box"; 3]);
+    assert!(s.pt.is_file());
+    for d in [data, out, samples] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn bad_data_directories_are_typed_errors() {
+    let out = tmp("bad-out");
+    let missing = tmp("missing");
+    let err = run_train_with(&args(&missing, &out, 1, false), &mut Silent).unwrap_err();
+    assert!(matches!(err, ModelError::Data { .. }), "{err}");
+
+    let empty = tmp("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let err = run_train_with(&args(&empty, &out, 1, false), &mut Silent).unwrap_err();
+    assert!(err.to_string().contains("no grasp JSON"), "{err}");
+
+    let no_mesh = tmp("nomesh");
+    write_box_data(&no_mesh);
+    std::fs::remove_file(no_mesh.join("meshes/box.stl")).unwrap();
+    let err = run_train_with(&args(&no_mesh, &out, 1, false), &mut Silent).unwrap_err();
+    assert!(
+        err.to_string().contains("no mesh for object \"box\""),
+        "{err}"
+    );
+
+    let corrupt = tmp("corrupt");
+    write_box_data(&corrupt);
+    std::fs::write(corrupt.join("box.json"), "{\"layout\": 1").unwrap();
+    let err = run_train_with(&args(&corrupt, &out, 1, false), &mut Silent).unwrap_err();
+    assert!(matches!(err, ModelError::Hand(_)), "{err}");
+    for d in [out, empty, no_mesh, corrupt] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
