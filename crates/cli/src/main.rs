@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod diffusion;
 mod output;
 mod refine;
 mod selftest;
@@ -30,6 +31,14 @@ enum Command {
     ///
     /// Example: gagrasp refine --grasps grasps.json --object apple.stl --iters 100 --out refined.json
     Refine(refine::Args),
+    /// Train the GAGrasp diffusion model (or resume a run) on a grasp dataset directory.
+    ///
+    /// Example: gagrasp train --data data/synth --out runs/gagrasp --seed 0
+    Train(model::cli::TrainArgs),
+    /// Sample grasps for an object from a trained checkpoint, optionally guided by the physics loss.
+    ///
+    /// Example: gagrasp sample --checkpoint runs/gagrasp/checkpoint --object apple.stl --n 64 --guidance 1.0 --seed 0 --out samples
+    Sample(model::cli::SampleArgs),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +46,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Selftest(args) => selftest::run(&args),
         Command::Refine(args) => refine::run(args),
+        Command::Train(args) => diffusion::train(&args),
+        Command::Sample(args) => diffusion::sample(&args),
     };
     match result {
         Ok(code) => code,

@@ -70,3 +70,39 @@ fn unknown_subcommand_is_refused() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("unrecognized subcommand"));
 }
+
+#[test]
+fn sample_names_a_missing_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("gagrasp-sample-{}", std::process::id()));
+    let out = gagrasp()
+        .args([
+            "sample",
+            "--checkpoint",
+            "/no/such/checkpoint",
+            "--object",
+            "/no/such/mesh.stl",
+            "--n",
+            "2",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("/no/such/checkpoint"), "{stderr}");
+    assert!(!dir.exists(), "nothing written");
+}
+
+#[test]
+fn train_names_a_missing_data_directory() {
+    let dir = std::env::temp_dir().join(format!("gagrasp-train-{}", std::process::id()));
+    let out = gagrasp()
+        .args(["train", "--data", "/no/such/data", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("/no/such/data"), "{stderr}");
+}
