@@ -1,0 +1,172 @@
+//! Acceptance of optimised grasps: an energy pre-filter (cheap), then the `isaac` physics test
+//! (the criterion), with the `strict` variant recorded for every grasp that passes `isaac`.
+
+use hand::{matrix_to_rot6d, rot6d_to_matrix, HandModel};
+use serde::{Deserialize, Serialize};
+use sim::{Evaluator, GraspReport, ObjectModel, Protocol};
+
+use crate::energy::EnergyTerms;
+use crate::error::Result;
+
+/// Thresholds of the pre-filter and the physics test's push steps.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AcceptanceConfig {
+    /// Deepest hand point inside the object (m).
+    pub max_penetration: f64,
+    /// Farthest contact from the surface (m).
+    pub max_contact_distance: f64,
+    /// Largest self-penetration term (m, summed).
+    pub max_self_penetration: f64,
+    /// Steps per push direction (GAGrasp: 60).
+    pub push_steps: usize,
+}
+
+impl Default for AcceptanceConfig {
+    fn default() -> Self {
+        AcceptanceConfig {
+            max_penetration: 0.005,
+            max_contact_distance: 0.01,
+            max_self_penetration: 0.005,
+            push_steps: 60,
+        }
+    }
+}
+
+/// One physics verdict, compacted from [`GraspReport`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimVerdict {
+    pub success: bool,
+    /// Largest object displacement over the push directions (m).
+    pub max_displacement_m: f64,
+    /// Largest object rotation over the push directions (deg).
+    pub max_rotation_deg: f64,
+    pub penetration_mm: f64,
+    pub contacts: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl From<&GraspReport> for SimVerdict {
+    fn from(r: &GraspReport) -> Self {
+        let max = |v: &[f64; 6]| v.iter().copied().fold(0.0f64, f64::max);
+        SimVerdict {
+            success: r.success,
+            max_displacement_m: round(max(&r.displacement_m), 1e-6),
+            max_rotation_deg: round(max(&r.rotation_deg), 1e-3),
+            penetration_mm: round(r.penetration_mm, 1e-3),
+            contacts: r.contacts,
+            error: r.error.clone(),
+        }
+    }
+}
+
+/// `v` rounded to a multiple of `step`.
+pub fn round(v: f64, step: f64) -> f64 {
+    (v / step).round() * step
+}
+
+/// The stored form of a grasp: orthonormal 6D rotation, joints clamped into their limits, every
+/// value rounded to 10⁻⁶ (µm, µrad), so that what is evaluated is exactly what is written.
+pub fn finalize_grasp(hand: &HandModel, grasp: &[f64]) -> Vec<f64> {
+    let r6 = [grasp[3], grasp[4], grasp[5], grasp[6], grasp[7], grasp[8]];
+    let r = rot6d_to_matrix(&r6, hand.decoding());
+    let mut g = grasp[..3].to_vec();
+    g.extend(matrix_to_rot6d(&r));
+    let mut q = grasp[9..].to_vec();
+    hand.limits().clamp(&mut q);
+    g.extend(q);
+    g.into_iter().map(|v| round(v, 1e-6)).collect()
+}
+
+/// The acceptance test.
+pub struct Acceptance {
+    pub config: AcceptanceConfig,
+    isaac: Evaluator,
+    strict: Evaluator,
+}
+
+impl Acceptance {
+    /// Evaluators of both protocols for `hand`.
+    pub fn new(hand: &HandModel, config: AcceptanceConfig) -> Result<Self> {
+        Ok(Acceptance {
+            config,
+            isaac: Evaluator::new(Protocol::Isaac, config.push_steps, hand.clone())?,
+            strict: Evaluator::new(Protocol::Strict, config.push_steps, hand.clone())?,
+        })
+    }
+
+    /// Whether the energy terms are good enough to be worth simulating.
+    pub fn prefilter(&self, t: &EnergyTerms) -> bool {
+        t.total.is_finite()
+            && t.max_penetration <= self.config.max_penetration
+            && t.max_contact_distance <= self.config.max_contact_distance
+            && t.spen <= self.config.max_self_penetration
+    }
+
+    /// The `isaac` verdict, and the `strict` one when `isaac` passes.
+    pub fn judge(&self, object: &ObjectModel, grasp: &[f64]) -> (SimVerdict, Option<SimVerdict>) {
+        let isaac = SimVerdict::from(&self.isaac.evaluate_one(object, 0, grasp));
+        let strict = isaac
+            .success
+            .then(|| SimVerdict::from(&self.strict.evaluate_one(object, 0, grasp)));
+        (isaac, strict)
+    }
+}
+
+/// Near-duplicate thresholds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DedupThresholds {
+    /// Root translation (m).
+    pub translation: f64,
+    /// Root rotation angle (rad).
+    pub rotation: f64,
+    /// Mean absolute joint difference (rad).
+    pub joints: f64,
+}
+
+impl Default for DedupThresholds {
+    fn default() -> Self {
+        DedupThresholds {
+            translation: 0.01,
+            rotation: 0.1,
+            joints: 0.05,
+        }
+    }
+}
+
+/// Whether two grasps are near-duplicates: root translations, root rotations (geodesic angle) and
+/// joints (mean absolute difference) all within the thresholds.
+pub fn near_duplicate(hand: &HandModel, a: &[f64], b: &[f64], th: &DedupThresholds) -> bool {
+    let dt = (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
+    if dt > th.translation {
+        return false;
+    }
+    let dq = a[9..]
+        .iter()
+        .zip(&b[9..])
+        .map(|(x, y)| (x - y).abs())
+        .sum::<f64>()
+        / (a.len() - 9).max(1) as f64;
+    if dq > th.joints {
+        return false;
+    }
+    let rot = |g: &[f64]| rot6d_to_matrix(&[g[3], g[4], g[5], g[6], g[7], g[8]], hand.decoding());
+    let (ra, rb) = (rot(a), rot(b));
+    let trace: f64 = (0..3)
+        .map(|i| (0..3).map(|k| ra[k][i] * rb[k][i]).sum::<f64>())
+        .sum();
+    let angle = ((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+    angle <= th.rotation
+}
+
+/// Indices of the grasps kept by a greedy pass in order: each is dropped when it is a near-duplicate
+/// of an earlier kept one.
+pub fn dedup(hand: &HandModel, grasps: &[&[f64]], th: &DedupThresholds) -> Vec<usize> {
+    let mut kept: Vec<usize> = Vec::new();
+    for (i, g) in grasps.iter().enumerate() {
+        if !kept.iter().any(|&k| near_duplicate(hand, grasps[k], g, th)) {
+            kept.push(i);
+        }
+    }
+    kept
+}

@@ -1,0 +1,205 @@
+//! The dataset a job's chunks add up to: `shadowhand.pt` (MultiDex layout), `grasps.json` (the
+//! project's grasp file, compact) and `manifest.json` (seed, version, configuration, per-object and
+//! per-grasp energies and evaluation results), all written atomically.
+
+use std::path::{Path, PathBuf};
+
+use hand::io::{GraspFile, MultiDexFile, MultiDexItem};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, SynthError};
+use crate::job::{JobConfig, ObjectProgress, FORMAT_VERSION};
+
+/// One object's line of the manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectEntry {
+    pub name: String,
+    pub split: String,
+    pub target: usize,
+    pub complete: bool,
+    pub chunks: usize,
+    pub attempts: usize,
+    pub prefiltered: usize,
+    pub isaac_passed: usize,
+    pub unique: usize,
+    pub kept: usize,
+    pub cpu_seconds: f64,
+    pub wall_seconds: f64,
+    /// Share of kept grasps that also pass `strict`.
+    pub strict_success_rate: Option<f64>,
+    /// Mean per-joint standard deviation of the kept grasps (rad), GenDexGrasp's diversity.
+    pub diversity_rad: Option<f64>,
+}
+
+/// One grasp's line of the manifest (index into `grasps.json` / `shadowhand.pt`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GraspEntry {
+    pub object: String,
+    pub chunk: usize,
+    pub attempt: usize,
+    pub energy: f64,
+    pub e_fc: f64,
+    pub e_dis: f64,
+    pub e_pen: f64,
+    pub isaac_displacement_m: Option<f64>,
+    pub strict_success: bool,
+    pub strict_displacement_m: Option<f64>,
+}
+
+/// Totals over the objects.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Totals {
+    pub objects: usize,
+    pub complete_objects: usize,
+    pub grasps: usize,
+    pub attempts: usize,
+    pub isaac_passed: usize,
+    pub cpu_seconds: f64,
+    pub wall_seconds: f64,
+    /// Kept grasps per CPU hour.
+    pub accepted_per_cpu_hour: Option<f64>,
+    /// Share of attempts that pass `isaac` (before de-duplication).
+    pub isaac_pass_rate: Option<f64>,
+    pub strict_success_rate: Option<f64>,
+    /// Diversity over all kept grasps, and the mean of the per-object values.
+    pub diversity_rad: Option<f64>,
+    pub mean_object_diversity_rad: Option<f64>,
+}
+
+/// `manifest.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub format: u32,
+    pub crate_version: String,
+    pub command: String,
+    pub seed: u64,
+    pub fingerprint: String,
+    pub config: JobConfig,
+    pub totals: Totals,
+    pub objects: Vec<ObjectEntry>,
+    pub grasps: Vec<GraspEntry>,
+    /// Objects of the split left out (e.g. missing meshes with `--skip-missing`), with the reason.
+    pub skipped: Vec<(String, String)>,
+}
+
+fn ratio(a: usize, b: usize) -> Option<f64> {
+    (b > 0).then(|| a as f64 / b as f64)
+}
+
+/// Builds the manifest and writes the three files under `out`; returns their paths and the manifest.
+pub fn write_dataset(
+    hand: &hand::HandModel,
+    config: &JobConfig,
+    progress: &[ObjectProgress],
+    skipped: Vec<(String, String)>,
+    command: &str,
+    out: &Path,
+) -> Result<(Manifest, Vec<PathBuf>)> {
+    let mut grasps = Vec::new();
+    let mut names = Vec::new();
+    let mut entries = Vec::new();
+    let mut objects = Vec::new();
+    for p in progress {
+        let kept: Vec<(&[f64], &crate::job::AttemptRecord, usize)> = p
+            .kept
+            .iter()
+            .filter_map(|(c, a)| a.grasp.as_deref().map(|g| (g, a, *c)))
+            .collect();
+        let strict_ok = kept
+            .iter()
+            .filter(|(_, a, _)| a.strict.as_ref().is_some_and(|s| s.success))
+            .count();
+        let joints: Vec<&[f64]> = kept.iter().map(|(g, _, _)| &g[9..]).collect();
+        objects.push(ObjectEntry {
+            name: p.task.name.clone(),
+            split: p.task.split.clone(),
+            target: p.task.target,
+            complete: p.complete,
+            chunks: p.chunks,
+            attempts: p.attempts,
+            prefiltered: p.prefiltered,
+            isaac_passed: p.isaac_passed,
+            unique: p.unique,
+            kept: kept.len(),
+            cpu_seconds: p.cpu_seconds,
+            wall_seconds: p.wall_seconds,
+            strict_success_rate: ratio(strict_ok, kept.len()),
+            diversity_rad: sim::metrics::diversity(&joints),
+        });
+        for (g, a, c) in kept {
+            grasps.push(g.to_vec());
+            names.push(p.task.name.clone());
+            let strict = a.strict.as_ref();
+            entries.push(GraspEntry {
+                object: p.task.name.clone(),
+                chunk: c,
+                attempt: a.attempt,
+                energy: a.energy.total,
+                e_fc: a.energy.fc,
+                e_dis: a.energy.dis,
+                e_pen: a.energy.pen,
+                isaac_displacement_m: a.isaac.as_ref().map(|v| v.max_displacement_m),
+                strict_success: strict.is_some_and(|s| s.success),
+                strict_displacement_m: strict.map(|v| v.max_displacement_m),
+            });
+        }
+    }
+    let cpu: f64 = objects.iter().map(|o| o.cpu_seconds).sum();
+    let attempts: usize = objects.iter().map(|o| o.attempts).sum();
+    let isaac_passed: usize = objects.iter().map(|o| o.isaac_passed).sum();
+    let all_joints: Vec<&[f64]> = grasps.iter().map(|g| &g[9..]).collect();
+    let divs: Vec<f64> = objects.iter().filter_map(|o| o.diversity_rad).collect();
+    let totals = Totals {
+        objects: objects.len(),
+        complete_objects: objects.iter().filter(|o| o.complete).count(),
+        grasps: grasps.len(),
+        attempts,
+        isaac_passed,
+        cpu_seconds: cpu,
+        wall_seconds: objects.iter().map(|o| o.wall_seconds).sum(),
+        accepted_per_cpu_hour: (cpu > 0.0).then(|| grasps.len() as f64 / cpu * 3600.0),
+        isaac_pass_rate: ratio(isaac_passed, attempts),
+        strict_success_rate: ratio(
+            entries.iter().filter(|e| e.strict_success).count(),
+            entries.len(),
+        ),
+        diversity_rad: sim::metrics::diversity(&all_joints),
+        mean_object_diversity_rad: sim::metrics::mean(divs),
+    };
+    let manifest = Manifest {
+        format: FORMAT_VERSION,
+        crate_version: env!("CARGO_PKG_VERSION").into(),
+        command: command.into(),
+        seed: config.seed,
+        fingerprint: config.fingerprint(),
+        config: *config,
+        totals,
+        objects,
+        grasps: entries,
+        skipped,
+    };
+    let pt = out.join("shadowhand.pt");
+    let items = grasps
+        .iter()
+        .zip(&names)
+        .map(|(g, n)| MultiDexItem {
+            q: g.clone(),
+            object: n.clone(),
+            robot: "shadowhand".into(),
+            object_rotation: None,
+        })
+        .collect();
+    MultiDexFile::new("shadowhand", items).write(&pt)?;
+    let json = out.join("grasps.json");
+    let file = GraspFile::new(hand, grasps, names);
+    write_json(&json, &file)?;
+    let man = out.join("manifest.json");
+    write_json(&man, &manifest)?;
+    Ok((manifest, vec![pt, json, man]))
+}
+
+fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string(value).map_err(|e| SynthError::io(path, "serialise", e))?;
+    geom::write_atomic(path, text.as_bytes())?;
+    Ok(())
+}

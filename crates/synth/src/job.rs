@@ -1,0 +1,455 @@
+//! A resumable synthesis job. Each object's attempts are grouped in chunks of `chunk_size`; attempt
+//! `a` of chunk `c` of object `o` draws from its own generator seeded by `(seed, o, c, a)`, so a chunk's
+//! content does not depend on the thread count, on the order objects run in, or on interruptions.
+//! A finished chunk is written atomically to `OUT/chunks/<object>/chunk_<c>.json`; a restarted job
+//! reads the chunks present and computes only the missing ones, so nothing is lost or duplicated.
+//! An object is done when its accepted, de-duplicated grasps reach the target (or the attempt budget
+//! is spent); which chunks that takes is itself deterministic.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use geom::vec3::{from_f32, Vec3};
+use geom::{load_mesh, sample_surface, SdfCache, SdfOptions};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sim::{DecompositionCache, ObjectModel};
+
+use crate::accept::{
+    dedup, finalize_grasp, near_duplicate, Acceptance, AcceptanceConfig, DedupThresholds,
+    SimVerdict,
+};
+use crate::energy::{EnergyTerms, EnergyWeights, GraspEnergy};
+use crate::error::{Result, SynthError};
+use crate::field::ObjectField;
+use crate::init::{InitConfig, Initializer};
+use crate::optim::Optimizer;
+use crate::synth_hand::SynthHand;
+
+/// Format version of chunk files and manifests.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Everything that determines a job's grasps.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct JobConfig {
+    pub seed: u64,
+    pub optimizer: Optimizer,
+    pub init: InitConfig,
+    pub weights: EnergyWeights,
+    pub acceptance: AcceptanceConfig,
+    pub dedup: DedupThresholds,
+    /// Attempts per chunk file.
+    pub chunk_size: usize,
+    /// Object surface points for the energy's hand-primitive penetration term.
+    pub object_points: usize,
+    /// SDF cells along the object's longest side, and margin (m).
+    pub sdf_resolution: usize,
+    pub sdf_padding: f64,
+    /// An object stops after `max_attempts_per_grasp × target` attempts even if short of its target.
+    pub max_attempts_per_grasp: usize,
+}
+
+impl JobConfig {
+    /// Defaults with `seed` and `optimizer`.
+    pub fn new(seed: u64, optimizer: Optimizer) -> Self {
+        JobConfig {
+            seed,
+            optimizer,
+            init: InitConfig::default(),
+            weights: EnergyWeights::default(),
+            acceptance: AcceptanceConfig::default(),
+            dedup: DedupThresholds::default(),
+            chunk_size: 8,
+            object_points: 512,
+            sdf_resolution: 64,
+            sdf_padding: 0.05,
+            max_attempts_per_grasp: 40,
+        }
+    }
+
+    /// A stable fingerprint of the configuration (FNV-1a of its JSON), stored in every chunk.
+    pub fn fingerprint(&self) -> String {
+        let text = serde_json::to_string(self).unwrap_or_default();
+        format!("{:016x}", fnv1a(text.as_bytes()))
+    }
+}
+
+/// FNV-1a, 64 bit.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x100000001b3)
+    })
+}
+
+fn splitmix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9e3779b97f4a7c15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d049bb133111eb);
+    x ^ (x >> 31)
+}
+
+/// The generator of one attempt.
+pub fn attempt_rng(seed: u64, object: &str, chunk: usize, attempt: usize) -> ChaCha8Rng {
+    let s = splitmix(
+        splitmix(splitmix(seed ^ fnv1a(object.as_bytes())) ^ chunk as u64) ^ attempt as u64,
+    );
+    ChaCha8Rng::seed_from_u64(s)
+}
+
+/// An object to synthesise for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectTask {
+    /// `dataset+name`.
+    pub name: String,
+    /// `train` or `test`.
+    pub split: String,
+    pub mesh: PathBuf,
+    /// Accepted unique grasps wanted.
+    pub target: usize,
+}
+
+/// One optimisation attempt and its verdicts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AttemptRecord {
+    pub attempt: usize,
+    pub energy: EnergyTerms,
+    pub prefilter: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub isaac: Option<SimVerdict>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strict: Option<SimVerdict>,
+    /// The stored grasp, for attempts that pass `isaac`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// A chunk file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChunkRecord {
+    pub version: u32,
+    pub object: String,
+    pub chunk: usize,
+    pub fingerprint: String,
+    pub optimizer: String,
+    pub attempts: Vec<AttemptRecord>,
+    /// Process CPU time the chunk took (s).
+    pub cpu_seconds: f64,
+    pub wall_seconds: f64,
+}
+
+/// An object prepared for synthesis.
+pub struct PreparedObject {
+    pub field: ObjectField,
+    pub vertices: Vec<Vec3>,
+    pub surface: Vec<Vec3>,
+    pub model: ObjectModel,
+}
+
+/// An object's accepted, de-duplicated grasps as far as the chunks on disk go.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectProgress {
+    pub task: ObjectTask,
+    pub chunks: usize,
+    pub attempts: usize,
+    pub prefiltered: usize,
+    pub isaac_passed: usize,
+    /// Kept grasps (unique, at most `target`) with their `(chunk, attempt)` and record.
+    pub kept: Vec<(usize, AttemptRecord)>,
+    /// Unique accepted grasps before truncation to the target.
+    pub unique: usize,
+    pub cpu_seconds: f64,
+    pub wall_seconds: f64,
+    /// The target was reached or the attempt budget spent.
+    pub complete: bool,
+}
+
+/// Process CPU time (user + system) in seconds, from `/proc/self/stat`; wall time where unavailable.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &text[text.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// A job: configuration, hand, acceptance test and output folder.
+pub struct SynthJob {
+    pub config: JobConfig,
+    pub hand: SynthHand,
+    pub out: PathBuf,
+    pub cache_dir: PathBuf,
+    acceptance: Acceptance,
+    fingerprint: String,
+}
+
+impl SynthJob {
+    /// A job writing under `out`, caching SDFs and decompositions under `cache_dir`.
+    pub fn new(config: JobConfig, hand: SynthHand, out: &Path, cache_dir: &Path) -> Result<Self> {
+        if config.chunk_size == 0 || config.object_points == 0 {
+            return Err(SynthError::InvalidArgument(
+                "chunk size and object points must be at least 1".into(),
+            ));
+        }
+        let acceptance = Acceptance::new(&hand.model, config.acceptance)?;
+        Ok(SynthJob {
+            fingerprint: config.fingerprint(),
+            config,
+            hand,
+            out: out.to_path_buf(),
+            cache_dir: cache_dir.to_path_buf(),
+            acceptance,
+        })
+    }
+
+    /// Where chunk `chunk` of `object` lives.
+    pub fn chunk_path(&self, object: &str, chunk: usize) -> PathBuf {
+        self.out
+            .join("chunks")
+            .join(object)
+            .join(format!("chunk_{chunk:05}.json"))
+    }
+
+    /// Loads the mesh, its SDF (cached), surface samples and the simulator's object.
+    pub fn prepare(&self, task: &ObjectTask) -> Result<PreparedObject> {
+        let fault = |message: String| SynthError::Object {
+            object: task.name.clone(),
+            path: task.mesh.clone(),
+            message,
+        };
+        if !task.mesh.is_file() {
+            return Err(fault("mesh file does not exist".into()));
+        }
+        let mesh = load_mesh(&task.mesh).map_err(|e| fault(e.to_string()))?;
+        let options = SdfOptions {
+            resolution: self.config.sdf_resolution,
+            padding: self.config.sdf_padding,
+        };
+        let (grid, _) = SdfCache::new(self.cache_dir.join("sdf"))
+            .load_or_build(&mesh, &options)
+            .map_err(|e| fault(e.to_string()))?;
+        let samples = sample_surface(
+            &mesh,
+            self.config.object_points,
+            fnv1a(task.name.as_bytes()),
+        );
+        let decomposition = DecompositionCache::with_dir(self.cache_dir.join("decomposition"));
+        let model = ObjectModel::new(task.name.clone(), mesh.clone(), &decomposition)
+            .map_err(|e| fault(e.to_string()))?;
+        Ok(PreparedObject {
+            field: ObjectField::from_grid(&grid),
+            vertices: mesh.vertices().to_vec(),
+            surface: samples.points_f32().into_iter().map(from_f32).collect(),
+            model,
+        })
+    }
+
+    fn energy<'a>(&'a self, obj: &'a PreparedObject) -> GraspEnergy<'a> {
+        GraspEnergy {
+            hand: &self.hand,
+            field: &obj.field,
+            object_points: &obj.surface,
+            weights: self.config.weights,
+        }
+    }
+
+    /// One attempt: initialise, optimise, pre-filter, simulate.
+    pub fn run_attempt(
+        &self,
+        obj: &PreparedObject,
+        object: &str,
+        chunk: usize,
+        attempt: usize,
+    ) -> AttemptRecord {
+        let mut rng = attempt_rng(self.config.seed, object, chunk, attempt);
+        let energy = self.energy(obj);
+        let result = Initializer::new(&self.hand, &obj.vertices, self.config.init)
+            .and_then(|init| self.config.optimizer.run(&energy, &init, &mut rng));
+        let index = chunk * self.config.chunk_size + attempt;
+        let mut record = AttemptRecord {
+            attempt: index,
+            energy: EnergyTerms::default(),
+            prefilter: false,
+            isaac: None,
+            strict: None,
+            grasp: None,
+            error: None,
+        };
+        let opt = match result {
+            Ok(o) => o,
+            Err(e) => {
+                record.error = Some(e.to_string());
+                return record;
+            }
+        };
+        let grasp = finalize_grasp(&self.hand.model, &opt.grasp);
+        match energy.energy(&grasp, &opt.contacts) {
+            Ok(t) => record.energy = round_terms(t),
+            Err(e) => {
+                record.error = Some(e.to_string());
+                return record;
+            }
+        }
+        record.prefilter = self.acceptance.prefilter(&record.energy);
+        if record.prefilter {
+            let (isaac, strict) = self.acceptance.judge(&obj.model, &grasp);
+            if isaac.success {
+                record.grasp = Some(grasp);
+            }
+            record.isaac = Some(isaac);
+            record.strict = strict;
+        }
+        record
+    }
+
+    /// Computes chunk `chunk` (attempts in parallel, results in attempt order).
+    pub fn compute_chunk(&self, obj: &PreparedObject, object: &str, chunk: usize) -> ChunkRecord {
+        let cpu0 = process_cpu_seconds();
+        let wall = Instant::now();
+        let attempts: Vec<AttemptRecord> = (0..self.config.chunk_size)
+            .into_par_iter()
+            .map(|a| self.run_attempt(obj, object, chunk, a))
+            .collect();
+        let wall_seconds = wall.elapsed().as_secs_f64();
+        let cpu_seconds = match (cpu0, process_cpu_seconds()) {
+            (Some(a), Some(b)) => b - a,
+            _ => wall_seconds,
+        };
+        ChunkRecord {
+            version: FORMAT_VERSION,
+            object: object.to_string(),
+            chunk,
+            fingerprint: self.fingerprint.clone(),
+            optimizer: self.config.optimizer.name().into(),
+            attempts,
+            cpu_seconds,
+            wall_seconds,
+        }
+    }
+
+    /// Reads a chunk file if present, checking it belongs to this job.
+    pub fn read_chunk(&self, object: &str, chunk: usize) -> Result<Option<ChunkRecord>> {
+        let path = self.chunk_path(object, chunk);
+        if !path.exists() {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(&path).map_err(|e| SynthError::io(&path, "read", e))?;
+        let rec: ChunkRecord = serde_json::from_str(&text).map_err(|e| SynthError::Chunk {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        if rec.fingerprint != self.fingerprint || rec.object != object || rec.chunk != chunk {
+            return Err(SynthError::Chunk {
+                path,
+                message: format!(
+                    "belongs to {} chunk {} of configuration {}, not this job's {}; use another --out",
+                    rec.object, rec.chunk, rec.fingerprint, self.fingerprint
+                ),
+            });
+        }
+        Ok(Some(rec))
+    }
+
+    fn write_chunk(&self, rec: &ChunkRecord) -> Result<()> {
+        let path = self.chunk_path(&rec.object, rec.chunk);
+        let text = serde_json::to_string(rec).map_err(|e| SynthError::io(&path, "serialise", e))?;
+        geom::write_atomic(&path, text.as_bytes())?;
+        Ok(())
+    }
+
+    /// Runs (or resumes) one object until its target is met; `compute` false only reads what exists.
+    pub fn run_object(
+        &self,
+        task: &ObjectTask,
+        compute: bool,
+        mut on_chunk: impl FnMut(&ObjectProgress),
+    ) -> Result<ObjectProgress> {
+        let mut p = ObjectProgress {
+            task: task.clone(),
+            chunks: 0,
+            attempts: 0,
+            prefiltered: 0,
+            isaac_passed: 0,
+            kept: Vec::new(),
+            unique: 0,
+            cpu_seconds: 0.0,
+            wall_seconds: 0.0,
+            complete: task.target == 0,
+        };
+        let max_attempts = self.config.max_attempts_per_grasp * task.target;
+        let mut prepared: Option<PreparedObject> = None;
+        let mut unique: Vec<Vec<f64>> = Vec::new();
+        while !p.complete {
+            let rec = match self.read_chunk(&task.name, p.chunks)? {
+                Some(r) => r,
+                None if compute => {
+                    if prepared.is_none() {
+                        prepared = Some(self.prepare(task)?);
+                    }
+                    let obj = prepared.as_ref().ok_or_else(|| {
+                        SynthError::InvalidArgument(format!("object {} not prepared", task.name))
+                    })?;
+                    let rec = self.compute_chunk(obj, &task.name, p.chunks);
+                    self.write_chunk(&rec)?;
+                    rec
+                }
+                None => break,
+            };
+            p.chunks += 1;
+            p.cpu_seconds += rec.cpu_seconds;
+            p.wall_seconds += rec.wall_seconds;
+            for a in rec.attempts {
+                p.attempts += 1;
+                p.prefiltered += a.prefilter as usize;
+                let Some(g) = a.grasp.clone() else { continue };
+                p.isaac_passed += 1;
+                if unique
+                    .iter()
+                    .any(|u| near_duplicate(&self.hand.model, u, &g, &self.config.dedup))
+                {
+                    continue;
+                }
+                unique.push(g);
+                if p.kept.len() < task.target {
+                    p.kept.push((rec.chunk, a));
+                }
+            }
+            p.unique = unique.len();
+            p.complete = p.kept.len() >= task.target || p.attempts >= max_attempts;
+            on_chunk(&p);
+        }
+        Ok(p)
+    }
+
+    /// The hand's model (for writing outputs).
+    pub fn hand_model(&self) -> &hand::HandModel {
+        &self.hand.model
+    }
+
+    /// Re-checks that the kept grasps of `p` are mutually distinct (the greedy pass's invariant).
+    pub fn check_unique(&self, p: &ObjectProgress) -> bool {
+        let grasps: Vec<&[f64]> = p
+            .kept
+            .iter()
+            .filter_map(|(_, a)| a.grasp.as_deref())
+            .collect();
+        dedup(&self.hand.model, &grasps, &self.config.dedup).len() == grasps.len()
+    }
+}
+
+fn round_terms(t: EnergyTerms) -> EnergyTerms {
+    let r = |v: f64| crate::accept::round(v, 1e-6);
+    EnergyTerms {
+        fc: r(t.fc),
+        dis: r(t.dis),
+        pen: r(t.pen),
+        spen: r(t.spen),
+        joints: r(t.joints),
+        total: r(t.total),
+        max_penetration: r(t.max_penetration),
+        max_contact_distance: r(t.max_contact_distance),
+    }
+}

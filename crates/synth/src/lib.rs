@@ -1,0 +1,27 @@
+//! Grasp synthesis for GAGrasp's training set: the DexGraspNet / DFC energy over a hand and an object
+//! SDF, palm-facing initialisation, two optimisers (annealing with gradient proposals, Adam with
+//! restarts), acceptance by the physics evaluator (`isaac`, with `strict` recorded), de-duplication,
+//! and a resumable, shardable job writing the MultiDex layout, the project's JSON and a manifest.
+
+pub mod accept;
+pub mod cli;
+pub mod dataset;
+pub mod energy;
+mod error;
+pub mod field;
+pub mod init;
+pub mod job;
+pub mod optim;
+pub mod synth_hand;
+
+pub use accept::{
+    dedup, near_duplicate, Acceptance, AcceptanceConfig, DedupThresholds, SimVerdict,
+};
+pub use dataset::{Manifest, ObjectEntry};
+pub use energy::{EnergyTerms, EnergyWeights, GraspEnergy};
+pub use error::{Result, SynthError};
+pub use field::ObjectField;
+pub use init::{InitConfig, Initializer};
+pub use job::{JobConfig, ObjectTask, SynthJob};
+pub use optim::{AdamOptimizer, Annealer, Optimizer};
+pub use synth_hand::SynthHand;
