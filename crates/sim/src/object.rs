@@ -5,6 +5,17 @@
 //! A mesh whose convex hull exceeds its volume by less than [`CONVEX_TOLERANCE`] is its own hull (one
 //! part); otherwise VHACD (parry, voxel resolution [`VHACD_RESOLUTION`], concavity
 //! [`VHACD_CONCAVITY`]) splits it, and each part's exact hull of the mesh vertices it covers is kept.
+//!
+//! Every part is then reduced to at most [`MAX_HULL_VERTICES`] of its hull's vertices (farthest-point
+//! sampling, so the kept ones spread over the whole surface), as the anchor's VHACD does
+//! (`max_num_vertices_per_ch`, default 64; PhysX's cooking also caps a convex at 255 vertices). This
+//! is a correctness matter, not only speed: parry's `ConvexPolyhedron` built from a hull of tens of
+//! thousands of vertices is silently broken. The apple's one hull (24,480 vertices) came out with a
+//! volume of 5.8e-6 m^3 instead of 2.4e-4 m^3 from the STL's unwelded points (3.6e-8 m^3), so the
+//! object was 6,700 times too light and `isaac`'s 5000 x volume push accelerated it at 3,400 m/s^2
+//! instead of 0.5: every grasp "failed" by hundreds of metres. Each part's polyhedron volume is
+//! therefore checked against the divergence-theorem volume of its hull triangles
+//! ([`HULL_VOLUME_TOLERANCE`]).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -12,6 +23,7 @@ use std::sync::{Arc, Mutex};
 
 use geom::{Mesh, MeshQuery};
 use rapier3d::math::{Pose, Vector};
+use rapier3d::parry::transformation::convex_hull;
 use rapier3d::parry::transformation::vhacd::{VHACDParameters, VHACD};
 use rapier3d::prelude::SharedShape;
 
@@ -25,10 +37,16 @@ pub const VHACD_RESOLUTION: u32 = 64;
 /// VHACD concavity bound.
 pub const VHACD_CONCAVITY: f32 = 0.005;
 
+/// Most vertices kept per convex part (VHACD's `max_num_vertices_per_ch` default).
+pub const MAX_HULL_VERTICES: usize = 64;
+/// Largest relative difference allowed between a part's collision-shape volume and the volume of its
+/// hull triangles.
+pub const HULL_VOLUME_TOLERANCE: f64 = 0.01;
+
 /// Smallest hull volume (m^3) of a usable object (a 1 mm cube).
 pub const MIN_VOLUME: f64 = 1e-9;
 
-const CACHE_MAGIC: &[u8; 8] = b"GGCDv1\0\0";
+const CACHE_MAGIC: &[u8; 8] = b"GGCDv2\0\0";
 
 /// The convex parts of an object, each a point cloud whose hull is the part (object frame, metres).
 #[derive(Debug, Clone, PartialEq)]
@@ -44,32 +62,31 @@ impl ConvexDecomposition {
             object: mesh.name().to_string(),
             reason,
         };
-        let hull = SharedShape::convex_hull(&points)
-            .ok_or_else(|| fail("the vertices span no volume".into()))?;
-        let hull_volume = hull.mass_properties(1.0).mass() as f64;
+        let (hull_points, hull_triangles) = convex_hull(&points);
+        let hull_volume = triangles_volume(&hull_points, &hull_triangles);
         let volume = mesh.volume().abs();
         if hull_volume.is_nan() || hull_volume <= MIN_VOLUME {
             return Err(fail(format!(
                 "its convex hull has volume {hull_volume:.3e} m^3 (flat or degenerate mesh)"
             )));
         }
-        if hull_volume <= volume * (1.0 + CONVEX_TOLERANCE) {
-            return Ok(ConvexDecomposition {
-                parts: vec![points.iter().map(|p| [p.x, p.y, p.z]).collect()],
-            });
-        }
-        let params = VHACDParameters {
-            resolution: VHACD_RESOLUTION,
-            concavity: VHACD_CONCAVITY,
-            ..VHACDParameters::default()
+        let hulls = if hull_volume <= volume * (1.0 + CONVEX_TOLERANCE) {
+            vec![(hull_points, hull_triangles)]
+        } else {
+            let params = VHACDParameters {
+                resolution: VHACD_RESOLUTION,
+                concavity: VHACD_CONCAVITY,
+                ..VHACDParameters::default()
+            };
+            VHACD::decompose(&params, &points, mesh.triangles(), true)
+                .compute_exact_convex_hulls(&points, mesh.triangles())
         };
-        let decomposition = VHACD::decompose(&params, &points, mesh.triangles(), true);
-        let parts: Vec<Vec<[f32; 3]>> = decomposition
-            .compute_exact_convex_hulls(&points, mesh.triangles())
-            .into_iter()
-            .filter(|(v, _)| SharedShape::convex_hull(v).is_some())
-            .map(|(v, _)| v.iter().map(|p| [p.x, p.y, p.z]).collect())
-            .collect();
+        let mut parts = Vec::with_capacity(hulls.len());
+        for (vertices, triangles) in hulls {
+            if triangles_volume(&vertices, &triangles) > 0.0 {
+                parts.push(capped_hull(&vertices).map_err(fail)?);
+            }
+        }
         if parts.is_empty() {
             return Err(fail(
                 "VHACD returned no part with a non-degenerate hull".into(),
@@ -157,10 +174,11 @@ impl DecompositionCache {
     /// The decomposition of `mesh`, computed on the first request.
     pub fn get(&self, mesh: &Mesh) -> Result<Arc<ConvexDecomposition>> {
         let key = format!(
-            "{}-r{}-c{}",
+            "{}-r{}-c{}-v{}",
             mesh.content_hash(),
             VHACD_RESOLUTION,
-            VHACD_CONCAVITY
+            VHACD_CONCAVITY,
+            MAX_HULL_VERTICES
         );
         if let Some(d) = self.memory.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return Ok(d);
@@ -185,6 +203,42 @@ impl DecompositionCache {
         }
         Ok(decomposition)
     }
+}
+
+/// The enclosed volume of a closed, outward-oriented triangle mesh (m^3).
+fn triangles_volume(vertices: &[Vector], triangles: &[[u32; 3]]) -> f64 {
+    triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| vertices[i as usize].as_dvec3());
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
+}
+
+/// The vertices of one convex part: those of its hull, at most [`MAX_HULL_VERTICES`] of them
+/// (farthest-point sampled), after checking that the collision polyhedron they make has the volume of
+/// their hull.
+fn capped_hull(hull_vertices: &[Vector]) -> std::result::Result<Vec<[f32; 3]>, String> {
+    let all: Vec<[f32; 3]> = hull_vertices.iter().map(|p| [p.x, p.y, p.z]).collect();
+    let kept = if all.len() > MAX_HULL_VERTICES {
+        let picked = geom::fps(&all, MAX_HULL_VERTICES, 0).map_err(|e| e.to_string())?;
+        picked.into_iter().map(|i| all[i]).collect()
+    } else {
+        all
+    };
+    let points: Vec<Vector> = kept.iter().map(|q| Vector::new(q[0], q[1], q[2])).collect();
+    let (v, t) = convex_hull(&points);
+    let exact = triangles_volume(&v, &t);
+    let shape = SharedShape::convex_hull(&points)
+        .ok_or_else(|| "a part's vertices span no volume".to_string())?;
+    let polyhedron = shape.mass_properties(1.0).mass() as f64;
+    if (polyhedron - exact).abs() > HULL_VOLUME_TOLERANCE * exact {
+        return Err(format!(
+            "a part's collision polyhedron has volume {polyhedron:.4e} m^3, its hull {exact:.4e} m^3"
+        ));
+    }
+    Ok(kept)
 }
 
 fn write_cache(path: &Path, bytes: &[u8]) -> Result<()> {

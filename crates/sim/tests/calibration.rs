@@ -48,6 +48,30 @@ fn isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     assert!((0.031..=0.037).contains(&d50), "{d50}");
 }
 
+/// A finely tessellated sphere (tens of thousands of vertices, like the scanned ContactDB meshes)
+/// must get its full mass: parry's polyhedron of such a hull is broken unless the hull is capped.
+#[test]
+fn a_fine_mesh_gets_its_mass_and_moves_like_the_box() {
+    let mesh = geom::primitives::sphere_mesh(0.04, 300).unwrap();
+    assert!(mesh.vertices().len() > 20_000, "{}", mesh.vertices().len());
+    let volume = mesh.volume().abs();
+    let object = ObjectModel::new("sphere", mesh, &DecompositionCache::in_memory()).unwrap();
+    for part in &object.decomposition().parts {
+        assert!(
+            part.len() <= sim::object::MAX_HULL_VERTICES,
+            "{}",
+            part.len()
+        );
+    }
+    let params = Protocol::Isaac.params(60);
+    let mut scene = Scene::object_only(&params, &object);
+    let ratio = scene.object_mass() / (params.object_density * volume);
+    // 64 vertices on a sphere keep about 95 % of its volume
+    assert!((0.9..=1.0).contains(&ratio), "mass ratio {ratio}");
+    let d = push_test(&params, &object, &mut scene).displacement_m[0];
+    assert!((0.038..=0.045).contains(&d), "{d} m");
+}
+
 #[test]
 fn isaac_without_damping_moves_25_cm() {
     let mut params = Protocol::Isaac.params(60);
