@@ -156,6 +156,7 @@ struct Row {
 }
 
 fn main() -> Result<()> {
+    let candle_threads = gatr::threads::single_candle_pool();
     let dev = Device::Cpu;
     let cfg = GatrConfig::new(C, S, HEADS);
     let store = ParamStore::new(0);
@@ -221,7 +222,7 @@ fn main() -> Result<()> {
             plain_gflop: 3.0 * 512.0 * plain_block_flops(128, per_q) / 1e9,
         });
     }
-    println!("fwd+bwd, f32, {} threads, median of {iters}; GFLOP = 3 x forward FLOPs (matmul-like terms only)", rayon::current_num_threads());
+    println!("fwd+bwd, f32, {} rayon threads, CANDLE_NUM_THREADS={candle_threads}, median of {iters}; GFLOP = 3 x forward FLOPs (matmul-like terms only)", rayon::current_num_threads());
     println!(
         "{:<40} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>7}",
         "workload", "GATr ms", "GFLOP", "GFLOP/s", "plain ms", "GFLOP", "GFLOP/s", "ratio"

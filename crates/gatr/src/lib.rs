@@ -13,7 +13,8 @@
 //! * [`GatrBlock`], [`CrossAttentionBlock`], [`Gatr`]: blocks and the network;
 //! * [`downsample`]: farthest point sampling + kNN max-pool;
 //! * [`chirality`]: the pseudoscalar input that breaks mirror symmetry;
-//! * [`ParamStore`]: seeded parameters behind a `VarBuilder`.
+//! * [`ParamStore`]: seeded parameters behind a `VarBuilder`;
+//! * [`threads`]: one worker pool for candle's element-wise ops and the custom ops.
 
 pub mod attention;
 pub mod bilinear;
@@ -30,6 +31,7 @@ pub mod norm;
 pub mod ops;
 pub mod reference;
 mod shape;
+pub mod threads;
 
 pub use attention::{CrossAttention, SelfAttention};
 pub use bilinear::{BilinearDims, GeometricBilinear};

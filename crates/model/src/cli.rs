@@ -135,6 +135,7 @@ pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome> {
 
 /// `gagrasp train` reporting to `observer`.
 pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
+    gatr::threads::single_candle_pool();
     let hand = shadowhand()?;
     let load = |cloud_points: usize, seed: u64| {
         load_dir(
@@ -223,6 +224,7 @@ pub fn load_denoiser(ckpt: &Checkpoint, hand: Arc<HandModel>) -> Result<GraspDen
 
 /// `gagrasp sample`.
 pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
+    gatr::threads::single_candle_pool();
     let hand = shadowhand()?;
     let ckpt = Checkpoint::open(&args.checkpoint)?;
     let model = load_denoiser(&ckpt, hand.clone())?;
