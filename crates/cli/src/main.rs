@@ -4,9 +4,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod diffusion;
+mod eval;
 mod output;
 mod refine;
 mod selftest;
+mod synthesis;
 
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
@@ -31,6 +33,14 @@ enum Command {
     ///
     /// Example: gagrasp refine --grasps grasps.json --object apple.stl --iters 100 --out refined.json
     Refine(refine::Args),
+    /// Score grasps in the physics evaluator: success (six pushes), diversity, penetration, contacts.
+    ///
+    /// Example: gagrasp eval --grasps grasps.json --object apple.stl --protocol isaac --json report.json
+    Eval(eval::Args),
+    /// Synthesise a MultiDex-like, simulation-validated grasp dataset (resumable, shardable).
+    ///
+    /// Example: gagrasp synth --objects ../shared/data/multidex/objects --split ../shared/data/multidex/split_train_validate_objects.json --per-object 250 --seed 0 --out data/synth --resume
+    Synth(synth::cli::SynthArgs),
     /// Train the GAGrasp diffusion model (or resume a run) on a grasp dataset directory.
     ///
     /// Example: gagrasp train --data data/synth --out runs/gagrasp --seed 0
@@ -46,6 +56,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Selftest(args) => selftest::run(&args),
         Command::Refine(args) => refine::run(args),
+        Command::Eval(args) => eval::run(&args),
+        Command::Synth(args) => synthesis::run(&args),
         Command::Train(args) => diffusion::train(&args),
         Command::Sample(args) => diffusion::sample(&args),
     };

@@ -106,3 +106,46 @@ fn train_names_a_missing_data_directory() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("/no/such/data"), "{stderr}");
 }
+
+#[test]
+fn eval_names_a_missing_grasp_file() {
+    let out = gagrasp()
+        .args([
+            "eval",
+            "--grasps",
+            "/no/such/grasps.json",
+            "--object",
+            "/no/such/mesh.stl",
+            "--protocol",
+            "isaac",
+        ])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("/no/such/grasps.json"), "{stderr}");
+}
+
+#[test]
+fn synth_names_a_missing_split_file() {
+    let dir = std::env::temp_dir().join(format!("gagrasp-synth-{}", std::process::id()));
+    let out = gagrasp()
+        .args([
+            "synth",
+            "--objects",
+            "/no/such/objects",
+            "--split",
+            "/no/such/split.json",
+            "--per-object",
+            "1",
+            "--seed",
+            "0",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("/no/such/"), "{stderr}");
+}

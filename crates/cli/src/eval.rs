@@ -1,0 +1,63 @@
+//! `gagrasp eval`: score grasps in the physics evaluator.
+
+use crate::output::write_atomically;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The success test's variant.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum ProtocolName {
+    /// GenDexGrasp's Isaac Gym test (the paper's anchor).
+    Isaac,
+    /// The project's stricter test: real object density, friction 1, actuator torque limits, 9.81 m/s^2.
+    Strict,
+}
+
+/// Options of `gagrasp eval`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Grasp file (.json, .npz, .npy or MultiDex .pt).
+    #[arg(long)]
+    grasps: PathBuf,
+    /// Mesh of the object for grasps the file does not attribute to a named object.
+    #[arg(long)]
+    object: Option<PathBuf>,
+    /// MultiDex objects directory ({contactdb,ycb}/NAME/NAME.stl) for grasps named by object.
+    #[arg(long)]
+    objects: Option<PathBuf>,
+    /// Protocol variant.
+    #[arg(long, value_enum)]
+    protocol: ProtocolName,
+    /// Simulation steps per push direction (GenDexGrasp's code uses 50, the GAGrasp paper 60).
+    #[arg(long, default_value_t = 60)]
+    steps: usize,
+    /// A URDF hand instead of the built-in ShadowHand.
+    #[arg(long)]
+    hand: Option<PathBuf>,
+    /// Directory where convex decompositions of objects are cached.
+    #[arg(long)]
+    cache_dir: Option<PathBuf>,
+    /// Also write the full report as JSON to this file.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+/// Evaluates, prints the per-object table and writes the JSON report.
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    let protocol = match args.protocol {
+        ProtocolName::Isaac => sim::Protocol::Isaac,
+        ProtocolName::Strict => sim::Protocol::Strict,
+    };
+    let mut eval = sim::cli::EvalArgs::new(&args.grasps, protocol);
+    eval.object = args.object.clone();
+    eval.objects = args.objects.clone();
+    eval.steps = args.steps;
+    eval.hand = args.hand.clone();
+    eval.cache_dir = args.cache_dir.clone();
+    let report = sim::cli::run_eval(&eval)?;
+    print!("{}", sim::cli::print_table(&report));
+    if let Some(path) = &args.json {
+        write_atomically(path, report.to_json().as_bytes())?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
