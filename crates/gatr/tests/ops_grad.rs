@@ -147,3 +147,81 @@ fn attention_op_rejects_mismatched_shapes() {
     let e = attention(&q, &k, &k, 1.0).unwrap_err();
     assert!(e.to_string().contains("attention"), "{e}");
 }
+
+/// The blocked backward kernels (4 tokens, 4 input channels and 64-token tiles at a time, plus
+/// remainders) against autograd through the dense form `out[t, y] = sum_x W[y, x] x[t, x]`,
+/// `W[y, x] = sum_a w[y, x, a] B_a`, on every gradient entry, and against finite differences.
+#[test]
+fn sparse_linear_backward_matches_dense_autograd_on_every_entry() {
+    let mut r = rng(9);
+    let (t, cin, cout) = (131, 9, 3);
+    let dev = candle_core::Device::Cpu;
+    let x = candle_core::Var::from_tensor(&randn(&mut r, &[t, cin, 16], DType::F64)).unwrap();
+    let w = candle_core::Var::from_tensor(&randn(&mut r, &[cout, cin, 9], DType::F64)).unwrap();
+    let add0 = candle_core::Var::from_tensor(&randn(&mut r, &[t, cout], DType::F64)).unwrap();
+    let probe = randn(&mut r, &[t, cout, 16], DType::F64);
+    let m = gatr::ops::linear::expansion(DType::F64, &dev).unwrap();
+    let expanded = w
+        .reshape((cout * cin, 9))
+        .and_then(|v| v.matmul(&m))
+        .and_then(|v| v.reshape((cout, cin, 32)))
+        .unwrap();
+    let out = equi_linear_expanded(&x, &expanded, &add0).unwrap();
+    let sparse = (out * &probe)
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap();
+    let basis: Vec<f64> = pga::equivariant::linear_basis::<f64>()
+        .iter()
+        .flat_map(|map| map.iter().flatten().copied().collect::<Vec<_>>())
+        .collect();
+    let basis = Tensor::from_vec(basis, (9, 256), &dev).unwrap();
+    // W as [(x, j), (y, i)].
+    let dense = w
+        .reshape((cout * cin, 9))
+        .and_then(|v| v.matmul(&basis))
+        .and_then(|v| v.reshape((cout, cin, 16, 16)))
+        .and_then(|v| v.permute((1, 3, 0, 2)))
+        .and_then(|v| v.reshape((cin * 16, cout * 16)))
+        .unwrap();
+    let mut e0 = vec![0.0f64; 16];
+    e0[0] = 1.0;
+    let e0 = Tensor::from_vec(e0, (1, 1, 16), &dev).unwrap();
+    let reference = x
+        .reshape((t, cin * 16))
+        .and_then(|v| v.matmul(&dense))
+        .and_then(|v| v.reshape((t, cout, 16)))
+        .and_then(|v| v + add0.unsqueeze(2)?.broadcast_mul(&e0)?)
+        .unwrap();
+    let autograd = (reference * &probe)
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap();
+    for (name, v) in [("x", &x), ("w", &w), ("add0", &add0)] {
+        let (a, b) = (sparse.get(v).unwrap(), autograd.get(v).unwrap());
+        let err = rel_err(a, b);
+        assert!(err < 1e-12, "gradient of {name}: relative error {err}");
+    }
+    let err = fd_check(
+        &|v| equi_linear_expanded(&v[0], &expand_weights(&v[1], &m)?, &v[2]),
+        &[
+            x.as_tensor().clone(),
+            w.as_tensor().clone(),
+            add0.as_tensor().clone(),
+        ],
+        200,
+        10,
+    );
+    assert!(err <= 1e-6, "linear backward: relative error {err}");
+}
+
+fn expand_weights(w: &Tensor, m: &Tensor) -> candle_core::Result<Tensor> {
+    let (cout, cin, _) = w.dims3()?;
+    w.reshape((cout * cin, 9))?
+        .matmul(m)?
+        .reshape((cout, cin, 32))
+}

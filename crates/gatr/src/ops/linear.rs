@@ -126,60 +126,130 @@ simd_dispatch!(
     fn fwd_chunk(d: Dims, x: &[T], de: &[T], add0: &[T], out: &mut [T]) => fwd_body
 );
 
-/// `dL/dx` for a chunk of tokens: `gx2[x] = sum_y [D, E][y, x] . [g[y], g[y]]`, folded back
-/// through `P^T`.
+/// Tokens handled together by the input-gradient kernel (each weight load feeds this many FMAs).
+const GX_TOKENS: usize = 4;
+/// Input channels handled together by the weight-gradient kernel (each gradient load feeds this
+/// many FMAs).
+const GW_CHANNELS: usize = 4;
+/// Tokens per cache tile of the weight-gradient kernel: the widened inputs of one tile stay in
+/// L2 while every output channel of a task passes over them.
+const GW_TILE: usize = 64;
+
+/// `gx2[t, x] = sum_y [D, E]^T[x, y] . [g[t, y], g[t, y]]` for `NT` tokens, each accumulator
+/// held in registers over the output channels, then folded back through `P^T` into `gx`.
 #[inline(always)]
-fn grad_x_body<T: Scalar, const FUSED: bool>(d: Dims, g: &[T], de: &[T], gx: &mut [T]) {
+fn grad_x_tokens<T: Scalar, const FUSED: bool, const NT: usize>(
+    d: Dims,
+    g: &[T],
+    det: &[T],
+    gx: &mut [T],
+) {
     let src = &layout32().source;
-    let mut gx2 = vec![T::ZERO; d.cin * LANES];
-    let tokens = g.len() / (d.cout * DIM);
-    for t in 0..tokens {
-        gx2.iter_mut().for_each(|v| *v = T::ZERO);
-        for o in 0..d.cout {
-            let go = &g[(t * d.cout + o) * DIM..(t * d.cout + o + 1) * DIM];
-            let gg: [T; LANES] = core::array::from_fn(|l| go[l % DIM]);
-            let w = &de[o * d.cin * LANES..(o + 1) * d.cin * LANES];
-            for (wc, ac) in w.chunks_exact(LANES).zip(gx2.chunks_exact_mut(LANES)) {
-                for l in 0..LANES {
-                    ac[l] = fma::<T, FUSED>(wc[l], gg[l], ac[l]);
+    for x in 0..d.cin {
+        let mut acc = [[T::ZERO; LANES]; NT];
+        let w = &det[x * d.cout * LANES..(x + 1) * d.cout * LANES];
+        for (o, wo) in w.chunks_exact(LANES).enumerate() {
+            for (n, a) in acc.iter_mut().enumerate() {
+                let go = &g[(n * d.cout + o) * DIM..(n * d.cout + o + 1) * DIM];
+                for l in 0..DIM {
+                    a[l] = fma::<T, FUSED>(wo[l], go[l], a[l]);
+                    a[DIM + l] = fma::<T, FUSED>(wo[DIM + l], go[l], a[DIM + l]);
                 }
             }
         }
-        let dst = &mut gx[t * d.cin * DIM..(t + 1) * d.cin * DIM];
-        for (dc, ac) in dst.chunks_exact_mut(DIM).zip(gx2.chunks_exact(LANES)) {
-            dc.copy_from_slice(&ac[..DIM]);
+        for (n, a) in acc.iter().enumerate() {
+            let dc = &mut gx[(n * d.cin + x) * DIM..(n * d.cin + x + 1) * DIM];
+            dc.copy_from_slice(&a[..DIM]);
             for i in 0..DIM {
                 if src[i] != NO_SOURCE {
-                    dc[src[i]] += ac[DIM + i];
+                    dc[src[i]] += a[DIM + i];
                 }
             }
         }
+    }
+}
+
+/// `dL/dx` for a chunk of tokens from the channel-transposed weights `det [in, out, 32]`.
+#[inline(always)]
+fn grad_x_body<T: Scalar, const FUSED: bool>(d: Dims, g: &[T], det: &[T], gx: &mut [T]) {
+    let tokens = g.len() / (d.cout * DIM);
+    let (gs, xs) = (d.cout * DIM, d.cin * DIM);
+    let mut t = 0;
+    while t + GX_TOKENS <= tokens {
+        let (gb, xb) = (&g[t * gs..], &mut gx[t * xs..]);
+        grad_x_tokens::<T, FUSED, GX_TOKENS>(d, gb, det, xb);
+        t += GX_TOKENS;
+    }
+    for t in t..tokens {
+        grad_x_tokens::<T, FUSED, 1>(d, &g[t * gs..], det, &mut gx[t * xs..]);
     }
 }
 
 simd_dispatch!(
     /// Input gradient over a chunk of tokens.
-    fn grad_x_chunk(d: Dims, g: &[T], de: &[T], gx: &mut [T]) => grad_x_body
+    fn grad_x_chunk(d: Dims, g: &[T], det: &[T], gx: &mut [T]) => grad_x_body
 );
 
-/// `dL/d[D, E][y, :, :] = sum_t [g[t, y], g[t, y]] . x2[t]` for one output channel `y`.
+/// `gw[y, x..x + NX] += sum_{t in tokens} [g[t, y], g[t, y]] . x2[t, x..x + NX]`, the `NX`
+/// accumulators held in registers over the tokens.
 #[inline(always)]
-fn grad_w_body<T: Scalar, const FUSED: bool>(d: Dims, o: usize, g: &[T], x2: &[T], gw: &mut [T]) {
-    for t in 0..d.tokens {
+fn grad_w_channels<T: Scalar, const FUSED: bool, const NX: usize>(
+    d: Dims,
+    (o, x): (usize, usize),
+    tokens: std::ops::Range<usize>,
+    g: &[T],
+    x2: &[T],
+    gw: &mut [T],
+) {
+    let mut acc = [[T::ZERO; LANES]; NX];
+    for (n, a) in acc.iter_mut().enumerate() {
+        a.copy_from_slice(&gw[(x + n) * LANES..(x + n + 1) * LANES]);
+    }
+    for t in tokens {
         let go = &g[(t * d.cout + o) * DIM..(t * d.cout + o + 1) * DIM];
-        let gg: [T; LANES] = core::array::from_fn(|l| go[l % DIM]);
-        let xt = &x2[t * d.cin * LANES..(t + 1) * d.cin * LANES];
-        for (ac, xc) in gw.chunks_exact_mut(LANES).zip(xt.chunks_exact(LANES)) {
-            for l in 0..LANES {
-                ac[l] = fma::<T, FUSED>(gg[l], xc[l], ac[l]);
+        let xt = &x2[(t * d.cin + x) * LANES..(t * d.cin + x + NX) * LANES];
+        for (a, xc) in acc.iter_mut().zip(xt.chunks_exact(LANES)) {
+            for l in 0..DIM {
+                a[l] = fma::<T, FUSED>(go[l], xc[l], a[l]);
+                a[DIM + l] = fma::<T, FUSED>(go[l], xc[DIM + l], a[DIM + l]);
+            }
+        }
+    }
+    for (n, a) in acc.iter().enumerate() {
+        gw[(x + n) * LANES..(x + n + 1) * LANES].copy_from_slice(a);
+    }
+}
+
+/// `dL/d[D, E][y, :, :] = sum_t [g[t, y], g[t, y]] . x2[t]` for the output channels
+/// `first..first + rows.len() / (in 32)`, token tile by token tile.
+#[inline(always)]
+fn grad_w_body<T: Scalar, const FUSED: bool>(
+    d: Dims,
+    first: usize,
+    g: &[T],
+    x2: &[T],
+    rows: &mut [T],
+) {
+    let row = d.cin * LANES;
+    for start in (0..d.tokens).step_by(GW_TILE) {
+        let tile = start..(start + GW_TILE).min(d.tokens);
+        for (r, gw) in rows.chunks_exact_mut(row).enumerate() {
+            let o = first + r;
+            let mut x = 0;
+            while x + GW_CHANNELS <= d.cin {
+                grad_w_channels::<T, FUSED, GW_CHANNELS>(d, (o, x), tile.clone(), g, x2, gw);
+                x += GW_CHANNELS;
+            }
+            for x in x..d.cin {
+                grad_w_channels::<T, FUSED, 1>(d, (o, x), tile.clone(), g, x2, gw);
             }
         }
     }
 }
 
 simd_dispatch!(
-    /// Weight gradient of one output channel.
-    fn grad_w_row(d: Dims, o: usize, g: &[T], x2: &[T], gw: &mut [T]) => grad_w_body
+    /// Weight gradient of a run of output channels.
+    fn grad_w_rows(d: Dims, first: usize, g: &[T], x2: &[T], rows: &mut [T]) => grad_w_body
 );
 
 fn forward<T: Scalar>(d: Dims, x: &[T], de: &[T], add0: &[T]) -> Vec<T> {
@@ -192,10 +262,16 @@ fn forward<T: Scalar>(d: Dims, x: &[T], de: &[T], add0: &[T]) -> Vec<T> {
 }
 
 fn grad_x<T: Scalar>(d: Dims, g: &[T], de: &[T]) -> Vec<T> {
+    let mut det = vec![T::ZERO; de.len()];
+    for (o, wo) in de.chunks_exact(d.cin * LANES).enumerate() {
+        for (x, w) in wo.chunks_exact(LANES).enumerate() {
+            det[(x * d.cout + o) * LANES..(x * d.cout + o + 1) * LANES].copy_from_slice(w);
+        }
+    }
     let mut gx = vec![T::ZERO; d.tokens * d.cin * DIM];
     gx.par_chunks_mut(CHUNK * d.cin * DIM)
         .zip(g.par_chunks(CHUNK * d.cout * DIM))
-        .for_each(|(gx, g)| grad_x_chunk(d, g, de, gx));
+        .for_each(|(gx, g)| grad_x_chunk(d, g, &det, gx));
     gx
 }
 
@@ -204,10 +280,12 @@ fn grad_w<T: Scalar>(d: Dims, g: &[T], x: &[T]) -> Vec<T> {
     x2.par_chunks_mut(d.cin * LANES)
         .zip(x.par_chunks(d.cin * DIM))
         .for_each(|(w, x)| widen(x, w));
-    let mut gw = vec![T::ZERO; d.cout * d.cin * LANES];
-    gw.par_chunks_mut(d.cin * LANES)
+    let row = d.cin * LANES;
+    let per_task = d.cout.div_ceil(2 * rayon::current_num_threads()).max(1);
+    let mut gw = vec![T::ZERO; d.cout * row];
+    gw.par_chunks_mut(per_task * row)
         .enumerate()
-        .for_each(|(o, row)| grad_w_row(d, o, g, &x2, row));
+        .for_each(|(i, rows)| grad_w_rows(d, i * per_task, g, &x2, rows));
     gw
 }
 
