@@ -120,14 +120,20 @@ enum GradTable {
     JoinRight,
 }
 
+/// One block of `table`'s product, called directly (not through a function pointer) so that the
+/// block kernels inline into the `simd_dispatch!` copies and `mul_add` compiles to FMAs.
+#[inline(always)]
+fn grad_block<T: Scalar, const FUSED: bool>(table: GradTable, a: &Soa<T>, b: &Soa<T>) -> Soa<T> {
+    match table {
+        GradTable::GeometricLeft => block_gp_dx::<T, FUSED>(a, b),
+        GradTable::GeometricRight => block_gp_dy::<T, FUSED>(a, b),
+        GradTable::JoinLeft => block_join_dx::<T, FUSED>(a, b),
+        GradTable::JoinRight => block_join_dy::<T, FUSED>(a, b),
+    }
+}
+
 #[inline(always)]
 fn grad_body<T: Scalar, const FUSED: bool>(table: GradTable, a: &[T], b: &[T], out: &mut [T]) {
-    let block = match table {
-        GradTable::GeometricLeft => block_gp_dx::<T, FUSED>,
-        GradTable::GeometricRight => block_gp_dy::<T, FUSED>,
-        GradTable::JoinLeft => block_join_dx::<T, FUSED>,
-        GradTable::JoinRight => block_join_dy::<T, FUSED>,
-    };
     let n = a.len() / DIM;
     let mut start = 0;
     while start < n {
@@ -137,7 +143,11 @@ fn grad_body<T: Scalar, const FUSED: bool>(table: GradTable, a: &[T], b: &[T], o
             gather(&a[range.clone()], count),
             gather(&b[range.clone()], count),
         );
-        scatter(&block(&ga, &gb), &mut out[range], count);
+        scatter(
+            &grad_block::<T, FUSED>(table, &ga, &gb),
+            &mut out[range],
+            count,
+        );
         start += count;
     }
 }
