@@ -257,6 +257,7 @@ pub struct ObjectModel {
     query: Arc<MeshQuery>,
     decomposition: Arc<ConvexDecomposition>,
     shape: SharedShape,
+    volume: f64,
 }
 
 impl std::fmt::Debug for ObjectModel {
@@ -282,6 +283,7 @@ impl ObjectModel {
         let shape = decomposition.shape()?;
         Ok(ObjectModel {
             query: Arc::new(MeshQuery::new(&mesh)),
+            volume: mesh.volume().abs(),
             mesh: Arc::new(mesh),
             name,
             decomposition,
@@ -316,7 +318,7 @@ impl ObjectModel {
 
     /// The enclosed volume of the mesh (m^3), which sizes the anchor's push force.
     pub fn mesh_volume(&self) -> f64 {
-        self.mesh.volume().abs()
+        self.volume
     }
 
     /// The convex decomposition.

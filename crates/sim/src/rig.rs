@@ -13,6 +13,12 @@ use rapier3d::prelude::SharedShape;
 use crate::convert::{pose, vector};
 use crate::error::{Result, SimError};
 
+/// Whether the joint called `name` is one of the wrist's (`WR*`): the squeeze leaves them at the grasp,
+/// and the scene holds them there (see [`crate::scene`]).
+pub fn is_wrist_joint(name: &str) -> bool {
+    name.starts_with("WR")
+}
+
 /// How a rig joint moves its link.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RigJointKind {

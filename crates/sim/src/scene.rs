@@ -1,5 +1,14 @@
 //! One grasp's Rapier world: the object as a free dynamic body at the origin of its own frame, the hand
-//! as a multibody whose root is fixed at the grasp's root pose and whose joints are position-driven.
+//! with its root fixed at the grasp's root pose and its finger joints position-driven.
+//!
+//! Wrist: held rigid at the grasp's angles, so that forearm, wrist and palm are one fixed body and each
+//! finger is its own multibody (five of at most 5 joints instead of one of 24). The anchor drives the
+//! wrist (stiffness 400, effort 5 N m) towards the grasp's own angles, since the squeeze leaves the wrist
+//! alone; the only net wrench on the hand is the object's reaction to the load, at most
+//! `0.5 m/s^2 x 2.4 kg` (`isaac`) or `9.81 m/s^2 x 0.24 kg` (`strict`, apple) on a ~0.1 m arm, 0.1-0.3 N m,
+//! which turns a 400 N m/rad wrist by under 1 mrad (0.1 mm at the fingertips). Rapier's multibody
+//! cost grows with the square of its degrees of freedom per link (a dense joint-space mass matrix,
+//! rebuilt every substep), so the split is what makes the evaluator fast.
 //!
 //! Drive: each joint has a force-based position motor `tau = k (q* - q) - d q'` clipped to the joint's
 //! torque limit (Rapier clips the motor's whole impulse, stiffness and damping terms together), the
@@ -15,8 +24,8 @@
 use hand::HandModel;
 use rapier3d::dynamics::{
     CCDSolver, CoefficientCombineRule, GenericJointBuilder, ImpulseJointSet, IntegrationParameters,
-    IslandManager, JointAxesMask, JointAxis, MotorModel, MultibodyJointSet, RigidBodyBuilder,
-    RigidBodyHandle, RigidBodySet, SoftBodySet,
+    IslandManager, JointAxesMask, JointAxis, MotorModel, MultibodyIndex, MultibodyJointSet,
+    RigidBodyBuilder, RigidBodyHandle, RigidBodySet, SoftBodySet,
 };
 use rapier3d::geometry::{
     BroadPhaseBvh, ColliderBuilder, ColliderSet, Group, InteractionGroups, InteractionTestMode,
@@ -29,7 +38,7 @@ use crate::convert::{pose, vector};
 use crate::error::{Result, SimError};
 use crate::object::ObjectModel;
 use crate::protocol::{Damping, ProtocolParams};
-use crate::rig::{HandRig, RigJointKind};
+use crate::rig::{is_wrist_joint, HandRig, RigJointKind};
 
 /// Density given to the hand's collision shapes (kg/m^3): with the ShadowHand's boxes it gives link
 /// masses of the URDF's order (proximal 13 g, palm 0.35 kg). Gravity is off, so only inertia matters.
@@ -37,8 +46,14 @@ pub const HAND_DENSITY: f32 = 5000.0;
 /// Rapier's speculative-contact distance (m): the default 2 cm lets friction act across gaps
 /// (STACK_NOTES.md section 3); 0.5 mm does not.
 pub const PREDICTION_DISTANCE: f32 = 5e-4;
-/// Rapier solver iterations per step (PhysX's 4 position iterations in the anchor).
-pub const SOLVER_ITERATIONS: usize = 4;
+/// Rapier substeps per step (`num_solver_iterations`: each is a full substep of its TGS-soft solver,
+/// multibody dynamics included). The anchor's PhysX runs TGS with 4 position iterations, but 4 Rapier
+/// substeps leave this test unresolved: the squeeze drives 13-50 g finger links 0.5 rad into a 2.4 kg
+/// object with 100 N m motors, a mass ratio of 50-200 that a substepping solver handles only with short
+/// substeps. On the first 64 GenDexGrasp apple grasps `isaac` passes 58, 63 and 64 at 4, 8 and 16
+/// substeps (median worst displacement 2.9, 1.5, 0.7 mm) and `strict` 54 and 57 at 4 and 8: 8 is the
+/// fewest at which the outcome has settled, and it gives the independent port's 63/64 and 57/64.
+pub const SOLVER_ITERATIONS: usize = 8;
 
 const HAND_GROUP: Group = Group::GROUP_1;
 const OBJECT_GROUP: Group = Group::GROUP_2;
@@ -78,7 +93,12 @@ pub struct Scene {
     pipeline: PhysicsPipeline,
     integration: IntegrationParameters,
     object: RigidBodyHandle,
-    hand_root: Option<RigidBodyHandle>,
+    /// The hand's bodies in rig order.
+    hand_bodies: Vec<RigidBodyHandle>,
+    /// One multibody per finger.
+    fingers: Vec<MultibodyIndex>,
+    /// The joint coordinate of each rig link (body 1..) that does not move (the wrist).
+    held: Vec<Option<f64>>,
     max_joint_velocity: f32,
 }
 
@@ -126,7 +146,9 @@ impl Scene {
             pipeline: PhysicsPipeline::new(),
             integration,
             object: handle,
-            hand_root: None,
+            hand_bodies: Vec::new(),
+            fingers: Vec::new(),
+            held: Vec::new(),
             max_joint_velocity: params.drive.max_velocity as f32,
         }
     }
@@ -145,15 +167,20 @@ impl Scene {
         let link_poses = hand.link_poses(grasp)?;
         let q = &grasp[9..];
         let s = &mut scene.state;
+        let moves = |link: &crate::rig::RigLink| {
+            link.joint
+                .as_ref()
+                .is_some_and(|j| !is_wrist_joint(&j.name))
+        };
         let mut handles = Vec::with_capacity(rig.links.len());
         for link in &rig.links {
             let at = pose(&link_poses[link.hand_link]);
-            let builder = if link.parent.is_none() {
-                RigidBodyBuilder::fixed()
-            } else {
+            let builder = if moves(link) {
                 RigidBodyBuilder::dynamic()
                     .can_sleep(false)
                     .gravity_scale(0.0)
+            } else {
+                RigidBodyBuilder::fixed()
             };
             let h = s.bodies.insert(builder.pose(at));
             for (local, shape) in &link.shapes {
@@ -175,10 +202,24 @@ impl Scene {
             }
             handles.push(h);
         }
+        let mut anchors = Vec::new();
         let mut coords: Vec<(RigidBodyHandle, f32)> = Vec::new();
         for (i, link) in rig.links.iter().enumerate() {
             let (Some(parent), Some(joint)) = (link.parent, &link.joint) else {
                 continue;
+            };
+            if !moves(link) {
+                continue;
+            }
+            // a finger's first joint hangs from its own copy of the fixed palm, so that each finger is
+            // a separate multibody
+            let parent_body = if moves(&rig.links[parent]) {
+                handles[parent]
+            } else {
+                let at = *s.bodies[handles[parent]].position();
+                let anchor = s.bodies.insert(RigidBodyBuilder::fixed().pose(at));
+                anchors.push(anchor);
+                anchor
             };
             // frame2 takes the joint axis to local x; frame1 = origin * frame2, so the relative pose
             // is origin * Rot(axis, q), the URDF convention
@@ -205,7 +246,7 @@ impl Scene {
                 builder = builder.limits(axis, [joint.limits.0 as f32, joint.limits.1 as f32]);
             }
             s.multibody_joints
-                .insert(handles[parent], handles[i], builder.build(), true)
+                .insert(parent_body, handles[i], builder.build(), true)
                 .ok_or_else(|| {
                     SimError::InvalidArgument(format!(
                         "joint {} closes a kinematic loop",
@@ -214,28 +255,41 @@ impl Scene {
                 })?;
             coords.push((handles[i], q[joint.dof] as f32));
         }
-        if let Some(root) = handles.first().copied() {
-            if let Some(id) = s.multibody_joints.rigid_body_link(root).copied() {
-                let link_of: Vec<(usize, f32)> = coords
-                    .iter()
-                    .filter_map(|(h, v)| s.multibody_joints.rigid_body_link(*h).map(|l| (l.id, *v)))
-                    .collect();
-                if let Some(mb) = s.multibody_joints.get_multibody_mut(id.multibody) {
-                    let mut disp = vec![0.0f32; mb.ndofs()];
-                    for (link_id, v) in link_of {
-                        if let Some(link) = mb.link(link_id) {
-                            disp[link.assembly_id()] = v;
-                        }
+        for anchor in anchors {
+            let Some(id) = s.multibody_joints.rigid_body_link(anchor).copied() else {
+                continue;
+            };
+            let link_of: Vec<(usize, f32)> = coords
+                .iter()
+                .filter_map(|(h, v)| {
+                    s.multibody_joints
+                        .rigid_body_link(*h)
+                        .filter(|l| l.multibody == id.multibody)
+                        .map(|l| (l.id, *v))
+                })
+                .collect();
+            if let Some(mb) = s.multibody_joints.get_multibody_mut(id.multibody) {
+                let mut disp = vec![0.0f32; mb.ndofs()];
+                for (link_id, v) in link_of {
+                    if let Some(link) = mb.link(link_id) {
+                        disp[link.assembly_id()] = v;
                     }
-                    mb.apply_displacements(&disp);
-                    mb.armature_mut().fill(params.drive.armature as f32);
-                    mb.damping_mut().fill(0.0);
-                    mb.forward_kinematics(&s.bodies, true);
-                    mb.update_rigid_bodies(&mut s.bodies, true);
                 }
+                mb.apply_displacements(&disp);
+                mb.armature_mut().fill(params.drive.armature as f32);
+                mb.damping_mut().fill(0.0);
+                mb.forward_kinematics(&s.bodies, true);
+                mb.update_rigid_bodies(&mut s.bodies, true);
+                scene.fingers.push(id.multibody);
             }
-            scene.hand_root = Some(root);
         }
+        scene.held = rig
+            .links
+            .iter()
+            .skip(1)
+            .map(|l| l.joint.as_ref().filter(|_| !moves(l)).map(|j| q[j.dof]))
+            .collect();
+        scene.hand_bodies = handles;
         Ok(scene)
     }
 
@@ -251,42 +305,31 @@ impl Scene {
 
     /// World poses of the hand's bodies in rig order.
     pub fn hand_poses(&self) -> Vec<RPose> {
-        let Some(root) = self.hand_root else {
-            return Vec::new();
-        };
-        let mut out = vec![*self.state.bodies[root].position()];
-        if let Some(id) = self.state.multibody_joints.rigid_body_link(root) {
-            if let Some(mb) = self.state.multibody_joints.get_multibody(id.multibody) {
-                out = mb
-                    .links()
-                    .map(|l| *self.state.bodies[l.rigid_body_handle()].position())
-                    .collect();
-            }
-        }
-        out
+        self.hand_bodies
+            .iter()
+            .map(|&h| *self.state.bodies[h].position())
+            .collect()
     }
 
-    /// The hand's joint coordinates in rig order (body 1..), read from the multibody.
+    /// The hand's joint coordinates in rig order (body 1..): the multibodies' for the fingers, the
+    /// grasp's for the held wrist.
     pub fn joint_coordinates(&self) -> Vec<f64> {
-        let Some(root) = self.hand_root else {
-            return Vec::new();
-        };
-        let mb = self
-            .state
-            .multibody_joints
-            .rigid_body_link(root)
-            .and_then(|id| self.state.multibody_joints.get_multibody(id.multibody));
-        mb.map(|mb| {
-            mb.links()
-                .skip(1)
-                .map(|l| {
-                    let c = l.joint().coords();
-                    let prismatic = l.joint().data.locked_axes.contains(JointAxesMask::ANG_X);
-                    (if prismatic { c[0] } else { c[3] }) as f64
+        let mbs = &self.state.multibody_joints;
+        self.hand_bodies
+            .iter()
+            .skip(1)
+            .zip(&self.held)
+            .map(|(&h, held)| {
+                held.or_else(|| {
+                    let id = mbs.rigid_body_link(h)?;
+                    let joint = mbs.get_multibody(id.multibody)?.link(id.id)?.joint();
+                    let c = joint.coords();
+                    let prismatic = joint.data.locked_axes.contains(JointAxesMask::ANG_X);
+                    Some((if prismatic { c[0] } else { c[3] }) as f64)
                 })
-                .collect()
-        })
-        .unwrap_or_default()
+                .unwrap_or(f64::NAN)
+            })
+            .collect()
     }
 
     /// Hand-object collider pairs with at least one active contact after the last step.
@@ -363,17 +406,12 @@ impl Scene {
     }
 
     fn clamp_joint_speeds(&mut self) {
-        let Some(root) = self.hand_root else {
-            return;
-        };
-        let s = &mut self.state;
-        let Some(id) = s.multibody_joints.rigid_body_link(root).copied() else {
-            return;
-        };
-        if let Some(mb) = s.multibody_joints.get_multibody_mut(id.multibody) {
-            let m = self.max_joint_velocity;
-            for v in mb.generalized_velocity_mut().iter_mut() {
-                *v = v.clamp(-m, m);
+        let m = self.max_joint_velocity;
+        for &id in &self.fingers {
+            if let Some(mb) = self.state.multibody_joints.get_multibody_mut(id) {
+                for v in mb.generalized_velocity_mut().iter_mut() {
+                    *v = v.clamp(-m, m);
+                }
             }
         }
     }

@@ -22,7 +22,7 @@ const ADAM_EPS: f64 = 1e-8;
 
 /// Whether joint coordinate `dof` is a finger joint (everything but the wrist, `WR*`).
 pub fn is_finger_joint(hand: &HandModel, dof: usize) -> bool {
-    !hand.tree().dof_joint(dof).name.starts_with("WR")
+    !crate::rig::is_wrist_joint(&hand.tree().dof_joint(dof).name)
 }
 
 /// The squeeze's drive targets for every joint coordinate of `grasp` (`[t, r6, q]`).

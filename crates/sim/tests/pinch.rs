@@ -27,6 +27,13 @@ fn scene_places_the_hand_where_forward_kinematics_does() {
         .sqrt();
         assert!(err < 1e-5, "link {}: {err} m", link.hand_link);
     }
+    // the fingers' multibodies and the held wrist report the grasp's joint coordinates
+    let coords = scene.joint_coordinates();
+    assert_eq!(coords.len(), rig.links.len() - 1);
+    for (joint, c) in rig.joints().zip(&coords) {
+        let want = grasp[9 + joint.dof];
+        assert!((c - want).abs() < 1e-5, "{}: {c} vs {want}", joint.name);
+    }
 }
 
 #[test]
