@@ -139,6 +139,69 @@ fn attention_op_matches_softmax_attention_and_its_backward_matches_finite_differ
     assert!(err <= 1e-6, "attention backward: relative error {err}");
 }
 
+/// Half the keys 700 below the rest in every row: the op cuts their probabilities (`~e^-700`)
+/// to 0 (`z - max <` `Scalar::SOFTMAX_CUTOFF`, -640 in `f64`, -64 in `f32`, the same code),
+/// and the output and every gradient stay at the composed softmax that keeps all terms.
+#[test]
+fn attention_op_cuts_negligible_probabilities_without_changing_results() {
+    let mut r = rng(11);
+    let (g, nq, nk, d, dv) = (2, 9, 40, 6, 5);
+    // Component 0 of every query is 1, of the first half of the keys 0, of the rest -700.
+    let with_first = |t: Tensor, first: &dyn Fn(usize) -> f64| {
+        let mut x = t.flatten_all().unwrap().to_vec1::<f64>().unwrap();
+        x.chunks_exact_mut(d)
+            .enumerate()
+            .for_each(|(i, row)| row[0] = first(i));
+        let x = Tensor::from_vec(x, t.shape(), t.device()).unwrap();
+        candle_core::Var::from_tensor(&x).unwrap()
+    };
+    let q = with_first(randn(&mut r, &[g, nq, d], DType::F64), &|_| 1.0);
+    let k = with_first(randn(&mut r, &[g, nk, d], DType::F64), &|j| {
+        if j % nk < nk / 2 {
+            0.0
+        } else {
+            -700.0
+        }
+    });
+    let v = candle_core::Var::from_tensor(&randn(&mut r, &[g, nk, dv], DType::F64)).unwrap();
+    let probe = randn(&mut r, &[g, nq, dv], DType::F64);
+    let out = attention(&q, &k, &v, 1.0).unwrap();
+    let logits = q.matmul(&k.t().unwrap()).unwrap();
+    let lowest = (logits.min_keepdim(2).unwrap() - logits.max_keepdim(2).unwrap())
+        .unwrap()
+        .max_all()
+        .unwrap()
+        .to_scalar::<f64>()
+        .unwrap();
+    assert!(
+        (-740.0..-640.0).contains(&lowest),
+        "the test needs cut, representable terms in every row, lowest {lowest}"
+    );
+    let e = logits
+        .broadcast_sub(&logits.max_keepdim(2).unwrap().detach())
+        .and_then(|z| z.exp())
+        .unwrap();
+    let p = e.broadcast_div(&e.sum_keepdim(2).unwrap()).unwrap();
+    let reference = p.matmul(&v).unwrap();
+    assert!(rel_err(&out, &reference) < 1e-12);
+    let grads = (out * &probe)
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap();
+    let ref_grads = (reference * &probe)
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap();
+    for (name, t) in [("q", &q), ("k", &k), ("v", &v)] {
+        let err = rel_err(grads.get(t).unwrap(), ref_grads.get(t).unwrap());
+        assert!(err < 1e-10, "gradient of {name}: relative error {err}");
+    }
+}
+
 #[test]
 fn attention_op_rejects_mismatched_shapes() {
     let mut r = rng(10);

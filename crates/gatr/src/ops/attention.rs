@@ -72,13 +72,19 @@ fn matmul<T: Scalar>(
     }
 }
 
-/// Row-wise softmax of the scaled logits in place.
+/// Row-wise softmax of the scaled logits in place; terms with `z - max <`
+/// [`Scalar::SOFTMAX_CUTOFF`] are 0 (the same in the forward and the recomputing backward).
 fn softmax_rows<T: Scalar>(s: &mut [T], nk: usize, scale: T) {
     for row in s.chunks_exact_mut(nk) {
         let m = row.iter().fold(T::NEG_INFINITY, |m, &v| m.max_of(v)) * scale;
         let mut sum = T::ZERO;
         for v in row.iter_mut() {
-            *v = (*v * scale - m).exp();
+            let z = *v * scale - m;
+            *v = if z < T::SOFTMAX_CUTOFF {
+                T::ZERO
+            } else {
+                z.exp()
+            };
             sum += *v;
         }
         let inv = T::ONE / sum;

@@ -7,6 +7,10 @@ use pga::BatchReal;
 pub trait Scalar: BatchReal + WithDType {
     /// Negative infinity (the identity of `max`).
     const NEG_INFINITY: Self;
+    /// Softmax exponents `z - max` below this give probability 0: `e^z` is then far below the
+    /// type's precision relative to the row's largest term (`e^-64 ~ 1.6e-28` for `f32`), and
+    /// no subnormal numbers (100x slower on x86) reach the attention's matrix products.
+    const SOFTMAX_CUTOFF: Self;
     /// `e^self`.
     fn exp(self) -> Self;
     /// The larger of the two (NaN-ignoring, as `f64::max`).
@@ -14,9 +18,10 @@ pub trait Scalar: BatchReal + WithDType {
 }
 
 macro_rules! impl_scalar {
-    ($t:ty) => {
+    ($t:ty, $cutoff:expr) => {
         impl Scalar for $t {
             const NEG_INFINITY: Self = <$t>::NEG_INFINITY;
+            const SOFTMAX_CUTOFF: Self = $cutoff;
             #[inline(always)]
             fn exp(self) -> Self {
                 <$t>::exp(self)
@@ -29,8 +34,8 @@ macro_rules! impl_scalar {
     };
 }
 
-impl_scalar!(f32);
-impl_scalar!(f64);
+impl_scalar!(f32, -64.0);
+impl_scalar!(f64, -640.0);
 
 /// The contiguous slice behind a CPU storage and layout, or an error naming `op`.
 pub(crate) fn slice<'a, T: Scalar>(op: &str, s: &'a CpuStorage, l: &Layout) -> Result<&'a [T]> {
