@@ -10,6 +10,13 @@
 //! cost grows with the square of its degrees of freedom per link (a dense joint-space mass matrix,
 //! rebuilt every substep), so the split is what makes the evaluator fast.
 //!
+//! Contacts: Rapier's defaults apart from the prediction distance, contact recycling included (a pair
+//! keeps its contact points, riding on both bodies, until their relative pose drifts 5 cm or turns
+//! 11 degrees). The generated grasps start with fingers up to 17-19 mm inside the object, and the
+//! outcome depends on how such deep contacts are regenerated: with fresh contacts every step the
+//! first 64 apple grasps pass 31/64 under `isaac` instead of 63/64 (with a 1 mm recycle window
+//! strict objects are thrown metres). This is the least settled part of the port.
+//!
 //! Drive: each joint has a force-based position motor `tau = k (q* - q) - d q'` clipped to the joint's
 //! torque limit (Rapier clips the motor's whole impulse, stiffness and damping terms together), the
 //! joint limits, an armature added to the joint-space mass matrix, and a speed clamp applied to the
