@@ -53,6 +53,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    gatr::threads::single_candle_pool();
     let result = match cli.command {
         Command::Selftest(args) => selftest::run(&args),
         Command::Refine(args) => refine::run(args),
