@@ -40,8 +40,10 @@ pub const VHACD_CONCAVITY: f32 = 0.005;
 /// Most vertices kept per convex part (VHACD's `max_num_vertices_per_ch` default).
 pub const MAX_HULL_VERTICES: usize = 64;
 /// Largest relative difference allowed between a part's collision-shape volume and the volume of its
-/// hull triangles.
-pub const HULL_VOLUME_TOLERANCE: f64 = 0.01;
+/// hull triangles. The check exists to catch gross failures of the polyhedron (the factor 6,700 above);
+/// thin parts legitimately differ by about a percent (contactdb+cell_phone: 1.3%, from parry's f32 hull
+/// of a flat point set), so the bound is 5%.
+pub const HULL_VOLUME_TOLERANCE: f64 = 0.05;
 
 /// Smallest hull volume (m^3) of a usable object (a 1 mm cube).
 pub const MIN_VOLUME: f64 = 1e-9;
