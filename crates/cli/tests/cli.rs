@@ -42,25 +42,34 @@ fn selftest_passes_and_writes_json() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Runs the binary with `args`, asserts it fails with exit code 1 and a message containing
+/// `needle`, and that nothing was created at `untouched` (when given).
+fn assert_fails_naming(args: &[&str], needle: &str, untouched: Option<&std::path::Path>) {
+    let out = gagrasp().args(args).output().expect("runs");
+    assert_eq!(out.status.code(), Some(1), "{args:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    if let Some(path) = untouched {
+        assert!(!path.exists(), "{args:?} wrote {}", path.display());
+    }
+}
+
+fn scratch(tag: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("gagrasp-{tag}-{}", std::process::id()))
+}
+
 #[test]
 fn unwritable_output_is_a_clear_error() {
-    let out = gagrasp()
-        .args([
+    assert_fails_naming(
+        &[
             "selftest",
             "--trials",
             "10",
             "--json",
             "/nonexistent-dir/report.json",
-        ])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(1));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.contains(
-            "cannot write /nonexistent-dir/report.json: directory /nonexistent-dir does not exist"
-        ),
-        "{stderr}"
+        ],
+        "cannot write /nonexistent-dir/report.json: directory /nonexistent-dir does not exist",
+        None,
     );
 }
 
@@ -73,79 +82,63 @@ fn unknown_subcommand_is_refused() {
 
 #[test]
 fn sample_names_a_missing_checkpoint() {
-    let dir = std::env::temp_dir().join(format!("gagrasp-sample-{}", std::process::id()));
-    let out = gagrasp()
-        .args([
-            "sample",
-            "--checkpoint",
-            "/no/such/checkpoint",
-            "--object",
-            "/no/such/mesh.stl",
-            "--n",
-            "2",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(1));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("/no/such/checkpoint"), "{stderr}");
-    assert!(!dir.exists(), "nothing written");
+    let dir = scratch("sample");
+    let out = dir.to_string_lossy().to_string();
+    let args = [
+        "sample",
+        "--checkpoint",
+        "/no/such/checkpoint",
+        "--object",
+        "/no/such/mesh.stl",
+        "--n",
+        "2",
+        "--out",
+        &out,
+    ];
+    assert_fails_naming(&args, "/no/such/checkpoint", Some(&dir));
 }
 
 #[test]
 fn train_names_a_missing_data_directory() {
-    let dir = std::env::temp_dir().join(format!("gagrasp-train-{}", std::process::id()));
-    let out = gagrasp()
-        .args(["train", "--data", "/no/such/data", "--out"])
-        .arg(&dir)
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(1));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("/no/such/data"), "{stderr}");
+    let dir = scratch("train");
+    let out = dir.to_string_lossy().to_string();
+    assert_fails_naming(
+        &["train", "--data", "/no/such/data", "--out", &out],
+        "/no/such/data",
+        None,
+    );
 }
 
 #[test]
 fn eval_names_a_missing_grasp_file() {
-    let out = gagrasp()
-        .args([
-            "eval",
-            "--grasps",
-            "/no/such/grasps.json",
-            "--object",
-            "/no/such/mesh.stl",
-            "--protocol",
-            "isaac",
-        ])
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(1));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("/no/such/grasps.json"), "{stderr}");
+    let args = [
+        "eval",
+        "--grasps",
+        "/no/such/grasps.json",
+        "--object",
+        "/no/such/mesh.stl",
+        "--protocol",
+        "isaac",
+    ];
+    assert_fails_naming(&args, "/no/such/grasps.json", None);
 }
 
 #[test]
 fn synth_names_a_missing_split_file() {
-    let dir = std::env::temp_dir().join(format!("gagrasp-synth-{}", std::process::id()));
-    let out = gagrasp()
-        .args([
-            "synth",
-            "--objects",
-            "/no/such/objects",
-            "--split",
-            "/no/such/split.json",
-            "--per-object",
-            "1",
-            "--seed",
-            "0",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .expect("runs");
-    assert_eq!(out.status.code(), Some(1));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("/no/such/"), "{stderr}");
+    let dir = scratch("synth");
+    let out = dir.to_string_lossy().to_string();
+    let args = [
+        "synth",
+        "--objects",
+        "/no/such/objects",
+        "--split",
+        "/no/such/split.json",
+        "--per-object",
+        "1",
+        "--seed",
+        "0",
+        "--out",
+        &out,
+    ];
+    assert_fails_naming(&args, "/no/such/", None);
 }
