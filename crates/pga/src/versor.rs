@@ -85,7 +85,10 @@ impl<T: Real> Versor<T> {
 
     /// The reflection in the plane with normal `n` through `p` (normal normalised first).
     pub fn reflection(normal: [T; 3], through: [T; 3]) -> Result<Self, PgaError> {
-        Ok(Self { mv: embed::reflection(normal, through)?, odd: true })
+        Ok(Self {
+            mv: embed::reflection(normal, through)?,
+            odd: true,
+        })
     }
 
     /// The underlying multivector.
