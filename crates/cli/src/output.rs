@@ -1,15 +1,15 @@
-//! Writing output files safely: a temporary file in the same directory, then a rename, so a
-//! crash or a full disk never leaves a half-written file under the requested name.
+//! Writing output files: the binary refuses to invent output directories (a mistyped path is an
+//! error, not a new folder), then writes through [`geom::write_atomic`] (temporary sibling file +
+//! rename), so a crash or a full disk never leaves a half-written file under the requested name.
 
-use anyhow::{bail, Context};
-use std::io::Write;
+use anyhow::bail;
 use std::path::Path;
 
-/// Writes `bytes` to `path` atomically (temporary sibling file + rename).
+/// Writes `bytes` to `path` atomically; the directory must already exist.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let Some(name) = path.file_name() else {
+    if path.file_name().is_none() {
         bail!("output path {} names no file", path.display());
-    };
+    }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -21,23 +21,5 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
             dir.display()
         );
     }
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> anyhow::Result<()> {
-        let mut file = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        file.write_all(bytes)
-            .with_context(|| format!("cannot write {}", tmp.display()))?;
-        file.sync_all()
-            .with_context(|| format!("cannot flush {}", tmp.display()))?;
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    Ok(geom::write_atomic(path, bytes)?)
 }
