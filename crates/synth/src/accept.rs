@@ -60,9 +60,11 @@ impl From<&GraspReport> for SimVerdict {
     }
 }
 
-/// `v` rounded to a multiple of `step`.
+/// `v` rounded to a multiple of `step` (a power of ten at most 1), as the `f64` nearest that
+/// decimal, so that it prints in its short form (`0.17821`, not `0.17820999999999998`).
 pub fn round(v: f64, step: f64) -> f64 {
-    (v / step).round() * step
+    let per_unit = (1.0 / step).round();
+    (v * per_unit).round() / per_unit
 }
 
 /// The stored form of a grasp: orthonormal 6D rotation, joints clamped into their limits, every

@@ -270,7 +270,7 @@ pub fn run_synth(args: &SynthArgs) -> Result<SynthSummary> {
     pool.install(|| -> Result<()> {
         for (k, task) in tasks.iter().enumerate() {
             let compute = mine(k) && !args.merge_only;
-            let p = job.run_object(task, compute, |p| {
+            let outcome = job.run_object(task, compute, |p| {
                 if compute {
                     bar.set_position((done_before + p.kept.len()) as u64);
                     bar.set_message(format!(
@@ -292,7 +292,18 @@ pub fn run_synth(args: &SynthArgs) -> Result<SynthSummary> {
                         );
                     }
                 }
-            })?;
+            });
+            let p = match outcome {
+                Ok(p) => p,
+                Err(SynthError::Object {
+                    object, message, ..
+                }) => {
+                    bar.println(format!("skipping {object}: {message}"));
+                    skipped.push((object, message));
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
             if compute {
                 done_before += p.kept.len();
                 progress.push(p);
@@ -319,6 +330,9 @@ fn write_all(
 ) -> Result<(Manifest, Vec<PathBuf>)> {
     let mut all = Vec::with_capacity(tasks.len());
     for t in tasks {
+        if skipped.iter().any(|(name, _)| *name == t.name) {
+            continue;
+        }
         match progress.iter().find(|p| p.task.name == t.name) {
             Some(p) => all.push(p.clone()),
             None => all.push(job.run_object(t, false, |_| {})?),
