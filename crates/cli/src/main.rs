@@ -3,15 +3,13 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod alloc;
 mod diffusion;
 mod eval;
 mod output;
 mod refine;
 mod selftest;
 mod synthesis;
-
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// Generate, refine and evaluate ShadowHand grasps with a GATr diffusion model.
 #[derive(Parser)]
@@ -52,6 +50,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    alloc::retain_freed_memory();
     let cli = Cli::parse();
     gatr::threads::single_candle_pool();
     let result = match cli.command {

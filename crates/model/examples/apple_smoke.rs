@@ -89,6 +89,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seed: args.seed,
         resume: args.resume,
         max_grasps: None,
+        fraction: 1.0,
         meshes: Some(meshes.clone()),
         steps: args.steps,
         size: args.size,

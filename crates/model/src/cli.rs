@@ -3,7 +3,7 @@
 
 use crate::checkpoint::{sorted_params, Checkpoint};
 use crate::config::ModelConfig;
-use crate::data::{load_dir, object_cloud, GraspDataset};
+use crate::data::{load_selection, object_cloud, DataSelection, GraspDataset, SplitPart};
 use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
@@ -56,6 +56,9 @@ pub struct TrainArgs {
     /// Use only the first N grasps.
     #[arg(long)]
     pub max_grasps: Option<usize>,
+    /// Use the first FRACTION of each training object's grasps (data-efficiency runs), in (0, 1].
+    #[arg(long, default_value_t = 1.0)]
+    pub fraction: f64,
     /// Meshes directory (default DATA/meshes).
     #[arg(long)]
     pub meshes: Option<PathBuf>,
@@ -137,14 +140,19 @@ pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome> {
 pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
     gatr::threads::single_candle_pool();
     let hand = shadowhand()?;
+    let selection = DataSelection {
+        part: SplitPart::Train,
+        fraction: args.fraction,
+        max_grasps: args.max_grasps,
+    };
     let load = |cloud_points: usize, seed: u64| {
-        load_dir(
+        load_selection(
             &args.data,
             args.meshes.as_deref(),
             &hand,
             cloud_points,
             seed,
-            args.max_grasps,
+            &selection,
         )
     };
     let mut trainer = if args.resume {
@@ -230,8 +238,6 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
     let model = load_denoiser(&ckpt, hand.clone())?;
     let mesh = geom::load_mesh(&args.object)?;
     let name = object_name(&args.object);
-    let cloud = object_cloud(&mesh, &name, ckpt.meta.model.cloud_points, args.seed);
-    let sampler = Sampler::new(&model, &ckpt.meta.normaliser)?;
     let opts = SamplerOptions {
         n: args.n,
         seed: args.seed,
@@ -240,17 +246,33 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
         guidance_clip: args.guidance_clip,
         batch: args.batch,
     };
-    let grasps = if args.guidance > 0.0 {
-        let field = diffphys::ObjectField::from_mesh(&mesh, &diffphys::FieldOptions::default())
+    let grasps = sample_for_mesh(&model, &ckpt, &hand, &mesh, &name, &opts)?;
+    write_grasps(&args.out, &hand, &name, &grasps)
+}
+
+/// Grasps for `mesh` (object frame, metres) from a loaded checkpoint: the cloud is sampled from
+/// the mesh with `opts.seed`, and with `opts.guidance > 0` the physics loss
+/// L_phys of the mesh guides the last steps (`diffphys::PhysLoss`, paper section 4.3).
+pub fn sample_for_mesh(
+    model: &GraspDenoiser,
+    ckpt: &Checkpoint,
+    hand: &Arc<HandModel>,
+    mesh: &geom::Mesh,
+    name: &str,
+    opts: &SamplerOptions,
+) -> Result<Vec<Vec<f64>>> {
+    let cloud = object_cloud(mesh, name, ckpt.meta.model.cloud_points, opts.seed);
+    let sampler = Sampler::new(model, &ckpt.meta.normaliser)?;
+    if opts.guidance > 0.0 {
+        let field = diffphys::ObjectField::from_mesh(mesh, &diffphys::FieldOptions::default())
             .map_err(|e| ModelError::Guidance(e.to_string()))?;
-        let loss = diffphys::PhysLoss::new(&field, &hand, diffphys::PhysConfig::default())
+        let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
             .map_err(|e| ModelError::Guidance(e.to_string()))?;
         let guidance = PhysGuidance::new(loss)?;
-        sampler.sample(&cloud, &opts, Some(&guidance as &dyn Guidance))?
+        sampler.sample(&cloud, opts, Some(&guidance as &dyn Guidance))
     } else {
-        sampler.sample(&cloud, &opts, None)?
-    };
-    write_grasps(&args.out, &hand, &name, &grasps)
+        sampler.sample(&cloud, opts, None)
+    }
 }
 
 /// The object name of a mesh path (its file stem).

@@ -163,9 +163,50 @@ pub fn object_cloud(mesh: &geom::Mesh, name: &str, points: usize, seed: u64) -> 
     geom::sample_surface(mesh, points, seed ^ name_hash(name)).points
 }
 
-/// Reads every grasp JSON file in `dir` (name order), keeps the first `max_grasps` grasps, groups
-/// them by object (name order) and samples each object's cloud from `meshes` (default
-/// `dir/meshes`).
+/// Which part of a synthesised dataset to read (its `manifest.json` names each object's split).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum SplitPart {
+    /// The training objects (the default: what `train` learns from).
+    #[default]
+    Train,
+    /// The held-out test objects.
+    Test,
+    /// Every object.
+    All,
+}
+
+impl SplitPart {
+    fn admits(self, split: &str) -> bool {
+        match self {
+            SplitPart::Train => split == "train",
+            SplitPart::Test => split == "test",
+            SplitPart::All => true,
+        }
+    }
+}
+
+/// What to read from a dataset directory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DataSelection {
+    /// Objects of this split (synthesised datasets only; plain directories have no split).
+    pub part: SplitPart,
+    /// Keep the first `ceil(fraction × n)` grasps of each object (data-efficiency studies), in `(0, 1]`.
+    pub fraction: f64,
+    /// Keep at most this many grasps in all (the first ones, in file and object order).
+    pub max_grasps: Option<usize>,
+}
+
+impl Default for DataSelection {
+    fn default() -> Self {
+        DataSelection {
+            part: SplitPart::Train,
+            fraction: 1.0,
+            max_grasps: None,
+        }
+    }
+}
+
+/// Reads the training split of `dir` (see [`load_selection`]), keeping the first `max_grasps` grasps.
 pub fn load_dir(
     dir: &Path,
     meshes: Option<&Path>,
@@ -174,36 +215,114 @@ pub fn load_dir(
     seed: u64,
     max_grasps: Option<usize>,
 ) -> Result<Vec<RawObject>> {
+    let selection = DataSelection {
+        max_grasps,
+        ..DataSelection::default()
+    };
+    load_selection(dir, meshes, hand, cloud_points, seed, &selection)
+}
+
+/// The object splits of a synthesised dataset's `manifest.json`, if `dir` has one.
+fn manifest_splits(dir: &Path) -> Result<Option<BTreeMap<String, String>>> {
+    let path = dir.join("manifest.json");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| ModelError::io(&path, "cannot read", e))?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| ModelError::data(&path, format!("not JSON: {e}")))?;
+    let objects = value
+        .get("objects")
+        .and_then(|o| o.as_array())
+        .ok_or_else(|| ModelError::data(&path, "no `objects` list"))?;
+    let mut splits = BTreeMap::new();
+    for o in objects {
+        let name = o.get("name").and_then(|v| v.as_str());
+        let split = o.get("split").and_then(|v| v.as_str());
+        match (name, split) {
+            (Some(n), Some(s)) => splits.insert(n.to_string(), s.to_string()),
+            _ => return Err(ModelError::data(&path, "an object lacks `name` or `split`")),
+        };
+    }
+    Ok(Some(splits))
+}
+
+/// Reads a dataset directory and groups its grasps by object (name order), sampling each object's
+/// cloud from `meshes`: by default `dir/meshes`, else the shared MultiDex objects.
+///
+/// A synthesised dataset (a `manifest.json` beside `grasps.json`, as `gagrasp synth` writes) is read
+/// from `grasps.json`, restricted to the objects of `selection.part`; any other directory is read as
+/// every grasp JSON file in it (name order), without splits.
+pub fn load_selection(
+    dir: &Path,
+    meshes: Option<&Path>,
+    hand: &HandModel,
+    cloud_points: usize,
+    seed: u64,
+    selection: &DataSelection,
+) -> Result<Vec<RawObject>> {
     if !dir.is_dir() {
         return Err(ModelError::data(dir, "the data directory does not exist"));
     }
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| ModelError::io(dir, "cannot list", e))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "json") && p.is_file())
-        .collect();
-    files.sort();
+    if !(selection.fraction > 0.0 && selection.fraction <= 1.0) {
+        return Err(ModelError::config(
+            "fraction",
+            format!("{} is not in (0, 1]", selection.fraction),
+        ));
+    }
+    let splits = manifest_splits(dir)?;
+    let files: Vec<PathBuf> = if splits.is_some() {
+        vec![dir.join("grasps.json")]
+    } else {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .map_err(|e| ModelError::io(dir, "cannot list", e))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "json") && p.is_file())
+            .collect();
+        files.sort();
+        files
+    };
     if files.is_empty() {
         return Err(ModelError::data(dir, "no grasp JSON files (*.json)"));
     }
-    let limit = max_grasps.unwrap_or(usize::MAX);
     let mut by_object: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
-    let mut taken = 0;
-    'files: for f in &files {
+    for f in &files {
         let file = GraspFile::read(f)?;
         let grasps = file.grasps_for(hand, &f.display().to_string())?;
         for (g, o) in grasps.into_iter().zip(file.objects) {
-            if taken == limit {
-                break 'files;
+            let admitted = match &splits {
+                Some(s) => s.get(&o).is_some_and(|split| selection.part.admits(split)),
+                None => true,
+            };
+            if admitted {
+                by_object.entry(o).or_default().push(g);
             }
-            by_object.entry(o).or_default().push(g);
-            taken += 1;
         }
     }
-    if taken == 0 {
-        return Err(ModelError::data(dir, "the grasp files hold no grasps"));
+    let mut remaining = selection.max_grasps.unwrap_or(usize::MAX);
+    for grasps in by_object.values_mut() {
+        let keep = ((selection.fraction * grasps.len() as f64).ceil() as usize).min(remaining);
+        grasps.truncate(keep);
+        remaining -= keep;
     }
-    let meshes = meshes.map_or_else(|| dir.join("meshes"), Path::to_path_buf);
+    by_object.retain(|_, g| !g.is_empty());
+    if by_object.is_empty() {
+        return Err(ModelError::data(
+            dir,
+            format!(
+                "the grasp files hold no grasps of the {:?} split",
+                selection.part
+            ),
+        ));
+    }
+    let meshes = match meshes {
+        Some(m) => m.to_path_buf(),
+        None if dir.join("meshes").is_dir() => dir.join("meshes"),
+        None => geom::shared_data_dir()
+            .map(|d| d.join("multidex").join("objects"))
+            .unwrap_or_else(|| dir.join("meshes")),
+    };
     let d = grasp_len(hand.dof());
     by_object
         .into_iter()

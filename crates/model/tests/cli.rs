@@ -22,6 +22,7 @@ fn args(data: &Path, out: &Path, steps: usize, resume: bool) -> TrainArgs {
         seed: 2,
         resume,
         max_grasps: Some(5),
+        fraction: 1.0,
         meshes: None,
         steps,
         size: ModelSize::Tiny,
