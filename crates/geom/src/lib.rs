@@ -1,4 +1,4 @@
-//! Object geometry for GAGrasp: meshes (STL, OBJ, PLY) with validation, area-weighted surface
+//! Object geometry for GAGrasp: meshes (STL, OBJ, PLY) and point clouds (PLY, NPY, XYZ) with validation, area-weighted surface
 //! sampling, exact distance queries (BVH closest point, fast generalised winding number), a gridded
 //! signed distance field with an on-disk cache, k-nearest neighbours and farthest point sampling.
 //!
@@ -12,6 +12,8 @@ mod knn;
 mod mesh;
 mod mesh_io;
 mod mesh_query;
+pub mod npy;
+mod point_cloud;
 pub mod primitives;
 mod sampling;
 mod sdf;
@@ -27,6 +29,7 @@ pub use knn::{knn, KnnIndex};
 pub use mesh::{Aabb, DegeneratePolicy, Mesh, MeshReport, MeshValidation, Watertightness};
 pub use mesh_io::{load_mesh, load_mesh_with, write_binary_stl};
 pub use mesh_query::{ClosestPoint, MeshQuery, SignedDistance};
+pub use point_cloud::{load_point_cloud, single_view_cloud, PointCloud, MIN_CLOUD_POINTS};
 pub use sampling::{sample_surface, SurfaceSamples, DEFAULT_OBJECT_POINTS};
 pub use sdf::{SdfOptions, SdfSample, SignedDistanceField};
 pub use sdf_cache::SdfCache;

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{HandError, Result};
 use crate::hand_model::HandModel;
-use crate::io::npy::{npy_f64, npy_strings, read_npz, write_npz, NpyArray};
+use geom::npy::{npy_f64, npy_strings, read_npz, write_npz, NpyArray};
 
 /// The layout tag of `[t (3), r6 (6), q (n)]` vectors.
 pub const LAYOUT_MULTIDEX33: &str = "multidex33";
@@ -133,7 +133,8 @@ impl GraspFile {
                 ("objects", npy_strings(&self.objects)),
                 ("joint_names", npy_strings(&self.joint_names)),
             ],
-        )
+        )?;
+        Ok(())
     }
 
     /// Reads a `.npz` written by [`GraspFile::write_npz`] (any float dtype for `grasps`) and validates it.

@@ -3,12 +3,11 @@
 
 mod grasp_file;
 mod multidex;
-mod npy;
 mod pickle;
 mod torch;
 
+pub use geom::npy::{npy_f64, npy_strings, parse_npy, read_npy, read_npz, write_npz, NpyArray};
 pub use grasp_file::{GraspFile, LAYOUT_MULTIDEX33};
 pub use multidex::{MultiDexFile, MultiDexItem};
-pub use npy::{npy_f64, npy_strings, parse_npy, read_npy, read_npz, write_npz, NpyArray};
 pub use pickle::{read_pickle, write_pickle, Pickle};
 pub use torch::{DType, TensorRef, TorchFile, TorchWriter};

@@ -4,7 +4,7 @@
 use std::io::{Cursor, Read, Write};
 use std::path::Path;
 
-use crate::error::{HandError, Result};
+use crate::error::{GeomError, Result};
 
 /// An array read from a `.npy`.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,7 +71,7 @@ fn header(descr: &str, shape: &[usize]) -> Vec<u8> {
 
 /// Decodes a `.npy`; `source` names it in errors.
 pub fn parse_npy(bytes: &[u8], source: &str) -> Result<NpyArray> {
-    let bad = |m: String| HandError::format(source, "npy array", m);
+    let bad = |m: String| GeomError::malformed(source, "npy array", m);
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err(bad("wrong magic (expected \\x93NUMPY)".into()));
     }
@@ -160,14 +160,14 @@ pub fn parse_npy(bytes: &[u8], source: &str) -> Result<NpyArray> {
 /// Reads a `.npy` file.
 pub fn read_npy(path: impl AsRef<Path>) -> Result<NpyArray> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| HandError::io(path, "cannot read", e))?;
+    let bytes = std::fs::read(path).map_err(|e| GeomError::io(path, "cannot read", e))?;
     parse_npy(&bytes, &path.display().to_string())
 }
 
 /// Writes named `.npy` payloads into a `.npz` (zip, stored) atomically.
 pub fn write_npz(path: impl AsRef<Path>, arrays: &[(&str, Vec<u8>)]) -> Result<()> {
     let path = path.as_ref();
-    let err = |e: String| HandError::format(path.display().to_string(), "npz archive", e);
+    let err = |e: String| GeomError::malformed(path.display().to_string(), "npz archive", e);
     let mut zip = zip::ZipWriter::new(Cursor::new(Vec::new()));
     let opts =
         zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
@@ -177,7 +177,7 @@ pub fn write_npz(path: impl AsRef<Path>, arrays: &[(&str, Vec<u8>)]) -> Result<(
         zip.write_all(data).map_err(|e| err(e.to_string()))?;
     }
     let bytes = zip.finish().map_err(|e| err(e.to_string()))?.into_inner();
-    geom::write_atomic(path, &bytes)?;
+    crate::write_atomic(path, &bytes)?;
     Ok(())
 }
 
@@ -185,8 +185,8 @@ pub fn write_npz(path: impl AsRef<Path>, arrays: &[(&str, Vec<u8>)]) -> Result<(
 pub fn read_npz(path: impl AsRef<Path>) -> Result<Vec<(String, NpyArray)>> {
     let path = path.as_ref();
     let source = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| HandError::io(path, "cannot read", e))?;
-    let bad = |m: String| HandError::format(source.clone(), "npz archive", m);
+    let bytes = std::fs::read(path).map_err(|e| GeomError::io(path, "cannot read", e))?;
+    let bad = |m: String| GeomError::malformed(source.clone(), "npz archive", m);
     let mut zip = zip::ZipArchive::new(Cursor::new(bytes))
         .map_err(|e| bad(format!("not a zip archive: {e}")))?;
     let mut out = Vec::new();

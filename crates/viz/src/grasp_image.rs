@@ -1,0 +1,136 @@
+//! Pictures of one grasp: the object and the hand posed by the grasp, rendered in software, seen from a
+//! chosen or an automatic direction.
+
+use std::path::Path;
+
+use geom::vec3::{add, cross, norm, normalize, scale, sub, Vec3};
+use geom::{Aabb, Mesh};
+use hand::HandModel;
+
+use crate::camera::{orbit_direction, Camera};
+use crate::colour::{HAND_COLOUR, OBJECT_COLOUR};
+use crate::error::Result;
+use crate::image::Image;
+use crate::posed_hand::HandMeshes;
+use crate::raster::{render, RenderOptions};
+use crate::scene::{Scene, SceneMesh};
+
+/// Vertical field of view of grasp pictures, degrees.
+pub const FOV_Y_DEG: f64 = 30.0;
+/// Elevation of the automatic view above the plane that holds the approach direction, degrees.
+const AUTO_ELEVATION_DEG: f64 = 25.0;
+
+/// Where the camera of a grasp picture looks from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum View {
+    /// From the side of the grasp (see [`auto_view_direction`]).
+    Auto,
+    /// From `azimuth_deg` about +z (from +x) and `elevation_deg` above the xy plane.
+    Orbit {
+        azimuth_deg: f64,
+        elevation_deg: f64,
+    },
+}
+
+/// The direction (object centre → camera) that shows a grasp from the side: perpendicular to the
+/// approach vector `a` from the object's box centre to the mean of the hand's surface points, namely
+/// `normalize(a × z)` (or +x when `a` is vertical), raised by 25° towards +z. The hand and the object
+/// then sit side by side in the image instead of one hiding the other.
+pub fn auto_view_direction(object: &Mesh, hand: &HandModel, grasp: &[f64]) -> Result<Vec3> {
+    let points = hand.transform_points(grasp, &hand.surface().points)?;
+    let n = points.len().max(1) as f64;
+    let mean = scale(points.iter().fold([0.0; 3], |s, p| add(s, *p)), 1.0 / n);
+    let approach = sub(mean, object.bounds().center());
+    let side = cross(approach, [0.0, 0.0, 1.0]);
+    let side = if norm(side) < 1e-9 * norm(approach).max(1e-12) {
+        [1.0, 0.0, 0.0]
+    } else {
+        normalize(side)
+    };
+    let (s, c) = AUTO_ELEVATION_DEG.to_radians().sin_cos();
+    Ok(normalize(add(scale(side, c), [0.0, 0.0, s])))
+}
+
+/// The scene of a grasp: the object in [`OBJECT_COLOUR`], the posed hand in [`HAND_COLOUR`].
+pub fn grasp_scene(
+    object: &Mesh,
+    hand: &HandModel,
+    meshes: &HandMeshes,
+    grasp: &[f64],
+    index: usize,
+) -> Result<Scene> {
+    let mut scene = Scene::new();
+    scene.push(SceneMesh::from_mesh(object, OBJECT_COLOUR));
+    scene.push(meshes.posed(hand, grasp, index, HAND_COLOUR)?);
+    Ok(scene)
+}
+
+/// Renders the object and the hand posed by `grasp` (full-resolution link geometry), framing both.
+pub fn render_grasp(
+    object: &Mesh,
+    hand: &HandModel,
+    grasp: &[f64],
+    view: View,
+    options: &RenderOptions,
+) -> Result<Image> {
+    let meshes = HandMeshes::new(hand, None)?;
+    render_grasp_with(object, hand, &meshes, grasp, view, options)
+}
+
+/// [`render_grasp`] with link meshes built once by the caller (for many pictures of one hand).
+pub fn render_grasp_with(
+    object: &Mesh,
+    hand: &HandModel,
+    meshes: &HandMeshes,
+    grasp: &[f64],
+    view: View,
+    options: &RenderOptions,
+) -> Result<Image> {
+    // refuse a malformed grasp as a hand error (this API poses one grasp, so no index applies)
+    hand.root_pose(grasp)?;
+    let scene = grasp_scene(object, hand, meshes, grasp, 0)?;
+    let bounds = scene.bounds().unwrap_or_else(|| object.bounds());
+    let direction = match view {
+        View::Auto => auto_view_direction(object, hand, grasp)?,
+        View::Orbit {
+            azimuth_deg,
+            elevation_deg,
+        } => orbit_direction(azimuth_deg, elevation_deg),
+    };
+    let camera = Camera::framing(&bounds, direction, FOV_Y_DEG, options.aspect())?;
+    render(&scene, &camera, options)
+}
+
+/// Renders `grasp` from the automatic view at `width × height` (2× supersampled) and writes a PNG file
+/// atomically.
+pub fn render_grasp_png(
+    path: &Path,
+    object: &Mesh,
+    hand: &HandModel,
+    grasp: &[f64],
+    width: u32,
+    height: u32,
+) -> Result<()> {
+    let options = RenderOptions {
+        width,
+        height,
+        ..RenderOptions::default()
+    };
+    render_grasp(object, hand, grasp, View::Auto, &options)?.write_png(path)
+}
+
+/// The box around `object` and the posed link meshes of `grasp`.
+pub fn grasp_bounds(
+    object: &Mesh,
+    hand: &HandModel,
+    meshes: &HandMeshes,
+    grasp: &[f64],
+    index: usize,
+) -> Result<Aabb> {
+    let mut b = object.bounds();
+    let posed = meshes.posed(hand, grasp, index, HAND_COLOUR)?;
+    let hb = posed.bounds();
+    b.grow(hb.min);
+    b.grow(hb.max);
+    Ok(b)
+}
