@@ -73,8 +73,8 @@ fn cluster(positions: &[Vec3], triangles: &[[u32; 3]], bounds: &Aabb, cells: u32
                 sums.push(([0.0; 3], 0.0));
             }
             let s = &mut sums[id as usize];
-            for k in 0..3 {
-                s.0[k] += p[k];
+            for (acc, c) in s.0.iter_mut().zip(p) {
+                *acc += c;
             }
             s.1 += 1.0;
             vertex_cluster[v as usize] = id;

@@ -86,14 +86,15 @@ impl Image {
     /// The image shrunk by an integer `factor` (≥ 1, dividing both sides), each output pixel the mean of
     /// its `factor × factor` block: the resolve of ordered-grid supersampling.
     pub fn downsample(&self, factor: u32) -> Result<Image> {
-        if factor == 0 || self.width % factor != 0 || self.height % factor != 0 {
+        if factor == 0 || !self.width.is_multiple_of(factor) || !self.height.is_multiple_of(factor)
+        {
             return Err(VizError::invalid(format!(
                 "cannot shrink a {}x{} image by {factor}",
                 self.width, self.height
             )));
         }
         let (w, h) = (self.width / factor, self.height / factor);
-        let n = (factor * factor) as u32;
+        let n = factor * factor;
         let mut pixels = Vec::with_capacity(w as usize * h as usize);
         for y in 0..h {
             for x in 0..w {

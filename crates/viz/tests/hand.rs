@@ -101,7 +101,7 @@ fn simplified_links_respect_the_budget() {
     for (a, b) in full.links().iter().zip(small.links()) {
         assert_eq!(a.link, b.link);
         assert!(
-            b.triangles.len() <= a.triangles.len().min(200).max(56),
+            b.triangles.len() <= a.triangles.len().min(200),
             "{}",
             b.name
         );

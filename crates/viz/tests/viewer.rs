@@ -24,7 +24,7 @@ fn grasps(hand: &HandModel, n: usize) -> Vec<ViewerGrasp> {
             ViewerGrasp {
                 index: 10 + i,
                 values: g,
-                info: (i % 2 == 0).then(|| GraspInfo {
+                info: (i % 2 == 0).then_some(GraspInfo {
                     success: Some(i % 4 == 0),
                     penetration_mm: Some(1.25),
                     contacts: Some(4),
