@@ -116,7 +116,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let start = std::time::Instant::now();
         let s = run_sample(&SampleArgs {
             checkpoint: args.out.join("run"),
-            object: meshes.join("contactdb/apple/apple.stl"),
+            object: Some(meshes.join("contactdb/apple/apple.stl")),
+            cloud: None,
+            scale: 1.0,
             n: args.sample,
             guidance: args.guidance,
             guidance_last: args.guidance_last,

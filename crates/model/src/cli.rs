@@ -87,9 +87,19 @@ pub struct SampleArgs {
     /// A checkpoint directory or a training output directory.
     #[arg(long)]
     pub checkpoint: PathBuf,
-    /// The object mesh (STL/OBJ/PLY, metres).
+    /// The object mesh (STL/OBJ/PLY, metres): the model sees 2048 points sampled from its surface,
+    /// and physics guidance uses its signed distance.
+    #[arg(long, required_unless_present = "cloud")]
+    pub object: Option<PathBuf>,
+    /// The object as a point cloud (PLY/NPY/XYZ, metres; e.g. a single depth view) for the model
+    /// to see instead of the mesh's samples. Clouds with more than 2048 points are subsampled,
+    /// clouds with 256 to 2047 points have points repeated, smaller ones are refused. Guidance
+    /// still needs --object.
     #[arg(long)]
-    pub object: PathBuf,
+    pub cloud: Option<PathBuf>,
+    /// Multiply the object's coordinates by S (0.001 for files in millimetres).
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f64,
     #[arg(long, default_value_t = 64)]
     pub n: usize,
     /// Physics guidance weight lambda (0: none).
@@ -233,11 +243,47 @@ pub fn load_denoiser(ckpt: &Checkpoint, hand: Arc<HandModel>) -> Result<GraspDen
 /// `gagrasp sample`.
 pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
     gatr::threads::single_candle_pool();
+    if !(args.scale > 0.0 && args.scale.is_finite()) {
+        return Err(ModelError::config(
+            "--scale",
+            format!("{} is not a positive factor", args.scale),
+        ));
+    }
     let hand = shadowhand()?;
     let ckpt = Checkpoint::open(&args.checkpoint)?;
     let model = load_denoiser(&ckpt, hand.clone())?;
-    let mesh = geom::load_mesh(&args.object)?;
-    let name = object_name(&args.object);
+    let mesh = args
+        .object
+        .as_deref()
+        .map(|p| load_scaled_mesh(p, args.scale))
+        .transpose()?;
+    let source = args.cloud.as_deref().or(args.object.as_deref());
+    let name = source.map_or_else(|| "object".into(), object_name);
+    let points = ckpt.meta.model.cloud_points;
+    let cloud = match (&args.cloud, &mesh) {
+        (Some(path), _) => {
+            let raw = geom::load_point_cloud(path)?;
+            let raw = if args.scale == 1.0 {
+                raw
+            } else {
+                raw.scaled(args.scale)?
+            };
+            raw.resample(points, args.seed)?
+        }
+        (None, Some(m)) => object_cloud(m, &name, points, args.seed),
+        (None, None) => {
+            return Err(ModelError::config(
+                "--object",
+                "pass --object MESH or --cloud FILE",
+            ))
+        }
+    };
+    if args.guidance > 0.0 && mesh.is_none() {
+        return Err(ModelError::config(
+            "--guidance",
+            "physics guidance needs the object's surface: pass --object MESH as well",
+        ));
+    }
     let opts = SamplerOptions {
         n: args.n,
         seed: args.seed,
@@ -246,13 +292,34 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
         guidance_clip: args.guidance_clip,
         batch: args.batch,
     };
-    let grasps = sample_for_mesh(&model, &ckpt, &hand, &mesh, &name, &opts)?;
+    let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), &opts)?;
     write_grasps(&args.out, &hand, &name, &grasps)
 }
 
-/// Grasps for `mesh` (object frame, metres) from a loaded checkpoint: the cloud is sampled from
-/// the mesh with `opts.seed`, and with `opts.guidance > 0` the physics loss
-/// L_phys of the mesh guides the last steps (`diffphys::PhysLoss`, paper section 4.3).
+/// Loads a mesh whose units are `scale` metres (1 for metres, 0.001 for millimetres): the
+/// extent check that catches millimetre files applies after scaling.
+pub fn load_scaled_mesh(path: &Path, scale: f64) -> Result<geom::Mesh> {
+    if scale == 1.0 {
+        return Ok(geom::load_mesh(path)?);
+    }
+    let unchecked = geom::MeshValidation {
+        max_extent: f64::INFINITY,
+        ..geom::MeshValidation::default()
+    };
+    let raw = geom::load_mesh_with(path, &unchecked)?;
+    Ok(geom::Mesh::with_validation(
+        raw.name().to_string(),
+        raw.vertices()
+            .iter()
+            .map(|&v| geom::vec3::scale(v, scale))
+            .collect(),
+        raw.triangles().to_vec(),
+        &geom::MeshValidation::default(),
+    )?)
+}
+
+/// Grasps for `mesh` (object frame, metres): the model sees 2048 surface samples (seeded by
+/// `opts.seed`), and with `opts.guidance > 0` the mesh's physics loss guides sampling.
 pub fn sample_for_mesh(
     model: &GraspDenoiser,
     ckpt: &Checkpoint,
@@ -262,16 +329,31 @@ pub fn sample_for_mesh(
     opts: &SamplerOptions,
 ) -> Result<Vec<Vec<f64>>> {
     let cloud = object_cloud(mesh, name, ckpt.meta.model.cloud_points, opts.seed);
+    sample_for_cloud(model, ckpt, hand, &cloud, Some(mesh), opts)
+}
+
+/// Grasps for an object the model sees as `cloud` (object frame, metres, the checkpoint's point
+/// count). With `opts.guidance > 0`, L_phys of `mesh` guides the last steps: mu_hat = mu - lambda
+/// grad L_phys (`diffphys::PhysLoss`, paper section 4.3; descent, where the paper prints +).
+pub fn sample_for_cloud(
+    model: &GraspDenoiser,
+    ckpt: &Checkpoint,
+    hand: &Arc<HandModel>,
+    cloud: &[[f64; 3]],
+    mesh: Option<&geom::Mesh>,
+    opts: &SamplerOptions,
+) -> Result<Vec<Vec<f64>>> {
     let sampler = Sampler::new(model, &ckpt.meta.normaliser)?;
-    if opts.guidance > 0.0 {
-        let field = diffphys::ObjectField::from_mesh(mesh, &diffphys::FieldOptions::default())
-            .map_err(|e| ModelError::Guidance(e.to_string()))?;
-        let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
-            .map_err(|e| ModelError::Guidance(e.to_string()))?;
-        let guidance = PhysGuidance::new(loss)?;
-        sampler.sample(&cloud, opts, Some(&guidance as &dyn Guidance))
-    } else {
-        sampler.sample(&cloud, opts, None)
+    match mesh {
+        Some(mesh) if opts.guidance > 0.0 => {
+            let field = diffphys::ObjectField::from_mesh(mesh, &diffphys::FieldOptions::default())
+                .map_err(|e| ModelError::Guidance(e.to_string()))?;
+            let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
+                .map_err(|e| ModelError::Guidance(e.to_string()))?;
+            let guidance = PhysGuidance::new(loss)?;
+            sampler.sample(cloud, opts, Some(&guidance as &dyn Guidance))
+        }
+        _ => sampler.sample(cloud, opts, None),
     }
 }
 

@@ -73,7 +73,9 @@ fn train_resume_and_sample_through_the_cli_functions() {
     let samples = tmp("samples");
     let s = run_sample(&SampleArgs {
         checkpoint: out.clone(),
-        object: data.join("meshes/box.stl"),
+        object: Some(data.join("meshes/box.stl")),
+        cloud: None,
+        scale: 1.0,
         n: 3,
         guidance: 0.0,
         guidance_last: None,
