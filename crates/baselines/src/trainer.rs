@@ -1,0 +1,291 @@
+//! `BaselineTrainer`: either baseline's objective on batches grouped by object, with the same
+//! optimisation as GAGrasp's `model::Trainer` (AdamW, warm-up + cosine learning rate, global-norm
+//! clipping, EMA weights; `model::TrainConfig` holds the settings).
+//!
+//! Each update draws `objects_per_batch` distinct objects and `grasps_per_object` grasps of each
+//! (with replacement), and minimises the mean over the batch of the model's loss: the epsilon MSE
+//! (paper eq. 6) for the SceneDiffuser-like DDPM, `rec + beta KL` per grasp for the cVAE.
+//!
+//! Determinism: the parameters come from `seed`; update `k` draws its batch (and the model's
+//! random draws) from ChaCha8 seeded with `seed` on stream `k + 1`, so a run depends only on the
+//! seed and the data.
+
+use crate::baseline::{Baseline, BaselineConfig};
+use crate::checkpoint::{self, BaselineMeta};
+use crate::error::{BaselineError, Result};
+use crate::generator::GraspGenerator;
+use candle_core::{DType, Tensor};
+use hand::HandModel;
+use model::optim::{AdamW, Ema};
+use model::progress::TrainObserver;
+use model::trainer::{StepReport, TrainSummary};
+use model::{GraspDataset, TrainConfig};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The metrics CSV's name in the output directory.
+pub const METRICS_FILE: &str = "metrics.csv";
+const METRICS_HEADER: &str = "step,loss,lr,grad_norm,seconds";
+
+/// The training loop's state.
+pub struct BaselineTrainer {
+    cfg: TrainConfig,
+    dataset: GraspDataset,
+    model: Baseline,
+    opt: AdamW,
+    ema: Ema,
+    hand: String,
+    joint_names: Vec<String>,
+    rows: Vec<String>,
+}
+
+fn validate(cfg: &TrainConfig) -> Result<()> {
+    if cfg.steps == 0 || cfg.objects_per_batch == 0 || cfg.grasps_per_object == 0 {
+        return Err(BaselineError::config(
+            "training config",
+            "steps, objects_per_batch and grasps_per_object must be positive",
+        ));
+    }
+    if !(cfg.lr.peak > 0.0 && cfg.lr.peak.is_finite()) || !(cfg.clip >= 0.0) {
+        return Err(BaselineError::config(
+            "training config",
+            format!("lr {} / clip {} out of range", cfg.lr.peak, cfg.clip),
+        ));
+    }
+    if !(0.0..1.0).contains(&cfg.ema_decay) {
+        return Err(BaselineError::config(
+            "training config",
+            format!("ema_decay {} must be in [0, 1)", cfg.ema_decay),
+        ));
+    }
+    Ok(())
+}
+
+impl BaselineTrainer {
+    /// A fresh run of architecture `arch` named `name` on `dataset` (normalised with its own
+    /// normaliser), parameters from `cfg.seed`.
+    pub fn new(
+        name: &str,
+        arch: &BaselineConfig,
+        cfg: TrainConfig,
+        dataset: GraspDataset,
+        hand: &HandModel,
+    ) -> Result<Self> {
+        validate(&cfg)?;
+        if dataset.normaliser.joints() != arch.joints() || hand.dof() != arch.joints() {
+            return Err(BaselineError::config(
+                "training",
+                format!(
+                    "model has {} joints, data {}, hand {}",
+                    arch.joints(),
+                    dataset.normaliser.joints(),
+                    hand.dof()
+                ),
+            ));
+        }
+        if let Some(o) = dataset
+            .objects
+            .iter()
+            .find(|o| o.cloud.len() < arch.cloud_points())
+        {
+            return Err(BaselineError::shape(
+                format!("cloud of {}", o.name),
+                format!("at least {} points", arch.cloud_points()),
+                o.cloud.len().to_string(),
+            ));
+        }
+        let model = Baseline::new(name, arch, &dataset.normaliser, cfg.seed)?;
+        let params = model.params().to_vec();
+        let ema = Ema::new(&params, cfg.ema_decay)?;
+        let opt = AdamW::new(params, cfg.adamw)?;
+        Ok(Self {
+            cfg,
+            dataset,
+            model,
+            opt,
+            ema,
+            hand: hand.name().to_string(),
+            joint_names: hand.joint_names().iter().map(|s| s.to_string()).collect(),
+            rows: Vec::new(),
+        })
+    }
+
+    /// Updates done.
+    pub fn step(&self) -> usize {
+        self.opt.steps()
+    }
+
+    /// The model (raw, not EMA, weights).
+    pub fn model(&self) -> &Baseline {
+        &self.model
+    }
+
+    /// Number of trainable scalars.
+    pub fn parameter_count(&self) -> usize {
+        self.model
+            .params()
+            .iter()
+            .map(|(_, p)| p.elem_count())
+            .sum()
+    }
+
+    /// The mean loss of update `k`'s batch at the current weights (and its graph).
+    fn batch_loss(&self, k: usize) -> Result<Tensor> {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
+        rng.set_stream(k as u64 + 1);
+        let n_obj = self.dataset.objects.len();
+        let mut order: Vec<usize> = (0..n_obj).collect();
+        let take = self.cfg.objects_per_batch.min(n_obj);
+        for i in 0..take {
+            let j = rng.random_range(i..n_obj);
+            order.swap(i, j);
+        }
+        let mut total: Option<Tensor> = None;
+        let mut count = 0;
+        for &oi in &order[..take] {
+            let obj = &self.dataset.objects[oi];
+            let picks: Vec<usize> = (0..self.cfg.grasps_per_object)
+                .map(|_| rng.random_range(0..obj.grasps.len()))
+                .collect();
+            let (sum, n) = self.model.object_loss(obj, &picks, &mut rng)?;
+            total = Some(match total {
+                None => sum,
+                Some(t) => (t + sum)?,
+            });
+            count += n;
+        }
+        let total = total.ok_or_else(|| BaselineError::config("training", "empty batch"))?;
+        Ok((total / count as f64)?)
+    }
+
+    /// One optimiser update.
+    pub fn train_step(&mut self) -> Result<StepReport> {
+        let start = Instant::now();
+        let k = self.opt.steps();
+        let loss = self.batch_loss(k)?;
+        let value = loss.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+        if !value.is_finite() {
+            return Err(BaselineError::non_finite(
+                "training loss",
+                format!("update {} gave {value}", k + 1),
+            ));
+        }
+        let grads = loss.backward()?;
+        let norm = self.opt.grad_norm(&grads)?;
+        if !norm.is_finite() {
+            return Err(BaselineError::non_finite(
+                "gradient norm",
+                format!("update {} gave {norm}", k + 1),
+            ));
+        }
+        let scale = if self.cfg.clip > 0.0 && norm > self.cfg.clip {
+            self.cfg.clip / norm
+        } else {
+            1.0
+        };
+        let lr = self.cfg.lr.at(k);
+        self.opt.step(&grads, lr, scale)?;
+        self.ema.update(self.opt.params(), k)?;
+        let report = StepReport {
+            step: k + 1,
+            loss: value,
+            lr,
+            grad_norm: norm,
+            seconds: start.elapsed().as_secs_f64(),
+        };
+        self.rows.push(format!(
+            "{},{},{},{},{}",
+            report.step, report.loss, report.lr, report.grad_norm, report.seconds
+        ));
+        Ok(report)
+    }
+
+    fn meta(&self) -> BaselineMeta {
+        BaselineMeta {
+            format: checkpoint::FORMAT,
+            name: self.model.name().to_string(),
+            baseline: self.model.config(),
+            normaliser: self.dataset.normaliser.clone(),
+            train: Some(self.cfg.clone()),
+            step: self.step(),
+            hand: self.hand.clone(),
+            joint_names: self.joint_names.clone(),
+        }
+    }
+
+    /// Writes a checkpoint of the EMA weights and the metrics so far into `out`.
+    pub fn save(&self, out: &Path) -> Result<PathBuf> {
+        let weights: Vec<(String, Tensor)> = self
+            .opt
+            .params()
+            .iter()
+            .zip(self.ema.weights())
+            .map(|((n, _), e)| (n.clone(), e.clone()))
+            .collect();
+        let dir = checkpoint::save(out, &self.meta(), &weights)?;
+        let mut csv = format!("{METRICS_HEADER}\n");
+        for r in &self.rows {
+            csv.push_str(r);
+            csv.push('\n');
+        }
+        geom::write_atomic(&out.join(METRICS_FILE), csv.as_bytes())?;
+        Ok(dir)
+    }
+
+    /// Trains to `cfg.steps`, checkpointing into `out` every `cfg.checkpoint_every` updates
+    /// and at the end.
+    pub fn run(&mut self, out: &Path, observer: &mut dyn TrainObserver) -> Result<TrainSummary> {
+        let first = self.step();
+        observer.start(first, self.cfg.steps);
+        let mut losses = Vec::new();
+        let mut seconds = 0.0;
+        while self.step() < self.cfg.steps {
+            let r = self.train_step()?;
+            observer.step(&r);
+            losses.push(r.loss);
+            seconds += r.seconds;
+            let every = self.cfg.checkpoint_every;
+            if every > 0 && r.step % every == 0 && r.step < self.cfg.steps {
+                let dir = self.save(out)?;
+                observer.checkpoint(r.step, &dir);
+            }
+        }
+        let dir = self.save(out)?;
+        observer.checkpoint(self.step(), &dir);
+        observer.finish();
+        Ok(TrainSummary {
+            first_step: first,
+            last_step: self.step(),
+            seconds_per_step: seconds / losses.len().max(1) as f64,
+            losses,
+            checkpoint: dir,
+        })
+    }
+
+    /// The trained model with its EMA weights (what the checkpoint holds).
+    pub fn into_generator(self) -> Result<Baseline> {
+        for ((_, p), e) in self.opt.params().iter().zip(self.ema.weights()) {
+            p.set(e)?;
+        }
+        Ok(self.model)
+    }
+}
+
+/// Trains architecture `arch` (named `name`) on `dataset` with `cfg` (e.g.
+/// `model::TrainConfig::new(seed, steps)`), checkpointing into `out`; returns the summary and
+/// the trained (EMA) model.
+pub fn train(
+    dataset: GraspDataset,
+    name: &str,
+    arch: &BaselineConfig,
+    cfg: TrainConfig,
+    hand: &HandModel,
+    out: &Path,
+    observer: &mut dyn TrainObserver,
+) -> Result<(TrainSummary, Baseline)> {
+    let mut trainer = BaselineTrainer::new(name, arch, cfg, dataset, hand)?;
+    let summary = trainer.run(out, observer)?;
+    Ok((summary, trainer.into_generator()?))
+}

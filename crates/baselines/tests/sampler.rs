@@ -1,0 +1,106 @@
+//! The baselines' DDPM loop is GAGrasp's: run on GAGrasp's own network it gives `model::Sampler`'s
+//! samples bit for bit, with and without guidance, so both diffusion models are sampled and
+//! guided identically. And the guidance moves samples down the loss.
+
+mod common;
+
+use baselines::diffusion::ancestral_sample;
+use baselines::frame::normalise_cloud;
+use baselines::{
+    GagraspGenerator, GraspGenerator, IterativeGenerator, SceneDiffuserConfig, SceneDiffuserLike,
+};
+use model::{Guidance, ModelConfig, ModelError, Sampler, SamplerOptions};
+
+/// `L(g) = |t - target|^2`: gradient `2 (t - target)` on the translation only.
+struct Pull {
+    target: [f64; 3],
+}
+
+impl Guidance for Pull {
+    fn grad(&self, grasps: &[[f32; 33]]) -> Result<Vec<[f32; 33]>, ModelError> {
+        Ok(grasps
+            .iter()
+            .map(|g| {
+                let mut d = [0f32; 33];
+                for a in 0..3 {
+                    d[a] = (2.0 * (f64::from(g[a]) - self.target[a])) as f32;
+                }
+                d
+            })
+            .collect())
+    }
+}
+
+#[test]
+fn the_loop_reproduces_model_sampler_bitwise() {
+    let data = common::dataset(3, 1, 4, 128);
+    let norm = &data.normaliser;
+    let ga = GagraspGenerator::untrained("ga", &ModelConfig::tiny(128), norm, None, 2).unwrap();
+    let cloud = common::cloud(&mut common::rng(1), 128, [0.05, 0.0, 0.0]);
+    let pull = Pull {
+        target: [0.1, 0.2, -0.1],
+    };
+    let (c, points) = normalise_cloud(norm, &cloud);
+    let tokens = ga.model().encode(&points).unwrap();
+    let predict = |x: &[f32], t: &[usize]| -> baselines::Result<Vec<f32>> {
+        Ok(ga
+            .model()
+            .predict_noise(&tokens, x, t)?
+            .flatten_all()?
+            .to_vec1::<f32>()?)
+    };
+    let ddpm = ga.model().config().diffusion.ddpm().unwrap();
+    let sampler = Sampler::new(ga.model(), norm).unwrap();
+    let mut opts = SamplerOptions::new(5, 9);
+    opts.batch = 3;
+    for (lambda, last, clip) in [(0.0, None, None), (1e-3, Some(40), Some(0.05))] {
+        opts.guidance = lambda;
+        opts.guidance_last = last;
+        opts.guidance_clip = clip;
+        let g = (lambda > 0.0).then_some(&pull as &dyn Guidance);
+        let ours = ancestral_sample(&ddpm, norm, c, &opts, g, &predict).unwrap();
+        let theirs = sampler.sample(&cloud, &opts, g).unwrap();
+        assert_eq!(ours, theirs, "lambda {lambda}");
+        assert_eq!(ours, ga.sample_guided(&cloud, &opts, g).unwrap());
+    }
+    // guidance without a term, and a bad batch, are refused
+    opts.guidance = 1.0;
+    assert!(ancestral_sample(&ddpm, norm, c, &opts, None, &predict).is_err());
+    opts.guidance = 0.0;
+    opts.batch = 0;
+    assert!(ancestral_sample(&ddpm, norm, c, &opts, None, &predict).is_err());
+}
+
+#[test]
+fn guidance_pulls_scene_diffuser_samples_towards_lower_loss() {
+    let data = common::dataset(4, 1, 4, 256);
+    let m =
+        SceneDiffuserLike::new("sd", &SceneDiffuserConfig::tiny(256), &data.normaliser, 5).unwrap();
+    let cloud = common::cloud(&mut common::rng(2), 256, [0.0; 3]);
+    let pull = Pull {
+        target: [0.3, -0.3, 0.3],
+    };
+    let dist = |gs: &[Vec<f64>]| -> f64 {
+        gs.iter()
+            .map(|g| {
+                (0..3)
+                    .map(|a| (g[a] - pull.target[a]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .sum::<f64>()
+            / gs.len() as f64
+    };
+    let gen = m.iterative().unwrap();
+    let mut opts = SamplerOptions::new(8, 3);
+    let free = gen.sample_guided(&cloud, &opts, None).unwrap();
+    assert_eq!(free, m.sample(&cloud, 8, 3).unwrap());
+    opts.guidance = 2.0;
+    let guided = gen.sample_guided(&cloud, &opts, Some(&pull)).unwrap();
+    assert!(
+        dist(&guided) < 0.5 * dist(&free),
+        "guided {} vs free {}",
+        dist(&guided),
+        dist(&free)
+    );
+}
