@@ -4,12 +4,14 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod alloc;
+mod demo;
 mod diffusion;
 mod eval;
 mod output;
 mod refine;
 mod selftest;
 mod synthesis;
+mod view;
 
 /// Generate, refine and evaluate ShadowHand grasps with a GATr diffusion model.
 #[derive(Parser)]
@@ -21,6 +23,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the whole pipeline on a built-in object with the shipped checkpoint: sample grasps with
+    /// physics guidance, evaluate them in both variants, write grasps (JSON, NPZ, .pt), reports, a
+    /// PNG and an HTML viewer. Needs no data files and no network.
+    ///
+    /// Example: gagrasp demo --out demo_out --n 32 --seed 0
+    Demo(demo::Args),
     /// Check this build on this machine: the G(3,0,1) algebra's identities and equivariance under
     /// random Pin(3,0,1) elements, and the SIMD kernels against the scalar products.
     ///
@@ -47,6 +55,11 @@ enum Command {
     ///
     /// Example: gagrasp sample --checkpoint runs/gagrasp/checkpoint --object apple.stl --n 64 --guidance 1.0 --seed 0 --out samples
     Sample(model::cli::SampleArgs),
+    /// Write an offline HTML viewer of grasps on an object (3D, orbit/zoom, a selector over grasps,
+    /// success/penetration/contacts from an eval report), and optionally a PNG of one grasp.
+    ///
+    /// Example: gagrasp view --grasps grasps.json --object apple.stl --report eval.json --out page.html --png grasp.png --index 0
+    View(view::Args),
 }
 
 fn main() -> ExitCode {
@@ -54,12 +67,14 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     gatr::threads::single_candle_pool();
     let result = match cli.command {
+        Command::Demo(args) => demo::run(&args),
         Command::Selftest(args) => selftest::run(&args),
         Command::Refine(args) => refine::run(args),
         Command::Eval(args) => eval::run(&args),
         Command::Synth(args) => synthesis::run(&args),
         Command::Train(args) => diffusion::train(&args),
         Command::Sample(args) => diffusion::sample(&args),
+        Command::View(args) => view::run(&args),
     };
     match result {
         Ok(code) => code,

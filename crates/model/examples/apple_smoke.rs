@@ -122,7 +122,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             n: args.sample,
             guidance: args.guidance,
             guidance_last: args.guidance_last,
-            guidance_clip: Some(0.1),
+            guidance_clip: 0.1,
             seed: 1,
             out: args.out.join("samples"),
             batch: 64,

@@ -108,9 +108,11 @@ pub struct SampleArgs {
     /// Guide only the last K denoising steps.
     #[arg(long)]
     pub guidance_last: Option<usize>,
-    /// Clip each guidance step element to +-CLIP (normalised units).
-    #[arg(long)]
-    pub guidance_clip: Option<f64>,
+    /// Clip each guidance step element to +-CLIP (normalised units; 0: no clip). The raw
+    /// gradient of L_phys reaches 1e3 and more where fingers sink into the object, and unclipped
+    /// steps of lambda = 1 throw samples out of the network's range (NaN within a few steps).
+    #[arg(long, default_value_t = 0.05)]
+    pub guidance_clip: f64,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output directory (grasps.json, grasps.pt).
@@ -289,7 +291,7 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
         seed: args.seed,
         guidance: args.guidance,
         guidance_last: args.guidance_last,
-        guidance_clip: args.guidance_clip,
+        guidance_clip: (args.guidance_clip > 0.0).then_some(args.guidance_clip),
         batch: args.batch,
     };
     let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), &opts)?;

@@ -79,7 +79,7 @@ fn train_resume_and_sample_through_the_cli_functions() {
         n: 3,
         guidance: 0.0,
         guidance_last: None,
-        guidance_clip: None,
+        guidance_clip: 0.0,
         seed: 0,
         out: samples.clone(),
         batch: 2,

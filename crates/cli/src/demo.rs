@@ -1,0 +1,271 @@
+//! `gagrasp demo`: the whole pipeline on a built-in object, with nothing but this repository —
+//! the shipped checkpoint generates grasps for an object the project makes itself, physics
+//! guidance refines them during denoising, both evaluator variants score them, and every output a
+//! user would want is written: grasps (JSON, NPZ, .pt), evaluation reports, a PNG and an HTML viewer.
+
+use anyhow::{bail, Context};
+use hand::io::GraspFile;
+use model::cli::{load_denoiser, sample_for_mesh, write_grasps};
+use model::{Checkpoint, SamplerOptions};
+use serde_json::json;
+use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The checkpoint shipped in the repository (the model trained on the synthesised dataset).
+pub const SHIPPED_CHECKPOINT: &str =
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../checkpoints/gagrasp");
+
+/// The built-in object: an egg-shaped ellipsoid (semi-axes 3.5 x 3.0 x 4.5 cm), about the size of
+/// MultiDex's apple, made by `geom::primitives` so the demo needs no data files.
+const BUILTIN_RADII: [f64; 3] = [0.035, 0.030, 0.045];
+const BUILTIN_NAME: &str = "builtin_egg";
+
+/// Arguments of `gagrasp demo`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Output directory (created if missing; its parent must exist).
+    #[arg(long, default_value = "demo_out")]
+    out: PathBuf,
+    /// Grasps to generate.
+    #[arg(long, default_value_t = 32)]
+    n: usize,
+    /// Physics guidance weight lambda on the last --guidance-last denoising steps (0: none).
+    #[arg(long, default_value_t = 1.0)]
+    guidance: f64,
+    /// Denoising steps that are guided (of 100).
+    #[arg(long, default_value_t = 20)]
+    guidance_last: usize,
+    /// Random seed (object samples and diffusion noise).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// A checkpoint other than the shipped one.
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// The object to grasp instead of the built-in egg (STL/OBJ/PLY, metres).
+    #[arg(long)]
+    object: Option<PathBuf>,
+    /// Print the summary as JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One phase's wall time, for the summary.
+struct Timer(Vec<(&'static str, f64)>, Instant);
+
+impl Timer {
+    fn lap(&mut self, phase: &'static str) {
+        self.0.push((phase, self.1.elapsed().as_secs_f64()));
+        self.1 = Instant::now();
+    }
+}
+
+fn spinner(message: &str, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    bar.set_message(message.to_string());
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    bar
+}
+
+/// Runs the demo.
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    if args.n == 0 {
+        bail!("--n must be at least 1");
+    }
+    if !(args.guidance >= 0.0 && args.guidance.is_finite()) {
+        bail!(
+            "--guidance {} must be a finite, non-negative weight",
+            args.guidance
+        );
+    }
+    let parent = match args.out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        bail!(
+            "cannot create output directory {}: {} does not exist",
+            args.out.display(),
+            parent.display()
+        );
+    }
+    let checkpoint = args
+        .checkpoint
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(SHIPPED_CHECKPOINT));
+    let ckpt = Checkpoint::open(&checkpoint).with_context(|| {
+        format!(
+            "the demo needs a trained checkpoint; none at {} (pass --checkpoint DIR)",
+            checkpoint.display()
+        )
+    })?;
+    let (mesh, name) = match &args.object {
+        Some(p) => (geom::load_mesh(p)?, model::cli::object_name(p)),
+        None => (
+            geom::primitives::ellipsoid_mesh(BUILTIN_RADII, 48)?,
+            BUILTIN_NAME.to_string(),
+        ),
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
+    let mut timer = Timer(Vec::new(), Instant::now());
+    let quiet = args.json;
+
+    let hand = Arc::new(hand::HandModel::shadowhand()?);
+    let net = load_denoiser(&ckpt, hand.clone())?;
+    let bar = spinner(
+        &format!(
+            "sampling {} grasps (guidance {} on the last {} steps)",
+            args.n, args.guidance, args.guidance_last
+        ),
+        quiet,
+    );
+    let opts = SamplerOptions {
+        n: args.n,
+        seed: args.seed,
+        guidance: args.guidance,
+        guidance_last: Some(args.guidance_last),
+        guidance_clip: Some(0.05),
+        batch: 64,
+    };
+    let grasps = sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &opts)?;
+    bar.finish_and_clear();
+    timer.lap("sample");
+
+    let bar = spinner("evaluating in both physics variants", quiet);
+    let object = ObjectModel::new(name.clone(), mesh.clone(), &DecompositionCache::in_memory())?;
+    let mut reports = Vec::new();
+    for protocol in [Protocol::Isaac, Protocol::Strict] {
+        let evaluator = Evaluator::new(protocol, 60, (*hand).clone())?;
+        let per_grasp = evaluator.evaluate(&object, &grasps, 0);
+        reports.push(EvalReport::new(protocol, 60, per_grasp, Vec::new()));
+    }
+    bar.finish_and_clear();
+    timer.lap("evaluate");
+
+    let written = write_outputs(args, &mesh, &hand, &name, &grasps, &reports)?;
+    timer.lap("write");
+
+    let summary = json!({
+        "object": name,
+        "checkpoint": ckpt.dir.display().to_string(),
+        "n": grasps.len(),
+        "guidance": args.guidance,
+        "guidance_last": args.guidance_last,
+        "seed": args.seed,
+        "isaac_success": reports[0].success_rate,
+        "strict_success": reports[1].success_rate,
+        "diversity_rad": reports[0].diversity_rad,
+        "penetration_mm": reports[0].penetration_mm,
+        "contacts": reports[0].contacts,
+        "seconds": timer.0.iter().map(|(k, v)| (k.to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+        "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        print_table(&name, &grasps, &reports, &timer, &written);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn write_outputs(
+    args: &Args,
+    mesh: &geom::Mesh,
+    hand: &hand::HandModel,
+    name: &str,
+    grasps: &[Vec<f64>],
+    reports: &[EvalReport],
+) -> anyhow::Result<Vec<PathBuf>> {
+    let out = &args.out;
+    let mut files = Vec::new();
+    let object_path = out.join(format!("{name}.stl"));
+    geom::write_binary_stl(&object_path, mesh)?;
+    files.push(object_path);
+    let sampled = write_grasps(out, hand, name, grasps)?;
+    files.extend([sampled.json, sampled.pt]);
+    let npz = out.join("grasps.npz");
+    GraspFile::new(hand, grasps.to_vec(), vec![name.to_string(); grasps.len()]).write_npz(&npz)?;
+    files.push(npz);
+    for r in reports {
+        let path = out.join(format!("eval_{}.json", r.protocol.name()));
+        geom::write_atomic(&path, r.to_json().as_bytes())?;
+        files.push(path);
+    }
+    let isaac = &reports[0];
+    let shown = isaac
+        .per_grasp
+        .iter()
+        .filter(|g| g.success)
+        .min_by(|a, b| a.penetration_mm.total_cmp(&b.penetration_mm))
+        .map_or(0, |g| g.index);
+    let png = out.join("grasp.png");
+    viz::render_grasp_png(&png, mesh, hand, &grasps[shown], 800, 600)?;
+    files.push(png);
+    let viewer_grasps: Vec<viz::ViewerGrasp> = grasps
+        .iter()
+        .zip(&isaac.per_grasp)
+        .enumerate()
+        .map(|(index, (g, r))| viz::ViewerGrasp {
+            index,
+            values: g.clone(),
+            info: Some(viz::GraspInfo {
+                success: Some(r.success),
+                penetration_mm: r.penetration_mm.is_finite().then_some(r.penetration_mm),
+                contacts: Some(r.contacts),
+                error: r.error.clone(),
+            }),
+        })
+        .collect();
+    let html = out.join("viewer.html");
+    viz::write_viewer(
+        &html,
+        &format!("GAGrasp demo: {} grasps on {name}", grasps.len()),
+        mesh,
+        hand,
+        &viewer_grasps,
+    )?;
+    files.push(html);
+    Ok(files)
+}
+
+fn print_table(
+    name: &str,
+    grasps: &[Vec<f64>],
+    reports: &[EvalReport],
+    timer: &Timer,
+    files: &[PathBuf],
+) {
+    let pct = |x: f64| format!("{:.1}%", 100.0 * x);
+    let opt = |x: Option<f64>, unit: &str| x.map_or("-".into(), |v| format!("{v:.3}{unit}"));
+    println!("GAGrasp demo on {name}: {} grasps", grasps.len());
+    println!(
+        "{:<10} {:>9} {:>15} {:>16} {:>9}",
+        "protocol", "success", "diversity", "penetration", "contacts"
+    );
+    for r in reports {
+        println!(
+            "{:<10} {:>9} {:>15} {:>16} {:>9}",
+            r.protocol.name(),
+            pct(r.success_rate),
+            opt(r.diversity_rad, " rad"),
+            opt(r.penetration_mm, " mm"),
+            opt(r.contacts, "")
+        );
+    }
+    let times: Vec<String> = timer
+        .0
+        .iter()
+        .map(|(k, v)| format!("{k} {v:.1} s"))
+        .collect();
+    println!("time: {}", times.join(", "));
+    println!("wrote:");
+    for f in files {
+        println!("  {}", f.display());
+    }
+}
