@@ -23,6 +23,14 @@ pub const SHIPPED_CHECKPOINT: &str =
 const BUILTIN_RADII: [f64; 3] = [0.035, 0.030, 0.045];
 const BUILTIN_NAME: &str = "builtin_egg";
 
+/// The built-in object's mesh and name.
+pub fn builtin_object() -> anyhow::Result<(geom::Mesh, String)> {
+    Ok((
+        geom::primitives::ellipsoid_mesh(BUILTIN_RADII, 48)?,
+        BUILTIN_NAME.to_string(),
+    ))
+}
+
 /// Arguments of `gagrasp demo`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -106,10 +114,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     })?;
     let (mesh, name) = match &args.object {
         Some(p) => (geom::load_mesh(p)?, model::cli::object_name(p)),
-        None => (
-            geom::primitives::ellipsoid_mesh(BUILTIN_RADII, 48)?,
-            BUILTIN_NAME.to_string(),
-        ),
+        None => builtin_object()?,
     };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output directory {}", args.out.display()))?;

@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod alloc;
+mod bench;
 mod demo;
 mod diffusion;
 mod eval;
@@ -29,6 +30,11 @@ enum Command {
     ///
     /// Example: gagrasp demo --out demo_out --n 32 --seed 0
     Demo(demo::Args),
+    /// Time this build on this machine: sampling latency (with and without guidance), the physics
+    /// loss and gradient, evaluator throughput, training throughput and peak memory, as a table.
+    ///
+    /// Example: gagrasp bench --repeats 5 --json
+    Bench(bench::Args),
     /// Check this build on this machine: the G(3,0,1) algebra's identities and equivariance under
     /// random Pin(3,0,1) elements, and the SIMD kernels against the scalar products.
     ///
@@ -68,6 +74,7 @@ fn main() -> ExitCode {
     gatr::threads::single_candle_pool();
     let result = match cli.command {
         Command::Demo(args) => demo::run(&args),
+        Command::Bench(args) => bench::run(&args),
         Command::Selftest(args) => selftest::run(&args),
         Command::Refine(args) => refine::run(args),
         Command::Eval(args) => eval::run(&args),

@@ -1,0 +1,194 @@
+//! `gagrasp bench`: the user-level figures of this build on this machine, as one table of medians —
+//! sampling latency for 64 grasps (without and with physics guidance on the last 20 steps), the
+//! physics loss and its gradient for 64 grasps, evaluator throughput in both variants, training
+//! throughput of the checkpoint's model, and the process's peak resident memory. Runs on the
+//! built-in object and the shipped checkpoint, so it needs no data files.
+
+use anyhow::{bail, Context};
+use hand::HandModel;
+use model::cli::{load_denoiser, sample_for_mesh};
+use model::data::{object_cloud, RawObject};
+use model::{Checkpoint, GraspDataset, SamplerOptions, TrainConfig, Trainer};
+use serde_json::json;
+use sim::{DecompositionCache, Evaluator, ObjectModel, Protocol};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::demo::{builtin_object, SHIPPED_CHECKPOINT};
+
+/// Arguments of `gagrasp bench`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Timed repetitions of each figure (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    /// Grasps per batch.
+    #[arg(long, default_value_t = 64)]
+    n: usize,
+    /// A checkpoint other than the shipped one.
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Training updates timed per repetition.
+    #[arg(long, default_value_t = 3)]
+    train_steps: usize,
+    /// Random seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The median of `repeats` timings (seconds) of `f`, after one untimed warm-up.
+fn median_s(repeats: usize, mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow::Result<f64> {
+    f()?;
+    let mut t = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let start = Instant::now();
+        f()?;
+        t.push(start.elapsed().as_secs_f64());
+    }
+    t.sort_by(f64::total_cmp);
+    Ok(t[t.len() / 2])
+}
+
+/// Peak resident set size of this process (KiB), from `/proc/self/status`.
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Runs the benchmarks.
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    if args.repeats == 0 || args.n == 0 || args.train_steps == 0 {
+        bail!("--repeats, --n and --train-steps must be at least 1");
+    }
+    let path = args
+        .checkpoint
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(SHIPPED_CHECKPOINT));
+    let ckpt = Checkpoint::open(&path).with_context(|| {
+        format!(
+            "no checkpoint at {} (pass --checkpoint DIR)",
+            path.display()
+        )
+    })?;
+    let hand = Arc::new(HandModel::shadowhand()?);
+    let net = load_denoiser(&ckpt, hand.clone())?;
+    let (mesh, name) = builtin_object()?;
+    let mut rows: Vec<(String, f64, String)> = Vec::new();
+
+    let mut grasps = Vec::new();
+    let plain = SamplerOptions::new(args.n, args.seed);
+    let t = median_s(args.repeats, || {
+        grasps = sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &plain)?;
+        Ok(())
+    })?;
+    rows.push((
+        format!("sample {} grasps, no guidance", args.n),
+        t,
+        "s".into(),
+    ));
+    let guided = SamplerOptions {
+        guidance: 1.0,
+        guidance_last: Some(20),
+        guidance_clip: Some(0.05),
+        ..plain
+    };
+    let t = median_s(args.repeats, || {
+        sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &guided)?;
+        Ok(())
+    })?;
+    rows.push((
+        format!("sample {} grasps, guidance on last 20 steps", args.n),
+        t,
+        "s".into(),
+    ));
+
+    let field = diffphys::ObjectField::from_mesh(&mesh, &diffphys::FieldOptions::default())?;
+    let loss = diffphys::PhysLoss::new(&field, &hand, diffphys::PhysConfig::default())?;
+    let flat: Vec<f64> = grasps.iter().flatten().copied().collect();
+    let t = median_s(args.repeats, || {
+        loss.loss_and_grad_flat(&flat)?;
+        Ok(())
+    })?;
+    rows.push((
+        format!("L_phys + gradient, {} grasps", args.n),
+        1e3 * t,
+        "ms".into(),
+    ));
+
+    let object = ObjectModel::new(name.clone(), mesh.clone(), &DecompositionCache::in_memory())?;
+    for protocol in [Protocol::Isaac, Protocol::Strict] {
+        let evaluator = Evaluator::new(protocol, 60, (*hand).clone())?;
+        let t = median_s(args.repeats, || {
+            evaluator.evaluate(&object, &grasps, 0);
+            Ok(())
+        })?;
+        rows.push((
+            format!("evaluate ({}), throughput", protocol.name()),
+            grasps.len() as f64 / t,
+            "grasps/s".into(),
+        ));
+    }
+
+    let raw = vec![RawObject {
+        cloud: object_cloud(&mesh, &name, ckpt.meta.model.cloud_points, args.seed),
+        name: name.clone(),
+        grasps: grasps.clone(),
+    }];
+    let dataset = GraspDataset::new(&raw, ckpt.meta.normaliser.clone())?;
+    let mut tc = TrainConfig::new(args.seed, 1000);
+    tc.objects_per_batch = 4;
+    tc.grasps_per_object = 16;
+    let mut trainer = Trainer::new(&ckpt.meta.model, tc.clone(), dataset, hand.clone())?;
+    let t = median_s(args.repeats, || {
+        for _ in 0..args.train_steps {
+            trainer.train_step()?;
+        }
+        Ok(())
+    })?;
+    let per_step = t / args.train_steps as f64;
+    let batch = (tc.objects_per_batch * tc.grasps_per_object) as f64;
+    rows.push((
+        format!(
+            "train step ({} params, {} x {} grasps)",
+            trainer.parameter_count(),
+            tc.objects_per_batch,
+            tc.grasps_per_object
+        ),
+        per_step,
+        "s".into(),
+    ));
+    rows.push((
+        "training throughput".into(),
+        batch / per_step,
+        "grasps/s".into(),
+    ));
+    let rss = peak_rss_kib().map_or(f64::NAN, |k| k as f64 / 1024.0);
+    rows.push(("peak resident memory".into(), rss, "MiB".into()));
+
+    let threads = rayon::current_num_threads();
+    if args.json {
+        let table: Vec<_> = rows
+            .iter()
+            .map(|(what, v, unit)| json!({"what": what, "median": v, "unit": unit}))
+            .collect();
+        let out = json!({"threads": threads, "repeats": args.repeats, "checkpoint": ckpt.dir.display().to_string(), "rows": table});
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "gagrasp bench: {} rayon threads, medians of {} runs, checkpoint {}",
+            threads,
+            args.repeats,
+            ckpt.dir.display()
+        );
+        for (what, v, unit) in &rows {
+            println!("{what:<55} {v:>10.3} {unit}");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
