@@ -131,8 +131,8 @@ impl FromStr for Preset {
 /// Either baseline.
 #[derive(Clone, Debug)]
 pub enum Baseline {
-    SceneDiffuser(SceneDiffuserLike),
-    Ffhnet(FfhnetLike),
+    SceneDiffuser(Box<SceneDiffuserLike>),
+    Ffhnet(Box<FfhnetLike>),
 }
 
 impl Baseline {
@@ -144,11 +144,11 @@ impl Baseline {
         seed: u64,
     ) -> Result<Self> {
         Ok(match cfg {
-            BaselineConfig::SceneDiffuser(c) => {
-                Baseline::SceneDiffuser(SceneDiffuserLike::new(name, c, normaliser, seed)?)
-            }
+            BaselineConfig::SceneDiffuser(c) => Baseline::SceneDiffuser(Box::new(
+                SceneDiffuserLike::new(name, c, normaliser, seed)?,
+            )),
             BaselineConfig::Ffhnet(c) => {
-                Baseline::Ffhnet(FfhnetLike::new(name, c, normaliser, seed)?)
+                Baseline::Ffhnet(Box::new(FfhnetLike::new(name, c, normaliser, seed)?))
             }
         })
     }
@@ -222,8 +222,8 @@ impl Baseline {
     /// The model as a generator.
     pub fn generator(&self) -> &dyn GraspGenerator {
         match self {
-            Baseline::SceneDiffuser(m) => m,
-            Baseline::Ffhnet(m) => m,
+            Baseline::SceneDiffuser(m) => m.as_ref(),
+            Baseline::Ffhnet(m) => m.as_ref(),
         }
     }
 }

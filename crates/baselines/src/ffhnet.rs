@@ -70,8 +70,10 @@ pub struct FfhnetConfig {
 }
 
 impl FfhnetConfig {
-    /// FFHNet's sizes (PEERS.md 4): 4096 basis points (here in a 0.15 m ball), latent 5, blocks
-    /// 256 -> 512, its loss weights, random-pose augmentation on. About 14 M parameters.
+    /// FFHNet's sizes (PEERS.md 4): 4096 basis points, latent 5, blocks 256 -> 512, its loss
+    /// weights, random-pose augmentation on; 13.99 M parameters. The basis ball has radius
+    /// 0.15 m about the cloud centroid: 51 of the 56 MultiDex objects lie inside it (largest
+    /// vertex distance from the vertex mean: median 0.071 m, hammer 0.233 m).
     pub fn ffhnet() -> Self {
         Self {
             joints: 24,

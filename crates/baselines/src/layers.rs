@@ -13,6 +13,14 @@
 use candle_core::{Module, Result, Tensor, D};
 use candle_nn::{linear, linear_no_bias, Linear, VarBuilder};
 
+/// A linear map initialised to zero (latent diffusion's `zero_module`: a residual branch that
+/// starts as the identity of its block).
+pub fn zero_linear(input: usize, output: usize, vb: VarBuilder) -> Result<Linear> {
+    let w = vb.get_with_hints((output, input), "weight", candle_nn::Init::Const(0.0))?;
+    let b = vb.get_with_hints(output, "bias", candle_nn::Init::Const(0.0))?;
+    Ok(Linear::new(w, Some(b)))
+}
+
 /// Layer norm (`groups = 1`) or group norm over the last axis, with a learned affine map.
 #[derive(Clone, Debug)]
 pub struct Norm {

@@ -159,8 +159,7 @@ impl PointNetEncoder {
                 }
             };
             let h = level.mlp.forward(&input)?;
-            let width = level.mlp.output();
-            features = Some(h.reshape((g.centres.len(), c.neighbours, width))?.max(1)?);
+            features = Some(max_pool(&h, g.centres.len(), c.neighbours)?);
             points = g.centres.iter().map(|&i| points[i]).collect();
         }
         let features =
@@ -177,6 +176,37 @@ impl PointNetEncoder {
             centres: points,
         })
     }
+}
+
+/// `out[m, c] = max_j h[m k + j, c]` of `h [M k, C]`, as a gather of the maxima (the gradient
+/// flows to the selected entries only: one scatter instead of candle's mask-based max backward).
+pub fn max_pool(h: &Tensor, m: usize, k: usize) -> Result<Tensor> {
+    let (rows, width) = h.dims2()?;
+    if rows != m * k {
+        return Err(BaselineError::shape(
+            "grouped features",
+            format!("{m} x {k} rows"),
+            rows.to_string(),
+        ));
+    }
+    let arg = h
+        .detach()
+        .reshape((m, k, width))?
+        .argmax(1)?
+        .flatten_all()?
+        .to_vec1::<u32>()?;
+    let flat: Vec<u32> = arg
+        .iter()
+        .enumerate()
+        .map(|(i, &j)| {
+            let (centre, channel) = (i / width, i % width);
+            ((centre * k + j as usize) * width + channel) as u32
+        })
+        .collect();
+    let idx = Tensor::from_vec(flat, m * width, h.device())?;
+    Ok(h.flatten_all()?
+        .index_select(&idx, 0)?
+        .reshape((m, width))?)
 }
 
 /// Checks that each level keeps at most its input's points and groups no more than those.

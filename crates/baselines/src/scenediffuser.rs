@@ -20,7 +20,7 @@ use crate::diffusion::ancestral_sample;
 use crate::error::{BaselineError, Result};
 use crate::frame::normalise_cloud;
 use crate::generator::{check_cloud, GraspGenerator, IterativeGenerator};
-use crate::layers::{timestep_embedding, Attention, GegluFeedForward, Norm};
+use crate::layers::{timestep_embedding, zero_linear, Attention, GegluFeedForward, Norm};
 use crate::pointnet::{ObjectContext, PointNetEncoder, SetAbstractionConfig};
 use candle_core::{DType, Device, Module, Tensor, Var};
 use candle_nn::{linear, Linear, VarBuilder};
@@ -116,11 +116,11 @@ impl SceneDiffuserConfig {
                     mlp: vec![32],
                 },
             ],
-            d_model: 32,
+            d_model: 64,
             blocks: 2,
             heads: 2,
-            head_dim: 16,
-            time_dim: 64,
+            head_dim: 32,
+            time_dim: 128,
             groups: 4,
             ..Self::scene_diffuser()
         }
@@ -178,7 +178,7 @@ impl ResBlock {
             lin1: linear(d, d, vb.pp("lin1"))?,
             emb: linear(cfg.time_dim, d, vb.pp("emb"))?,
             norm2: Norm::new(vb.pp("norm2"), d, cfg.groups)?,
-            lin2: linear(d, d, vb.pp("lin2"))?,
+            lin2: zero_linear(d, d, vb.pp("lin2"))?,
         })
     }
 
@@ -218,7 +218,7 @@ impl SpatialTransformer {
             cross_attn: Attention::new(vb.pp("cross_attn"), inner, context_dim, h, dh)?,
             ln3: Norm::new(vb.pp("ln3"), inner, 1)?,
             ff: GegluFeedForward::new(vb.pp("ff"), inner, cfg.ff_mult)?,
-            proj_out: linear(inner, cfg.d_model, vb.pp("proj_out"))?,
+            proj_out: zero_linear(inner, cfg.d_model, vb.pp("proj_out"))?,
         })
     }
 

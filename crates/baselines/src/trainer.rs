@@ -48,7 +48,7 @@ fn validate(cfg: &TrainConfig) -> Result<()> {
             "steps, objects_per_batch and grasps_per_object must be positive",
         ));
     }
-    if !(cfg.lr.peak > 0.0 && cfg.lr.peak.is_finite()) || !(cfg.clip >= 0.0) {
+    if !(cfg.lr.peak > 0.0 && cfg.lr.peak.is_finite() && cfg.clip >= 0.0) {
         return Err(BaselineError::config(
             "training config",
             format!("lr {} / clip {} out of range", cfg.lr.peak, cfg.clip),

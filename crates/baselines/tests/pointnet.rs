@@ -86,3 +86,53 @@ fn encoder_gives_one_token_per_last_level_centre() {
     )
     .is_err());
 }
+
+#[test]
+fn max_pool_takes_each_groups_maximum_and_routes_the_gradient_there() {
+    use baselines::pointnet::max_pool;
+    use candle_core::{Tensor, Var};
+    let (m, k, c) = (5, 4, 3);
+    let mut r = common::rng(3);
+    let values: Vec<f64> = (0..m * k * c)
+        .map(|_| rand::Rng::random_range(&mut r, -1.0..1.0))
+        .collect();
+    let h = Var::from_tensor(&Tensor::from_vec(values.clone(), (m * k, c), &Device::Cpu).unwrap())
+        .unwrap();
+    let out = max_pool(h.as_tensor(), m, k).unwrap();
+    let got = out.to_vec2::<f64>().unwrap();
+    // d/dh of sum(w * out) with distinct weights per output entry
+    let w: Vec<f64> = (0..m * c).map(|i| 1.0 + i as f64).collect();
+    let wt = Tensor::from_vec(w.clone(), (m, c), &Device::Cpu).unwrap();
+    let grad = (out * wt)
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap()
+        .get(h.as_tensor())
+        .unwrap()
+        .to_vec2::<f64>()
+        .unwrap();
+    for centre in 0..m {
+        for ch in 0..c {
+            let col: Vec<f64> = (0..k).map(|j| values[(centre * k + j) * c + ch]).collect();
+            let (best, max) = col
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |b, (j, &v)| if v > b.1 { (j, v) } else { b },
+                );
+            assert_eq!(got[centre][ch], max);
+            for j in 0..k {
+                let want = if j == best { w[centre * c + ch] } else { 0.0 };
+                assert_eq!(
+                    grad[centre * k + j][ch],
+                    want,
+                    "centre {centre} row {j} ch {ch}"
+                );
+            }
+        }
+    }
+    assert!(max_pool(h.as_tensor(), m, k + 1).is_err());
+}
