@@ -7,6 +7,13 @@ use std::path::Path;
 
 /// Writes `bytes` to `path` atomically; the directory must already exist.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    check_output_path(path)?;
+    Ok(geom::write_atomic(path, bytes)?)
+}
+
+/// Refuses an output path that names no file or whose directory does not exist (checked before any
+/// work by commands that write several files, so that none is written when one cannot be).
+pub fn check_output_path(path: &Path) -> anyhow::Result<()> {
     if path.file_name().is_none() {
         bail!("output path {} names no file", path.display());
     }
@@ -21,5 +28,5 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
             dir.display()
         );
     }
-    Ok(geom::write_atomic(path, bytes)?)
+    Ok(())
 }

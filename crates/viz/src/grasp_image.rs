@@ -17,6 +17,8 @@ use crate::scene::{Scene, SceneMesh};
 
 /// Vertical field of view of grasp pictures, degrees.
 pub const FOV_Y_DEG: f64 = 30.0;
+/// How far from the object's box the hand is framed in grasp pictures, metres.
+pub const FRAME_REACH_M: f64 = 0.1;
 /// Elevation of the automatic view above the plane that holds the approach direction, degrees.
 const AUTO_ELEVATION_DEG: f64 = 25.0;
 
@@ -33,14 +35,12 @@ pub enum View {
 }
 
 /// The direction (object centre → camera) that shows a grasp from the side: perpendicular to the
-/// approach vector `a` from the object's box centre to the mean of the hand's surface points, namely
-/// `normalize(a × z)` (or +x when `a` is vertical), raised by 25° towards +z. The hand and the object
-/// then sit side by side in the image instead of one hiding the other.
+/// approach vector `a` from the object's box centre to the hand's root (the wrist end, where the arm
+/// comes from), namely `normalize(a × z)` (or +x when `a` is vertical), raised by 25° towards +z. The
+/// arm then runs across the image instead of between the camera and the object.
 pub fn auto_view_direction(object: &Mesh, hand: &HandModel, grasp: &[f64]) -> Result<Vec3> {
-    let points = hand.transform_points(grasp, &hand.surface().points)?;
-    let n = points.len().max(1) as f64;
-    let mean = scale(points.iter().fold([0.0; 3], |s, p| add(s, *p)), 1.0 / n);
-    let approach = sub(mean, object.bounds().center());
+    let root = hand.root_pose(grasp)?.translation;
+    let approach = sub(root, object.bounds().center());
     let side = cross(approach, [0.0, 0.0, 1.0]);
     let side = if norm(side) < 1e-9 * norm(approach).max(1e-12) {
         [1.0, 0.0, 0.0]
@@ -89,7 +89,7 @@ pub fn render_grasp_with(
     // refuse a malformed grasp as a hand error (this API poses one grasp, so no index applies)
     hand.root_pose(grasp)?;
     let scene = grasp_scene(object, hand, meshes, grasp, 0)?;
-    let bounds = scene.bounds().unwrap_or_else(|| object.bounds());
+    let bounds = grasp_bounds(object, hand, meshes, grasp, 0)?;
     let direction = match view {
         View::Auto => auto_view_direction(object, hand, grasp)?,
         View::Orbit {
@@ -119,7 +119,8 @@ pub fn render_grasp_png(
     render_grasp(object, hand, grasp, View::Auto, &options)?.write_png(path)
 }
 
-/// The box around `object` and the posed link meshes of `grasp`.
+/// The box a grasp picture frames: the object and the posed hand's vertices within [`FRAME_REACH_M`]
+/// of the object's box (the fingers and the palm; a long forearm runs out of the frame).
 pub fn grasp_bounds(
     object: &Mesh,
     hand: &HandModel,
@@ -127,10 +128,13 @@ pub fn grasp_bounds(
     grasp: &[f64],
     index: usize,
 ) -> Result<Aabb> {
-    let mut b = object.bounds();
+    let object_box = object.bounds();
+    let mut b = object_box;
     let posed = meshes.posed(hand, grasp, index, HAND_COLOUR)?;
-    let hb = posed.bounds();
-    b.grow(hb.min);
-    b.grow(hb.max);
+    for &p in posed.positions() {
+        if object_box.distance_squared(p) <= FRAME_REACH_M * FRAME_REACH_M {
+            b.grow(p);
+        }
+    }
     Ok(b)
 }

@@ -26,7 +26,7 @@ pub use error::{Result, VizError};
 pub use font::{draw_text, text_width, GLYPH_HEIGHT, GLYPH_WIDTH};
 pub use grasp_image::{
     auto_view_direction, grasp_bounds, grasp_scene, render_grasp, render_grasp_png,
-    render_grasp_with, View, FOV_Y_DEG,
+    render_grasp_with, View, FOV_Y_DEG, FRAME_REACH_M,
 };
 pub use image::{Image, MAX_SIDE};
 pub use posed_hand::{HandMeshes, LinkMesh};

@@ -274,7 +274,9 @@
     var meshes = [decodeMesh(data.object)].concat(data.hand.map(decodeMesh));
     var background = [246, 247, 249];
     var canvas = document.getElementById('view');
-    var renderer = webglRenderer(canvas, meshes, data.ambient) || canvasRenderer(canvas, meshes, data.ambient);
+    // '#canvas2d' at the end of the address selects the fallback renderer (for comparison and tests)
+    var wantWebgl = window.location.hash !== '#canvas2d';
+    var renderer = (wantWebgl && webglRenderer(canvas, meshes, data.ambient)) || canvasRenderer(canvas, meshes, data.ambient);
     if (!renderer) { throw new Error('this browser offers neither WebGL nor canvas 2D'); }
     document.body.setAttribute('data-renderer', renderer.kind);
     function css(c) { return 'rgb(' + c[0] + ',' + c[1] + ',' + c[2] + ')'; }
