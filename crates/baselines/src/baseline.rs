@@ -17,7 +17,9 @@ use std::str::FromStr;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum BaselineConfig {
+    /// The SceneDiffuser-like DDPM.
     SceneDiffuser(SceneDiffuserConfig),
+    /// The FFHNet-like cVAE.
     Ffhnet(FfhnetConfig),
 }
 
@@ -131,7 +133,9 @@ impl FromStr for Preset {
 /// Either baseline.
 #[derive(Clone, Debug)]
 pub enum Baseline {
+    /// The SceneDiffuser-like DDPM.
     SceneDiffuser(Box<SceneDiffuserLike>),
+    /// The FFHNet-like cVAE.
     Ffhnet(Box<FfhnetLike>),
 }
 

@@ -32,17 +32,21 @@ pub const MODEL_FILE: &str = "model.safetensors";
 /// What `config.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BaselineMeta {
+    /// [`FORMAT`].
     pub format: u32,
     /// The generator's name (a preset name such as `scenediffuser-matched`).
     pub name: String,
+    /// The architecture, tagged by kind.
     pub baseline: BaselineConfig,
+    /// The normalised frame the model was trained in.
     pub normaliser: GraspNormaliser,
     /// The training run (absent for a model saved untrained).
     pub train: Option<TrainConfig>,
     /// Optimiser updates taken.
     pub step: usize,
-    /// The hand's name and joint order.
+    /// The hand's name.
     pub hand: String,
+    /// The hand's joint order.
     pub joint_names: Vec<String>,
 }
 

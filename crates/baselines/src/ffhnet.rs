@@ -323,7 +323,9 @@ impl FfhnetNet {
 pub struct VaeLoss {
     /// `rec + beta kl`.
     pub total: Tensor,
+    /// `sum_b sum_i w_i (x_hat_i - x_i)^2`.
     pub rec: Tensor,
+    /// `sum_b KL(N(mu, sigma^2) || N(0, I))`.
     pub kl: Tensor,
 }
 

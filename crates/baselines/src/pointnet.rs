@@ -39,7 +39,9 @@ pub struct SetAbstractionConfig {
 /// `[M, k]`), all into the level's input points.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grouping {
+    /// `M` centre indices, in FPS order.
     pub centres: Vec<usize>,
+    /// `[M, k]` neighbour indices, nearest first.
     pub neighbours: Vec<usize>,
 }
 
@@ -78,7 +80,9 @@ struct Level {
 /// The encoded object: `tokens [1, M, C]` (features plus centre embedding) and the centres.
 #[derive(Clone, Debug)]
 pub struct ObjectContext {
+    /// `[1, M, C]`.
     pub tokens: Tensor,
+    /// The `M` centres (network frame).
     pub centres: Vec<[f32; 3]>,
 }
 

@@ -41,7 +41,9 @@ pub struct SceneDiffuserConfig {
     pub d_model: usize,
     /// ResBlock + SpatialTransformer pairs.
     pub blocks: usize,
+    /// Attention heads.
     pub heads: usize,
+    /// Width of one head.
     pub head_dim: usize,
     /// Width of the time embedding (the sinusoid has `d_model` features).
     pub time_dim: usize,
@@ -49,6 +51,7 @@ pub struct SceneDiffuserConfig {
     pub ff_mult: usize,
     /// Groups of the group norms (32).
     pub groups: usize,
+    /// The diffusion process (GAGrasp's default: T = 100, linear betas 1e-4 to 1e-2).
     pub diffusion: DiffusionConfig,
 }
 

@@ -4,9 +4,7 @@
 mod common;
 
 use baselines::checkpoint::{self, CONFIG_FILE, DIR, MODEL_FILE};
-use baselines::{
-    BaselineConfig, BaselineTrainer, FfhnetConfig, GraspGenerator, SceneDiffuserConfig,
-};
+use baselines::{BaselineConfig, FfhnetConfig, GraspGenerator, SceneDiffuserConfig};
 use candle_core::{Device, Tensor};
 use model::progress::Silent;
 use model::TrainConfig;
@@ -19,13 +17,13 @@ fn trained(arch: &BaselineConfig, name: &str, out: &Path) -> baselines::Baseline
     cfg.objects_per_batch = 2;
     cfg.grasps_per_object = 2;
     cfg.checkpoint_every = 2;
-    let mut t = BaselineTrainer::new(name, arch, cfg, data, &common::hand()).unwrap();
-    let summary = t.run(out, &mut Silent).unwrap();
+    let (summary, model) =
+        baselines::train(data, name, arch, cfg, &common::hand(), out, &mut Silent).unwrap();
     assert_eq!(summary.losses.len(), 3);
     assert_eq!(summary.checkpoint, out.join(DIR));
     let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3, "{csv}");
-    t.into_generator().unwrap()
+    model
 }
 
 #[test]
