@@ -35,6 +35,11 @@ enum Command {
     ///
     /// Example: gagrasp bench --repeats 5 --json
     Bench(bench::Args),
+    /// Run one of the paper's experiments (data efficiency, OOD poses, refinement, lambda sweep,
+    /// parameter counts, success against object size) and write a Markdown report with PNG plots.
+    ///
+    /// Example: gagrasp experiment lambda-sweep --data data/synth --n 64 --out docs/results
+    Experiment(experiments::cli::ExperimentArgs),
     /// Check this build on this machine: the G(3,0,1) algebra's identities and equivariance under
     /// random Pin(3,0,1) elements, and the SIMD kernels against the scalar products.
     ///
@@ -68,6 +73,15 @@ enum Command {
     View(view::Args),
 }
 
+/// `gagrasp experiment`: runs it and names the report.
+fn experiment(args: &experiments::cli::ExperimentArgs) -> anyhow::Result<ExitCode> {
+    let shipped = std::path::Path::new(demo::SHIPPED_CHECKPOINT);
+    if let Some(report) = experiments::cli::run_experiment(args, shipped)? {
+        println!("report written to {}", report.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     alloc::retain_freed_memory();
     let cli = Cli::parse();
@@ -75,6 +89,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Demo(args) => demo::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Experiment(args) => experiment(&args),
         Command::Selftest(args) => selftest::run(&args),
         Command::Refine(args) => refine::run(args),
         Command::Eval(args) => eval::run(&args),

@@ -222,8 +222,9 @@ pub fn load_dir(
     load_selection(dir, meshes, hand, cloud_points, seed, &selection)
 }
 
-/// The object splits of a synthesised dataset's `manifest.json`, if `dir` has one.
-fn manifest_splits(dir: &Path) -> Result<Option<BTreeMap<String, String>>> {
+/// The object splits (`name -> "train" | "test"`) of a synthesised dataset's `manifest.json`, if
+/// `dir` has one.
+pub fn dataset_splits(dir: &Path) -> Result<Option<BTreeMap<String, String>>> {
     let path = dir.join("manifest.json");
     if !path.is_file() {
         return Ok(None);
@@ -271,7 +272,7 @@ pub fn load_selection(
             format!("{} is not in (0, 1]", selection.fraction),
         ));
     }
-    let splits = manifest_splits(dir)?;
+    let splits = dataset_splits(dir)?;
     let files: Vec<PathBuf> = if splits.is_some() {
         vec![dir.join("grasps.json")]
     } else {

@@ -1,0 +1,165 @@
+//! The models an experiment compares, trained on demand and cached: a model trained by an
+//! experiment lives in `RUNS/<model>-f<fraction>-s<steps>-seed<seed>/`, so re-running an
+//! experiment (or another one that needs the same model) loads it instead of training again.
+
+use crate::error::{ExperimentError, Result};
+use baselines::{Baseline, GagraspGenerator, GraspGenerator, Preset};
+use hand::HandModel;
+use model::cli::ModelSize;
+use model::cli::{run_train_with, TrainArgs};
+use model::data::{load_selection, DataSelection, SplitPart};
+use model::progress::ProgressBar;
+use model::{GraspDataset, TrainConfig};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Where the training data and trained models are.
+#[derive(Debug, Clone)]
+pub struct ModelStore {
+    pub data: PathBuf,
+    pub meshes: PathBuf,
+    pub runs: PathBuf,
+    /// The GAGrasp checkpoint used as "the" GAGrasp model (the shipped one by default).
+    pub gagrasp_checkpoint: PathBuf,
+    pub seed: u64,
+    /// Updates for models this store trains.
+    pub steps: usize,
+    /// Size of GAGrasp models this store trains.
+    pub gagrasp_size: ModelSize,
+}
+
+/// A model of the comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    /// GAGrasp (the checkpoint for the full data; trained at `gagrasp_size` for fractions).
+    Gagrasp,
+    /// A baseline preset.
+    Baseline(Preset),
+}
+
+impl ModelKind {
+    /// Parses `gagrasp` or a baseline preset name.
+    pub fn parse(s: &str) -> Result<Self> {
+        if s == "gagrasp" {
+            return Ok(ModelKind::Gagrasp);
+        }
+        s.parse::<Preset>()
+            .map(ModelKind::Baseline)
+            .map_err(|e| ExperimentError::Input(format!("model {s:?}: {e}")))
+    }
+
+    /// The table name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Gagrasp => "gagrasp",
+            ModelKind::Baseline(p) => p.name(),
+        }
+    }
+}
+
+impl ModelStore {
+    fn run_dir(&self, kind: ModelKind, fraction: f64) -> PathBuf {
+        self.runs.join(format!(
+            "{}-f{fraction}-s{}-seed{}",
+            kind.name(),
+            self.steps,
+            self.seed
+        ))
+    }
+
+    /// The model trained on `fraction` of each training object's grasps: GAGrasp at fraction 1
+    /// is the store's checkpoint; everything else is trained here (or loaded if trained before).
+    pub fn generator(
+        &self,
+        kind: ModelKind,
+        fraction: f64,
+        hand: &Arc<HandModel>,
+    ) -> Result<Box<dyn GraspGenerator>> {
+        match kind {
+            ModelKind::Gagrasp if fraction >= 1.0 => Ok(Box::new(GagraspGenerator::open(
+                "gagrasp",
+                &self.gagrasp_checkpoint,
+                hand.clone(),
+            )?)),
+            ModelKind::Gagrasp => {
+                let dir = self.run_dir(kind, fraction);
+                if model::Checkpoint::open(&dir).is_err() {
+                    let args = TrainArgs {
+                        data: self.data.clone(),
+                        out: dir.clone(),
+                        seed: self.seed,
+                        resume: false,
+                        max_grasps: None,
+                        fraction,
+                        meshes: Some(self.meshes.clone()),
+                        steps: self.steps,
+                        size: self.gagrasp_size,
+                        keypoints: false,
+                        objects_per_batch: 4,
+                        grasps_per_object: 16,
+                        lr: 3e-4,
+                        checkpoint_every: 0,
+                    };
+                    run_train_with(&args, &mut ProgressBar::default())?;
+                }
+                Ok(Box::new(GagraspGenerator::open(
+                    "gagrasp",
+                    &dir,
+                    hand.clone(),
+                )?))
+            }
+            ModelKind::Baseline(preset) => {
+                let dir = self.run_dir(kind, fraction);
+                let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
+                if let Ok(b) = baselines::checkpoint::load(&dir, &names) {
+                    return Ok(Box::new(b));
+                }
+                let config = preset.config();
+                let selection = DataSelection {
+                    part: SplitPart::Train,
+                    fraction,
+                    max_grasps: None,
+                };
+                let raw = load_selection(
+                    &self.data,
+                    Some(&self.meshes),
+                    hand,
+                    config.cloud_points(),
+                    self.seed,
+                    &selection,
+                )?;
+                let normaliser = GraspDataset::fit_normaliser(&raw, hand.limits())?;
+                let dataset = GraspDataset::new(&raw, normaliser)?;
+                let mut tc = TrainConfig::new(self.seed, self.steps);
+                tc.checkpoint_every = 0;
+                let (_, trained): (_, Baseline) = baselines::train(
+                    dataset,
+                    preset.name(),
+                    &config,
+                    tc,
+                    hand,
+                    &dir,
+                    &mut ProgressBar::default(),
+                )?;
+                Ok(Box::new(trained))
+            }
+        }
+    }
+
+    /// The runs directory of `kind` at `fraction` (for reports).
+    pub fn location(&self, kind: ModelKind, fraction: f64) -> PathBuf {
+        match kind {
+            ModelKind::Gagrasp if fraction >= 1.0 => self.gagrasp_checkpoint.clone(),
+            _ => self.run_dir(kind, fraction),
+        }
+    }
+}
+
+/// Whether `path` exists (for messages).
+pub fn describe(path: &Path) -> String {
+    if path.exists() {
+        path.display().to_string()
+    } else {
+        format!("{} (missing)", path.display())
+    }
+}

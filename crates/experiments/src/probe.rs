@@ -1,0 +1,151 @@
+//! Per-model cost figures (parameters, time per training update, peak memory), each measured in
+//! a fresh process so that one model's peak resident memory is not another's: the parent re-runs
+//! its own executable with `experiment params --probe MODEL`, which trains a few updates and prints
+//! one JSON line.
+
+use crate::error::{ExperimentError, Result};
+use crate::models::{ModelKind, ModelStore};
+use crate::run::Setup;
+use baselines::BaselineTrainer;
+use hand::HandModel;
+use model::data::{load_selection, DataSelection};
+use model::{GraspDataset, TrainConfig, Trainer};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Updates timed by a probe (after one untimed warm-up).
+const UPDATES: usize = 3;
+
+/// What a probe measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Probe {
+    pub model: String,
+    pub parameters: usize,
+    pub seconds_per_update: f64,
+    pub grasps_per_second: f64,
+    pub peak_rss_mib: f64,
+}
+
+fn peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kib| kib / 1024.0)
+}
+
+/// Measures `kind` in this process (the child side of [`measure`]).
+pub fn run_probe(kind: ModelKind, store: &ModelStore, hand: &Arc<HandModel>) -> Result<Probe> {
+    let mut tc = TrainConfig::new(store.seed, 100);
+    tc.checkpoint_every = 0;
+    type Step = Box<dyn FnMut() -> Result<()>>;
+    let (parameters, mut step): (usize, Step) = match kind {
+        ModelKind::Gagrasp => {
+            let cfg = store.gagrasp_size.config();
+            let data = dataset(store, hand, cfg.cloud_points)?;
+            let mut trainer = Trainer::new(&cfg, tc.clone(), data, hand.clone())?;
+            let n = trainer.parameter_count();
+            (
+                n,
+                Box::new(move || {
+                    trainer.train_step()?;
+                    Ok(())
+                }),
+            )
+        }
+        ModelKind::Baseline(preset) => {
+            let config = preset.config();
+            let data = dataset(store, hand, config.cloud_points())?;
+            let mut trainer = BaselineTrainer::new(preset.name(), &config, tc.clone(), data, hand)?;
+            let n = trainer.parameter_count();
+            (
+                n,
+                Box::new(move || {
+                    trainer.train_step()?;
+                    Ok(())
+                }),
+            )
+        }
+    };
+    step()?;
+    let start = Instant::now();
+    for _ in 0..UPDATES {
+        step()?;
+    }
+    let seconds_per_update = start.elapsed().as_secs_f64() / UPDATES as f64;
+    Ok(Probe {
+        model: kind.name().to_string(),
+        parameters,
+        seconds_per_update,
+        grasps_per_second: (tc.objects_per_batch * tc.grasps_per_object) as f64
+            / seconds_per_update,
+        peak_rss_mib: peak_rss_mib(),
+    })
+}
+
+fn dataset(store: &ModelStore, hand: &Arc<HandModel>, points: usize) -> Result<GraspDataset> {
+    let raw = load_selection(
+        &store.data,
+        Some(&store.meshes),
+        hand,
+        points,
+        store.seed,
+        &DataSelection::default(),
+    )?;
+    let normaliser = GraspDataset::fit_normaliser(&raw, hand.limits())?;
+    Ok(GraspDataset::new(&raw, normaliser)?)
+}
+
+/// Measures `kind` in a child process of the running executable.
+pub fn measure(kind: ModelKind, setup: &Setup) -> Result<Probe> {
+    let exe = std::env::current_exe()
+        .map_err(|e| ExperimentError::Input(format!("cannot find this executable: {e}")))?;
+    let s = &setup.store;
+    let size = match s.gagrasp_size {
+        model::cli::ModelSize::Default => "default",
+        model::cli::ModelSize::Small => "small",
+        model::cli::ModelSize::Tiny => "tiny",
+    };
+    let output = std::process::Command::new(exe)
+        .args([
+            "experiment",
+            "params",
+            "--probe",
+            kind.name(),
+            "--size",
+            size,
+        ])
+        .arg("--data")
+        .arg(&s.data)
+        .arg("--meshes")
+        .arg(&s.meshes)
+        .arg("--seed")
+        .arg(s.seed.to_string())
+        .output()
+        .map_err(|e| {
+            ExperimentError::Input(format!("cannot run the probe of {}: {e}", kind.name()))
+        })?;
+    if !output.status.success() {
+        return Err(ExperimentError::Input(format!(
+            "the probe of {} failed: {}",
+            kind.name(),
+            String::from_utf8_lossy(&output.stderr).trim()
+        )));
+    }
+    let text = String::from_utf8_lossy(&output.stdout);
+    let line = text
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .unwrap_or("");
+    serde_json::from_str(line).map_err(|e| {
+        ExperimentError::Input(format!(
+            "the probe of {} printed no result ({e}): {text}",
+            kind.name()
+        ))
+    })
+}

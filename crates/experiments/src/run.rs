@@ -1,0 +1,456 @@
+//! The experiments of the paper's Figure 3 and Table I, each writing `OUT/<name>.md` (tables) with
+//! PNG plots beside it and the raw scores as `OUT/<name>.json`.
+//!
+//! * `data-efficiency`: success and diversity against the share of training grasps kept;
+//! * `ood-poses`: canonical poses against uniformly random SO(3) rotations plus translations;
+//! * `refinement`: lambda = 0 against lambda > 0 for the iterative generators;
+//! * `lambda-sweep`: success, contact count and fingertip-only share against lambda (GAGrasp);
+//! * `params`: parameter count, time per training update and peak memory of every model;
+//! * `object-size`: per-object success against the bounding-box diagonal, every model.
+
+use crate::error::{ExperimentError, Result};
+use crate::models::{ModelKind, ModelStore};
+use crate::objects::{split_objects, TestObject};
+use crate::plot::{Chart, Series};
+use crate::report::Report;
+use crate::score::{score, Score, Scoring};
+use hand::HandModel;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Which experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Experiment {
+    DataEfficiency,
+    OodPoses,
+    Refinement,
+    LambdaSweep,
+    Params,
+    ObjectSize,
+}
+
+impl Experiment {
+    /// The report's file stem.
+    pub fn name(self) -> &'static str {
+        match self {
+            Experiment::DataEfficiency => "data-efficiency",
+            Experiment::OodPoses => "ood-poses",
+            Experiment::Refinement => "refinement",
+            Experiment::LambdaSweep => "lambda-sweep",
+            Experiment::Params => "params",
+            Experiment::ObjectSize => "object-size",
+        }
+    }
+}
+
+/// Everything an experiment needs.
+pub struct Setup {
+    pub store: ModelStore,
+    pub models: Vec<ModelKind>,
+    pub objects: Vec<TestObject>,
+    pub scoring: Scoring,
+    pub fractions: Vec<f64>,
+    pub lambdas: Vec<f64>,
+    /// Lambda of the refinement experiment.
+    pub lambda: f64,
+    pub out: PathBuf,
+    pub command: String,
+    pub hand: Arc<HandModel>,
+}
+
+/// Loads the objects of `part` for `setup`-style runs.
+pub fn load_objects(
+    data: &Path,
+    meshes: &Path,
+    part: &str,
+    limit: Option<usize>,
+    runs: &Path,
+) -> Result<Vec<TestObject>> {
+    split_objects(data, meshes, part, limit, &runs.join("decomposition"))
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1}", 100.0 * x)
+}
+
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.map_or("-".into(), |v| format!("{v:.digits$}"))
+}
+
+fn score_row(label: &str, s: &Score) -> Vec<String> {
+    vec![
+        label.to_string(),
+        pct(s.isaac()),
+        pct(s.strict()),
+        opt(s.diversity(), 3),
+        opt(s.penetration(), 2),
+        opt(s.contacts(), 2),
+        opt(s.fingertip_share().map(|v| 100.0 * v), 1),
+    ]
+}
+
+const SCORE_HEADER: [&str; 7] = [
+    "",
+    "isaac success %",
+    "strict success %",
+    "diversity (rad)",
+    "penetration (mm)",
+    "contacts",
+    "fingertip-only %",
+];
+
+/// Runs `experiment` and returns the report's path.
+pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
+    std::fs::create_dir_all(&setup.out).map_err(|e| {
+        ExperimentError::Input(format!("cannot create {}: {e}", setup.out.display()))
+    })?;
+    let mut report = Report::new(experiment.name(), &setup.command);
+    report.line(&format!(
+        "Objects: {} ({}); {} grasps per object; seed {}; guidance steps: last {} of 100, clip {}.",
+        setup.objects.len(),
+        setup
+            .objects
+            .iter()
+            .map(|o| o.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        setup.scoring.n,
+        setup.scoring.seed,
+        setup.scoring.guidance_last,
+        setup.scoring.guidance_clip
+    ));
+    let mut scores: Vec<(String, Score)> = Vec::new();
+    match experiment {
+        Experiment::DataEfficiency => data_efficiency(setup, &mut report, &mut scores)?,
+        Experiment::OodPoses => ood_poses(setup, &mut report, &mut scores)?,
+        Experiment::Refinement => refinement(setup, &mut report, &mut scores)?,
+        Experiment::LambdaSweep => lambda_sweep(setup, &mut report, &mut scores)?,
+        Experiment::Params => params(setup, &mut report)?,
+        Experiment::ObjectSize => object_size(setup, &mut report, &mut scores)?,
+    }
+    let json = serde_json::to_string_pretty(
+        &scores
+            .iter()
+            .map(|(k, s)| serde_json::json!({"run": k, "score": s}))
+            .collect::<Vec<_>>(),
+    )
+    .map_err(|e| ExperimentError::Input(e.to_string()))?;
+    geom::write_atomic(
+        &setup.out.join(format!("{}.json", experiment.name())),
+        json.as_bytes(),
+    )?;
+    report.write(&setup.out.join(format!("{}.md", experiment.name())))
+}
+
+fn models_trained_note(setup: &Setup, report: &mut Report, fraction: f64) {
+    for &m in &setup.models {
+        report.line(&format!(
+            "- `{}`: {}",
+            m.name(),
+            crate::models::describe(&setup.store.location(m, fraction))
+        ));
+    }
+}
+
+fn data_efficiency(
+    setup: &Setup,
+    report: &mut Report,
+    scores: &mut Vec<(String, Score)>,
+) -> Result<()> {
+    report.line(&format!(
+        "Every model trained for {} updates (seed {}) on the first fraction of each training object's grasps; GAGrasp at fraction 1 is the main checkpoint.",
+        setup.store.steps, setup.store.seed
+    ));
+    let mut rows = Vec::new();
+    let mut isaac: Vec<Series> = Vec::new();
+    let mut diversity: Vec<Series> = Vec::new();
+    for &m in &setup.models {
+        let mut si = Series {
+            name: m.name().into(),
+            points: Vec::new(),
+        };
+        let mut sd = Series {
+            name: m.name().into(),
+            points: Vec::new(),
+        };
+        for &f in &setup.fractions {
+            let generator = setup.store.generator(m, f, &setup.hand)?;
+            let s = score(
+                generator.as_ref(),
+                &setup.hand,
+                &setup.objects,
+                &setup.scoring,
+            )?;
+            let label = format!("{} @ {}%", m.name(), 100.0 * f);
+            rows.push(score_row(&label, &s));
+            si.points.push((100.0 * f, 100.0 * s.isaac()));
+            if let Some(d) = s.diversity() {
+                sd.points.push((100.0 * f, d));
+            }
+            scores.push((label, s));
+        }
+        isaac.push(si);
+        diversity.push(sd);
+    }
+    report.table(&SCORE_HEADER, &rows);
+    let out = &setup.out;
+    Chart {
+        title: "Data efficiency: isaac success".into(),
+        x_label: "training grasps kept (%)".into(),
+        y_label: "success (%)".into(),
+        series: isaac,
+        lines: true,
+        y_range: Some((0.0, 100.0)),
+    }
+    .write_png(&out.join("data-efficiency-success.png"))?;
+    Chart {
+        title: "Data efficiency: diversity".into(),
+        x_label: "training grasps kept (%)".into(),
+        y_label: "diversity (rad)".into(),
+        series: diversity,
+        lines: true,
+        y_range: None,
+    }
+    .write_png(&out.join("data-efficiency-diversity.png"))?;
+    report.image(
+        "data-efficiency-success.png",
+        "success against training-set size",
+    );
+    report.image(
+        "data-efficiency-diversity.png",
+        "diversity against training-set size",
+    );
+    Ok(())
+}
+
+fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
+    report.line(&format!(
+        "Each test object is shown in one uniformly random rotation (SO(3)) plus a translation uniform in +-{} m per axis (seeded by the object's name); the sampled grasps are mapped back by the inverse transform and evaluated on the canonical mesh. Models trained on canonical poses only (FFHNet-like: with its random-pose augmentation).",
+        setup.scoring.reach
+    ));
+    models_trained_note(setup, report, 1.0);
+    let mut rows = Vec::new();
+    for &m in &setup.models {
+        let generator = setup.store.generator(m, 1.0, &setup.hand)?;
+        let canonical = score(
+            generator.as_ref(),
+            &setup.hand,
+            &setup.objects,
+            &setup.scoring,
+        )?;
+        let posed_scoring = Scoring {
+            random_pose: Some(setup.scoring.seed ^ 0x000d_05e5),
+            ..setup.scoring
+        };
+        let posed = score(
+            generator.as_ref(),
+            &setup.hand,
+            &setup.objects,
+            &posed_scoring,
+        )?;
+        rows.push(score_row(&format!("{} canonical", m.name()), &canonical));
+        rows.push(score_row(&format!("{} random pose", m.name()), &posed));
+        scores.push((format!("{} canonical", m.name()), canonical));
+        scores.push((format!("{} random pose", m.name()), posed));
+    }
+    report.table(&SCORE_HEADER, &rows);
+    Ok(())
+}
+
+fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
+    report.line(&format!(
+        "Guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the last {} denoising steps, against lambda = 0, for each iterative generator.",
+        setup.lambda, setup.scoring.guidance_last
+    ));
+    models_trained_note(setup, report, 1.0);
+    let mut rows = Vec::new();
+    for &m in &setup.models {
+        let generator = setup.store.generator(m, 1.0, &setup.hand)?;
+        if generator.iterative().is_none() {
+            report.line(&format!(
+                "- `{}` samples in one shot: no guidance possible, skipped.",
+                m.name()
+            ));
+            continue;
+        }
+        for lambda in [0.0, setup.lambda] {
+            let s = score(
+                generator.as_ref(),
+                &setup.hand,
+                &setup.objects,
+                &Scoring {
+                    lambda,
+                    ..setup.scoring
+                },
+            )?;
+            let label = format!("{} lambda={lambda}", m.name());
+            rows.push(score_row(&label, &s));
+            scores.push((label, s));
+        }
+    }
+    report.table(&SCORE_HEADER, &rows);
+    Ok(())
+}
+
+fn lambda_sweep(
+    setup: &Setup,
+    report: &mut Report,
+    scores: &mut Vec<(String, Score)>,
+) -> Result<()> {
+    models_trained_note(setup, report, 1.0);
+    let mut rows = Vec::new();
+    let mut series = vec![
+        Series {
+            name: "isaac %".into(),
+            points: Vec::new(),
+        },
+        Series {
+            name: "strict %".into(),
+            points: Vec::new(),
+        },
+        Series {
+            name: "fingertip-only %".into(),
+            points: Vec::new(),
+        },
+    ];
+    let mut contacts = Series {
+        name: "contacts".into(),
+        points: Vec::new(),
+    };
+    let generator = setup
+        .store
+        .generator(ModelKind::Gagrasp, 1.0, &setup.hand)?;
+    for &lambda in &setup.lambdas {
+        let s = score(
+            generator.as_ref(),
+            &setup.hand,
+            &setup.objects,
+            &Scoring {
+                lambda,
+                ..setup.scoring
+            },
+        )?;
+        rows.push(score_row(&format!("lambda={lambda}"), &s));
+        series[0].points.push((lambda, 100.0 * s.isaac()));
+        series[1].points.push((lambda, 100.0 * s.strict()));
+        if let Some(f) = s.fingertip_share() {
+            series[2].points.push((lambda, 100.0 * f));
+        }
+        if let Some(c) = s.contacts() {
+            contacts.points.push((lambda, c));
+        }
+        scores.push((format!("lambda={lambda}"), s));
+    }
+    report.table(&SCORE_HEADER, &rows);
+    Chart {
+        title: "GAGrasp: lambda sweep".into(),
+        x_label: "guidance weight lambda".into(),
+        y_label: "%".into(),
+        series,
+        lines: true,
+        y_range: Some((0.0, 100.0)),
+    }
+    .write_png(&setup.out.join("lambda-sweep.png"))?;
+    Chart {
+        title: "GAGrasp: contacts against lambda".into(),
+        x_label: "guidance weight lambda".into(),
+        y_label: "links in contact".into(),
+        series: vec![contacts],
+        lines: true,
+        y_range: None,
+    }
+    .write_png(&setup.out.join("lambda-sweep-contacts.png"))?;
+    report.image(
+        "lambda-sweep.png",
+        "success and fingertip-only share against lambda",
+    );
+    report.image("lambda-sweep-contacts.png", "contact count against lambda");
+    Ok(())
+}
+
+fn params(setup: &Setup, report: &mut Report) -> Result<()> {
+    let mut rows = Vec::new();
+    for &m in &setup.models {
+        let probe = crate::probe::measure(m, setup)?;
+        rows.push(vec![
+            m.name().to_string(),
+            format!("{:.3}", probe.parameters as f64 / 1e6),
+            format!("{:.3}", probe.seconds_per_update),
+            format!("{:.0}", probe.grasps_per_second),
+            format!("{:.0}", probe.peak_rss_mib),
+        ]);
+    }
+    report.line("Each model measured in a fresh process (`gagrasp experiment params` re-runs itself per model): a few training updates on the training split, batches of 4 objects x 16 grasps.");
+    report.table(
+        &[
+            "model",
+            "parameters (M)",
+            "s / update",
+            "grasps / s",
+            "peak RSS (MiB)",
+        ],
+        &rows,
+    );
+    Ok(())
+}
+
+fn object_size(
+    setup: &Setup,
+    report: &mut Report,
+    scores: &mut Vec<(String, Score)>,
+) -> Result<()> {
+    models_trained_note(setup, report, 1.0);
+    let mut series = Vec::new();
+    let mut rows = Vec::new();
+    for &m in &setup.models {
+        let generator = setup.store.generator(m, 1.0, &setup.hand)?;
+        let s = score(
+            generator.as_ref(),
+            &setup.hand,
+            &setup.objects,
+            &setup.scoring,
+        )?;
+        series.push(Series {
+            name: m.name().into(),
+            points: s
+                .per_object
+                .iter()
+                .map(|o| (100.0 * o.diagonal_m, 100.0 * o.isaac))
+                .collect(),
+        });
+        for o in &s.per_object {
+            rows.push(vec![
+                m.name().to_string(),
+                o.object.clone(),
+                format!("{:.1}", 100.0 * o.diagonal_m),
+                pct(o.isaac),
+                pct(o.strict),
+            ]);
+        }
+        scores.push((m.name().to_string(), s));
+    }
+    report.table(
+        &[
+            "model",
+            "object",
+            "bbox diagonal (cm)",
+            "isaac %",
+            "strict %",
+        ],
+        &rows,
+    );
+    Chart {
+        title: "Success against object size".into(),
+        x_label: "bounding-box diagonal (cm)".into(),
+        y_label: "isaac success (%)".into(),
+        series,
+        lines: false,
+        y_range: Some((0.0, 100.0)),
+    }
+    .write_png(&setup.out.join("object-size.png"))?;
+    report.image(
+        "object-size.png",
+        "per-object success against bounding-box diagonal",
+    );
+    Ok(())
+}

@@ -1,0 +1,222 @@
+//! Scoring a generator on objects: sample (optionally guided, optionally in random poses), then
+//! both evaluator variants, diversity, penetration, contacts, and the grasp type.
+//!
+//! Grasp type (the lambda sweep's "precision vs power"): a grasp is *fingertip-only* when every
+//! hand link within 5 mm of the object (EVAL_PROTOCOL.md's contact distance) is a distal phalanx.
+
+use crate::error::{ExperimentError, Result};
+use crate::objects::TestObject;
+use crate::pose::RigidTransform;
+use baselines::GraspGenerator;
+use hand::HandModel;
+use model::data::{name_hash, object_cloud};
+use model::{Guidance, PhysGuidance, SamplerOptions};
+use rand::SeedableRng;
+use serde::Serialize;
+use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
+use sim::{EvalReport, Evaluator, Protocol};
+use std::sync::Arc;
+
+/// How to score.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scoring {
+    /// Grasps per object.
+    pub n: usize,
+    pub seed: u64,
+    /// Guidance weight (0: none) on the last `guidance_last` steps, clipped per element.
+    pub lambda: f64,
+    pub guidance_last: usize,
+    pub guidance_clip: f64,
+    /// Present the object in a random pose (seeded per object by this value), translations
+    /// uniform in +-`reach` m; grasps are mapped back to the canonical frame to be evaluated.
+    pub random_pose: Option<u64>,
+    pub reach: f64,
+}
+
+impl Scoring {
+    /// `n` grasps per object, no guidance, canonical poses.
+    pub fn new(n: usize, seed: u64) -> Self {
+        Scoring {
+            n,
+            seed,
+            lambda: 0.0,
+            guidance_last: 20,
+            guidance_clip: 0.05,
+            random_pose: None,
+            reach: 0.2,
+        }
+    }
+}
+
+/// One object's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectScore {
+    pub object: String,
+    pub diagonal_m: f64,
+    pub n: usize,
+    pub isaac: f64,
+    pub strict: f64,
+    pub diversity_rad: Option<f64>,
+    pub penetration_mm: Option<f64>,
+    pub contacts: Option<f64>,
+    /// Share of grasps in contact whose contacts are all on distal phalanges.
+    pub fingertip_share: Option<f64>,
+    pub sample_seconds: f64,
+}
+
+/// A model's figures over the objects.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Score {
+    pub model: String,
+    pub per_object: Vec<ObjectScore>,
+}
+
+fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+impl Score {
+    /// Mean over objects of the `isaac` success rate.
+    pub fn isaac(&self) -> f64 {
+        mean(self.per_object.iter().map(|o| o.isaac)).unwrap_or(0.0)
+    }
+    /// Mean over objects of the `strict` success rate.
+    pub fn strict(&self) -> f64 {
+        mean(self.per_object.iter().map(|o| o.strict)).unwrap_or(0.0)
+    }
+    /// Mean over objects of the diversity (rad).
+    pub fn diversity(&self) -> Option<f64> {
+        mean(self.per_object.iter().filter_map(|o| o.diversity_rad))
+    }
+    /// Mean over objects of the mean penetration (mm).
+    pub fn penetration(&self) -> Option<f64> {
+        mean(self.per_object.iter().filter_map(|o| o.penetration_mm))
+    }
+    /// Mean over objects of the mean contact count.
+    pub fn contacts(&self) -> Option<f64> {
+        mean(self.per_object.iter().filter_map(|o| o.contacts))
+    }
+    /// Mean over objects of the fingertip-only share.
+    pub fn fingertip_share(&self) -> Option<f64> {
+        mean(self.per_object.iter().filter_map(|o| o.fingertip_share))
+    }
+}
+
+/// Whether link `name` is a distal phalanx (ShadowHand: `ffdistal`, ..., `thdistal`).
+fn is_distal(name: &str) -> bool {
+    name.to_ascii_lowercase().contains("distal")
+}
+
+/// `Some(true)` for a fingertip-only grasp, `Some(false)` for one touching with other links,
+/// `None` when nothing is within the contact distance.
+fn fingertip_only(hand: &HandModel, object: &TestObject, grasp: &[f64]) -> Result<Option<bool>> {
+    let contact = SurfaceContact::measure(hand, &object.model, grasp, 2.0 * CONTACT_DISTANCE)?;
+    let links = hand.tree().links();
+    let mut touching = contact
+        .links
+        .iter()
+        .zip(&contact.distances)
+        .filter(|(_, &d)| d < CONTACT_DISTANCE)
+        .map(|(&l, _)| is_distal(&links[l].name))
+        .peekable();
+    if touching.peek().is_none() {
+        return Ok(None);
+    }
+    Ok(Some(touching.all(|d| d)))
+}
+
+/// Samples `scoring.n` grasps per object from `generator` and scores them.
+pub fn score(
+    generator: &dyn GraspGenerator,
+    hand: &Arc<HandModel>,
+    objects: &[TestObject],
+    scoring: &Scoring,
+) -> Result<Score> {
+    if scoring.lambda > 0.0 && scoring.random_pose.is_some() {
+        return Err(ExperimentError::Input(
+            "guided sampling in random poses is not supported: score poses with lambda = 0".into(),
+        ));
+    }
+    let evaluators =
+        [Protocol::Isaac, Protocol::Strict].map(|p| Evaluator::new(p, 60, (**hand).clone()));
+    let [isaac_eval, strict_eval] = evaluators;
+    let (isaac_eval, strict_eval) = (isaac_eval?, strict_eval?);
+    let mut per_object = Vec::with_capacity(objects.len());
+    for object in objects {
+        let seed = scoring.seed ^ name_hash(&object.name);
+        let mut cloud = object_cloud(&object.mesh, &object.name, generator.cloud_points(), seed);
+        let pose = scoring.random_pose.map(|s| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s ^ name_hash(&object.name));
+            RigidTransform::random(&mut rng, scoring.reach)
+        });
+        if let Some(t) = &pose {
+            cloud.iter_mut().for_each(|p| *p = t.apply(*p));
+        }
+        let start = std::time::Instant::now();
+        let mut grasps = if scoring.lambda > 0.0 {
+            let iterative = generator.iterative().ok_or_else(|| {
+                ExperimentError::Input(format!(
+                    "{} samples in one shot and cannot be guided",
+                    generator.name()
+                ))
+            })?;
+            let field =
+                diffphys::ObjectField::from_mesh(&object.mesh, &diffphys::FieldOptions::default())
+                    .map_err(|e| ExperimentError::Phys(e.to_string()))?;
+            let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
+                .map_err(|e| ExperimentError::Phys(e.to_string()))?;
+            let guidance = PhysGuidance::new(loss)?;
+            let opts = SamplerOptions {
+                guidance: scoring.lambda,
+                guidance_last: Some(scoring.guidance_last),
+                guidance_clip: Some(scoring.guidance_clip),
+                ..SamplerOptions::new(scoring.n, seed)
+            };
+            iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?
+        } else {
+            generator.sample(&cloud, scoring.n, seed)?
+        };
+        let sample_seconds = start.elapsed().as_secs_f64();
+        if let Some(t) = &pose {
+            let back = t.inverse();
+            grasps.iter_mut().for_each(|g| *g = back.apply_grasp(g));
+        }
+        let isaac = EvalReport::new(
+            Protocol::Isaac,
+            60,
+            isaac_eval.evaluate(&object.model, &grasps, 0),
+            Vec::new(),
+        );
+        let strict = EvalReport::new(
+            Protocol::Strict,
+            60,
+            strict_eval.evaluate(&object.model, &grasps, 0),
+            Vec::new(),
+        );
+        let kinds: Vec<bool> = grasps
+            .iter()
+            .map(|g| fingertip_only(hand, object, g))
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .flatten()
+            .collect();
+        per_object.push(ObjectScore {
+            object: object.name.clone(),
+            diagonal_m: object.diagonal_m,
+            n: grasps.len(),
+            isaac: isaac.success_rate,
+            strict: strict.success_rate,
+            diversity_rad: isaac.diversity_rad,
+            penetration_mm: isaac.penetration_mm,
+            contacts: isaac.contacts,
+            fingertip_share: (!kinds.is_empty())
+                .then(|| kinds.iter().filter(|&&k| k).count() as f64 / kinds.len() as f64),
+            sample_seconds,
+        });
+    }
+    Ok(Score {
+        model: generator.name().to_string(),
+        per_object,
+    })
+}
