@@ -40,10 +40,14 @@ pub struct RefineReport {
     /// Mean `L_stability` before and after.
     pub mean_stability_before: f64,
     pub mean_stability_after: f64,
+    /// Mean over grasps of the deepest hand point inside the object field (m), before and after.
+    pub mean_depth_before: f64,
+    pub mean_depth_after: f64,
     pub out: PathBuf,
 }
 
-/// Runs `gagrasp refine` with the built-in ShadowHand: the output keeps the input file's objects and
+/// Runs `gagrasp refine` with the built-in ShadowHand: descends [`PhysConfig::refinement`] (the paper's
+/// `L_phys` plus the penetration penalty `a3 L_pen`). The output keeps the input file's objects and
 /// extra fields, with the grasps replaced (joints in the hand's order). Any grasp that cannot be
 /// evaluated fails the command with an error naming it.
 pub fn run_refine(args: &RefineArgs) -> Result<RefineReport> {
@@ -70,7 +74,7 @@ pub fn run_refine(args: &RefineArgs) -> Result<RefineReport> {
         Some(dir) => ObjectField::from_mesh_cached(&mesh, &options, &SdfCache::new(dir))?,
         None => ObjectField::from_mesh(&mesh, &options)?,
     };
-    let loss = PhysLoss::new(&field, &hand, PhysConfig::default())?;
+    let loss = PhysLoss::new(&field, &hand, PhysConfig::refinement())?;
     let mut ro = RefineOptions {
         iters: args.iters,
         ..RefineOptions::default()
@@ -90,6 +94,8 @@ pub fn run_refine(args: &RefineArgs) -> Result<RefineReport> {
         mean_loss_after: mean(&|o| o.after.loss),
         mean_stability_before: mean(&|o| o.before.stability),
         mean_stability_after: mean(&|o| o.after.stability),
+        mean_depth_before: mean(&|o| o.before.max_depth),
+        mean_depth_after: mean(&|o| o.after.max_depth),
         out: args.out.clone(),
     };
     file.joint_names = hand.joint_names().iter().map(|s| s.to_string()).collect();

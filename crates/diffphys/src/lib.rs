@@ -9,6 +9,9 @@
 //! * [`StabilityLoss`]: the object simulated in the object frame against the static hand for `T_sim`
 //!   semi-implicit Euler steps from `M = 6` initial velocities, with a hand-written adjoint.
 //! * [`JointLimitLoss`], [`RangeLoss`]: the regularisers.
+//! * [`PenetrationLoss`]: this project's squared-hinge penalty on hand points inside the object, off in
+//!   the paper's loss ([`PhysConfig::default`], used for guidance) and on in [`PhysConfig::refinement`]
+//!   (used by `gagrasp refine`).
 //! * [`ContactPadding`]: the contact-padding schedule.
 //! * [`PhysLoss`]: the batched, threaded `grasps → (L_phys, ∂L_phys/∂g)` API; [`refine`] and
 //!   [`cli::run_refine`] for `gagrasp refine`.
@@ -22,6 +25,7 @@ mod error;
 mod field;
 mod limits;
 mod padding;
+mod penetration;
 mod phys;
 mod refine;
 mod stability;
@@ -31,6 +35,7 @@ pub use error::{DiffPhysError, Result};
 pub use field::{FieldOptions, FieldSample, ObjectField};
 pub use limits::{JointLimitLoss, RangeLoss};
 pub use padding::ContactPadding;
+pub use penetration::{PenetrationLoss, DEPTH_UNIT};
 pub use phys::{PhysConfig, PhysEval, PhysLoss};
 pub use refine::{refine, RefineOptions, RefineOutcome};
 pub use stability::{

@@ -1,10 +1,16 @@
-//! `L_phys = L_stability + a1 L_range + a2 L_limit` (GAGrasp §4.3, `a1 = 0.01`, `a2 = 10`) and its
-//! gradient with respect to the grasp `g = [t, r6, q]`, batched and threaded over grasps.
+//! `L_phys = L_stability + a1 L_range + a2 L_limit + a3 L_pen` (GAGrasp §4.3, `a1 = 0.01`, `a2 = 10`;
+//! `a3 L_pen` is this project's penetration term, [`crate::PenetrationLoss`]) and its gradient with
+//! respect to the grasp `g = [t, r6, q]`, batched and threaded over grasps.
+//!
+//! Two configurations: [`PhysConfig::default`] is the paper's loss (`a3 = 0`, used for guidance);
+//! [`PhysConfig::refinement`] adds `a3 = 0.1` (`gagrasp refine` uses it: without it, descent pushes the
+//! fingers into the object).
 //!
 //! Contacts come from the hand's surface points `p_i = R(r6) T_link(q) p_i^link + t` tested against the
 //! object field: `d_i = d(p_i)`, `n_i = ∇d/|∇d|`. The chain rule back to the points is
-//! `∂L/∂p_i = −φ̄_i ∇d + (∂n/∂p)ᵀ n̄_i + r̄_i` with `∂n/∂p = (I − n nᵀ) ∇²d / |∇d|`, then the hand's
-//! hand-written FK vector-Jacobian product gives `∂L/∂g`.
+//! `∂L/∂p_i = −φ̄_i ∇d + (∂n/∂p)ᵀ n̄_i + r̄_i + a3 ∂L_pen/∂d_i ∇d` with `∂n/∂p = (I − n nᵀ) ∇²d / |∇d|`,
+//! then the hand's hand-written FK vector-Jacobian product gives `∂L/∂g`. Every point with `d < 0` is a
+//! candidate (the candidate cutoff `δ + margin` is positive), so `L_pen` sees every penetrating point.
 
 use geom::vec3::{add, dot, norm, scale, sub, Vec3};
 use hand::{Grasp, HandModel, LinkPoint};
@@ -13,6 +19,7 @@ use rayon::prelude::*;
 use crate::error::{DiffPhysError, Result};
 use crate::field::ObjectField;
 use crate::limits::{JointLimitLoss, RangeLoss};
+use crate::penetration::PenetrationLoss;
 use crate::stability::{ContactPoint, StabilityLoss};
 
 /// Everything that defines `L_phys`.
@@ -31,6 +38,8 @@ pub struct PhysConfig {
     pub range_min_distance: f64,
     /// `D_max − ρ` of [`RangeLoss`] (m).
     pub range_reach: f64,
+    /// `a3`, the weight of [`PenetrationLoss`] (0 in the paper's loss).
+    pub penetration_weight: f64,
 }
 
 impl Default for PhysConfig {
@@ -43,18 +52,32 @@ impl Default for PhysConfig {
             limit_weight: 10.0,
             range_min_distance: 0.15,
             range_reach: 0.42,
+            penetration_weight: 0.0,
         }
     }
 }
 
 impl PhysConfig {
+    /// `a3` of [`PhysConfig::refinement`].
+    pub const REFINEMENT_PENETRATION_WEIGHT: f64 = 0.1;
+
+    /// The paper's loss plus `a3 L_pen` with `a3` = [`PhysConfig::REFINEMENT_PENETRATION_WEIGHT`]: what
+    /// `gagrasp refine` descends.
+    pub fn refinement() -> Self {
+        PhysConfig {
+            penetration_weight: Self::REFINEMENT_PENETRATION_WEIGHT,
+            ..PhysConfig::default()
+        }
+    }
+
     pub fn validate(&self) -> Result<()> {
         self.stability.validate()?;
-        let checks: [(&'static str, f64); 4] = [
+        let checks: [(&'static str, f64); 5] = [
             ("padding", self.padding),
             ("candidate_margin", self.candidate_margin),
             ("range_weight", self.range_weight),
             ("limit_weight", self.limit_weight),
+            ("penetration_weight", self.penetration_weight),
         ];
         for (field, v) in checks {
             if !(v.is_finite() && v >= 0.0) {
@@ -82,6 +105,10 @@ pub struct PhysEval {
     pub stability: f64,
     pub range: f64,
     pub limit: f64,
+    /// `L_pen` (computed whatever its weight).
+    pub penetration: f64,
+    /// Deepest hand surface point inside the object field (m, 0 when none is inside).
+    pub max_depth: f64,
     /// `∂L_phys/∂g` in the grasp layout `[t 3, r6 6, q n]` (leaky part included when enabled).
     pub grad: Vec<f64>,
     /// Hand points in contact (`d < δ`) at the initial pose.
@@ -94,6 +121,8 @@ pub struct PhysEval {
 struct Candidates {
     points: Vec<ContactPoint>,
     link_points: Vec<LinkPoint>,
+    /// `d(p)`, for `L_pen`.
+    distance: Vec<f64>,
     /// `∇d` and `(I − n nᵀ) / |∇d|` applied later with the Hessian.
     gradient: Vec<Vec3>,
     hessian: Vec<[Vec3; 3]>,
@@ -108,6 +137,7 @@ pub struct PhysLoss<'a> {
     config: PhysConfig,
     limit: JointLimitLoss,
     range: RangeLoss,
+    penetration: PenetrationLoss,
 }
 
 impl<'a> PhysLoss<'a> {
@@ -126,6 +156,7 @@ impl<'a> PhysLoss<'a> {
             config,
             limit: JointLimitLoss::new(hand.limits().clone()),
             range,
+            penetration: PenetrationLoss::new(hand.surface().points.len()),
         })
     }
 
@@ -232,14 +263,29 @@ impl<'a> PhysLoss<'a> {
         );
         let mut gl = vec![0.0; d - 9];
         let limit = self.limit.evaluate(&g[9..], &mut gl);
+        let wp = self.config.penetration_weight;
+        let mut penetration = 0.0;
+        let mut max_depth = 0.0f64;
+        let depth_grads: Vec<f64> = cand
+            .distance
+            .iter()
+            .map(|&dist| {
+                let (v, dv) = self.penetration.term(dist);
+                penetration += v;
+                max_depth = max_depth.max(-dist);
+                wp * dv
+            })
+            .collect();
         if grad {
             let point_grads: Vec<Vec3> = cand
                 .points
                 .iter()
                 .zip(&st.grads)
                 .zip(cand.gradient.iter().zip(&cand.hessian))
-                .map(|((p, pg), (gd, h))| {
-                    let phi_bar = pg.penetration + pg.penetration_leak;
+                .zip(&depth_grads)
+                .map(|(((p, pg), (gd, h)), dpen)| {
+                    // φ = δ − d, so ∂L/∂d = a3 ∂L_pen/∂d − φ̄
+                    let phi_bar = pg.penetration + pg.penetration_leak - dpen;
                     // ∂n/∂p ᵀ n̄ = H (I − n nᵀ) n̄ / |∇d|
                     let proj = sub(pg.normal, scale(p.normal, dot(p.normal, pg.normal)));
                     let hp = [dot(h[0], proj), dot(h[1], proj), dot(h[2], proj)];
@@ -259,10 +305,15 @@ impl<'a> PhysLoss<'a> {
             }
         }
         Ok(PhysEval {
-            loss: st.loss + self.config.range_weight * range + self.config.limit_weight * limit,
+            loss: st.loss
+                + self.config.range_weight * range
+                + self.config.limit_weight * limit
+                + wp * penetration,
             stability: st.loss,
             range,
             limit,
+            penetration,
+            max_depth,
             grad: if grad { grad_g } else { Vec::new() },
             contacts: cand.contacts,
             candidates: cand.points.len(),
@@ -279,6 +330,7 @@ impl<'a> PhysLoss<'a> {
         let mut out = Candidates {
             points: Vec::new(),
             link_points: Vec::new(),
+            distance: Vec::new(),
             gradient: Vec::new(),
             hessian: Vec::new(),
             contacts: 0,
@@ -303,6 +355,7 @@ impl<'a> PhysLoss<'a> {
                 lever: sub(p, centre),
             });
             out.link_points.push(*lp);
+            out.distance.push(s.distance);
             out.gradient.push(s.gradient);
             out.hessian.push(s.hessian);
         }

@@ -22,6 +22,12 @@ fn check(field: &ObjectField, hand: &HandModel, config: PhysConfig, g: &Grasp, l
         "{label}: no contacts, the test would be vacuous"
     );
     assert!(e.stability > 0.0);
+    if config.penetration_weight > 0.0 {
+        assert!(
+            e.penetration > 0.0,
+            "{label}: no point inside the object, the L_pen part would be vacuous"
+        );
+    }
     let h = 1e-7;
     let mut fd = vec![0.0; x.len()];
     for k in 0..x.len() {
@@ -41,8 +47,8 @@ fn check(field: &ObjectField, hand: &HandModel, config: PhysConfig, g: &Grasp, l
         .map(|(a, f)| (a - f).abs() / scale)
         .fold(0.0, f64::max);
     println!(
-        "{label}: L {:.5} (stability {:.5}), contacts {}, candidates {}, |fd|inf {scale:.3}, worst rel {worst:.2e}",
-        e.loss, e.stability, e.contacts, e.candidates
+        "{label}: L {:.5} (stability {:.5}, pen {:.5}), contacts {}, candidates {}, |fd|inf {scale:.3}, worst rel {worst:.2e}",
+        e.loss, e.stability, e.penetration, e.contacts, e.candidates
     );
     assert!(
         worst <= 1e-4,
@@ -84,6 +90,12 @@ fn gradient_matches_finite_differences_on_gendexgrasp_apple() {
             g,
             &format!("apple grasp {i}"),
         );
+        // the refinement loss, and L_pen weighted so that its gradient dominates
+        for a3 in [PhysConfig::REFINEMENT_PENETRATION_WEIGHT, 100.0] {
+            let mut c = exact_config();
+            c.penetration_weight = a3;
+            check(&field, &hand, c, g, &format!("apple grasp {i}, a3 {a3}"));
+        }
         let mut c = exact_config();
         c.range_weight = 0.0;
         c.limit_weight = 0.0;
