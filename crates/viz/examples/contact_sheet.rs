@@ -2,11 +2,11 @@
 //!
 //! ```sh
 //! cargo run --release -p viz --example contact_sheet -- \
-//!     data/synth/grasps.json ../shared/data/multidex/objects docs/contact_sheet.png [PER_OBJECT] [OBJECTS]
+//!     data/synth/grasps.json ../shared/data/multidex/objects docs/contact_sheet.png [PER_OBJECT] [OBJECTS] [COLUMNS]
 //! ```
 //! Reads the project's JSON grasp file (read-only), takes `PER_OBJECT` grasps (default 4) spread evenly
 //! over each of the first `OBJECTS` objects (default 12, in name order), renders each from the automatic
-//! view and writes the sheet. Prints the render time per tile.
+//! view and writes the sheet, `COLUMNS` tiles a row (default 8). Prints the render time per tile.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -33,6 +33,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let per_object: usize = args.get(3).map_or(Ok(4), |s| s.parse())?;
     let max_objects: usize = args.get(4).map_or(Ok(12), |s| s.parse())?;
+    let columns: usize = args.get(5).map_or(Ok(8), |s| s.parse())?;
     let hand = HandModel::shadowhand()?;
     let file = GraspFile::read(&args[0])?;
     let grasps = file.grasps_for(&hand, &args[0])?;
@@ -65,7 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let sheet = contact_sheet(
         &tiles,
         &SheetOptions {
-            columns: per_object,
+            columns,
             ..SheetOptions::default()
         },
     )?;
@@ -73,7 +74,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "{} tiles ({} objects) in {elapsed:.2} s ({:.1} ms per tile, mesh loading included) -> {}",
         tiles.len(),
-        tiles.len().div_ceil(per_object.max(1)),
+        by_object.len().min(max_objects),
         1e3 * elapsed / tiles.len().max(1) as f64,
         args[2]
     );

@@ -10,13 +10,14 @@ use geom::Aabb;
 
 use crate::error::{Result, VizError};
 
-/// Fraction of the frame the bounding sphere's silhouette fills when a box is framed (a small margin).
-const FRAME_FILL: f64 = 0.95;
+/// Fraction of each half-width of the field of view a framed box may fill (a small margin).
+const FRAME_FILL: f64 = 0.85;
 
 /// A perspective camera looking from `eye` at `target`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
     eye: Vec3,
+    target: Vec3,
     right: Vec3,
     up: Vec3,
     forward: Vec3,
@@ -63,6 +64,7 @@ impl Camera {
         let right = normalize(side);
         Ok(Camera {
             eye,
+            target,
             right,
             up: cross(right, forward),
             forward,
@@ -70,13 +72,43 @@ impl Camera {
         })
     }
 
-    /// A camera that sees all of `bounds` from direction `toward_eye` (target → eye): it looks at the box
-    /// centre from the distance at which the box's bounding sphere fills 95% of the narrower field of
-    /// view of an image with `aspect = width / height`.
+    /// A camera that sees all of `bounds` from direction `toward_eye` (target → eye):
+    /// [`Camera::framing_points`] of the box's eight corners.
     pub fn framing(bounds: &Aabb, toward_eye: Vec3, fov_y_deg: f64, aspect: f64) -> Result<Self> {
         let extent = bounds.extent();
         if extent.iter().any(|e| !e.is_finite() || *e < 0.0) {
             return Err(VizError::invalid("cannot frame an empty or non-finite box"));
+        }
+        let corners: Vec<Vec3> = (0..8)
+            .map(|i| {
+                [0, 1, 2].map(|k| {
+                    if i >> k & 1 == 0 {
+                        bounds.min[k]
+                    } else {
+                        bounds.max[k]
+                    }
+                })
+            })
+            .collect();
+        Camera::framing_points(&corners, toward_eye, fov_y_deg, aspect)
+    }
+
+    /// A camera looking along `-toward_eye` that fits `points` tightly: every point lies within 85% of
+    /// the half-widths of the field of view (vertical `fov_y_deg`, horizontal from
+    /// `aspect = width / height`). For a target `c` and a point at offset `(o_x, o_y, o_z)` from it in
+    /// the view frame, the point fits at distance `d ≥ |o_x| / (0.85 tan(fov_x / 2)) - o_z` (and the same
+    /// with `y`); the target starts at the points' box centre and moves once, parallel to the image
+    /// plane, to the middle of the points' angular extent, and the distance is then refitted.
+    pub fn framing_points(
+        points: &[Vec3],
+        toward_eye: Vec3,
+        fov_y_deg: f64,
+        aspect: f64,
+    ) -> Result<Self> {
+        if points.is_empty() || points.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(VizError::invalid(
+                "cannot frame an empty or non-finite point set",
+            ));
         }
         if !(aspect.is_finite() && aspect > 0.0) {
             return Err(VizError::invalid(format!("aspect ratio {aspect}")));
@@ -87,17 +119,49 @@ impl Camera {
                 "viewing direction must be a non-zero vector",
             ));
         }
-        let radius = (norm(extent) / 2.0).max(1e-6);
-        let half_y = fov_y_deg.to_radians() / 2.0;
-        let half = half_y.min((aspect * half_y.tan()).atan());
-        let distance = radius / (FRAME_FILL * half.sin()).min(0.999_999);
-        let centre = bounds.center();
+        let mut bounds = Aabb::empty();
+        points.iter().for_each(|p| bounds.grow(*p));
         let up = if dir[2].abs() > 0.999 {
             [0.0, 1.0, 0.0]
         } else {
             [0.0, 0.0, 1.0]
         };
-        Camera::look_at(add(centre, scale(dir, distance)), centre, up, fov_y_deg)
+        // orientation first (at unit distance from the box centre), then target and distance
+        let centre = bounds.center();
+        let probe = Camera::look_at(add(centre, dir), centre, up, fov_y_deg)?;
+        let tan_y = FRAME_FILL * (probe.fov_y / 2.0).tan();
+        let tan_x = aspect * tan_y;
+        let min_distance = 1e-3_f64.max(norm(bounds.extent()) * 0.025);
+        let fit = |target: Vec3| {
+            let offsets: Vec<Vec3> = points
+                .iter()
+                .map(|&p| {
+                    let o = sub(p, target);
+                    [dot(o, probe.right), dot(o, probe.up), dot(o, probe.forward)]
+                })
+                .collect();
+            let d = offsets.iter().fold(min_distance, |d, o| {
+                d.max(o[0].abs() / tan_x - o[2])
+                    .max(o[1].abs() / tan_y - o[2])
+                    .max(min_distance - o[2])
+            });
+            // the middle of the angular extent, as a shift of the target at distance d
+            let range = |k: usize| {
+                let (lo, hi) =
+                    offsets
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), o| {
+                            let a = o[k] / (d + o[2]);
+                            (lo.min(a), hi.max(a))
+                        });
+                (lo + hi) / 2.0 * d
+            };
+            (d, range(0), range(1))
+        };
+        let (_, sx, sy) = fit(centre);
+        let target = add(centre, add(scale(probe.right, sx), scale(probe.up, sy)));
+        let (distance, _, _) = fit(target);
+        Camera::look_at(add(target, scale(dir, distance)), target, up, fov_y_deg)
     }
 
     /// [`Camera::framing`] from `azimuth_deg` (about +z, from +x) and `elevation_deg` (above the xy plane).
@@ -119,6 +183,11 @@ impl Camera {
     /// The camera position.
     pub fn eye(&self) -> Vec3 {
         self.eye
+    }
+
+    /// The point looked at.
+    pub fn target(&self) -> Vec3 {
+        self.target
     }
 
     /// Unit vectors of the view frame: right, up, forward (world coordinates).
@@ -215,6 +284,44 @@ mod tests {
     }
 
     #[test]
+    fn point_framing_is_tight_and_centred() {
+        // an elongated diagonal cloud: its box is much larger on screen than the points
+        let points: Vec<Vec3> = (0..50)
+            .map(|i| {
+                let t = i as f64 / 49.0;
+                [0.3 * t, 0.2 * t, 0.1 * t - 0.02 * (t * 7.0).sin()]
+            })
+            .collect();
+        for (az, el) in [(-60.0, 10.0), (120.0, 40.0)] {
+            let (w, h) = (640u32, 480u32);
+            let cam = Camera::framing_points(&points, orbit_direction(az, el), 30.0, 4.0 / 3.0)
+                .expect("camera");
+            let px: Vec<Projected> = points
+                .iter()
+                .map(|&p| cam.project(p, w, h).expect("in front"))
+                .collect();
+            let (x0, x1) = px
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.x), b.max(p.x)));
+            let (y0, y1) = px
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.y), b.max(p.y)));
+            assert!(x0 > 0.0 && x1 < w as f64 && y0 > 0.0 && y1 < h as f64);
+            // the limiting axis spans 85% of the frame, about its centre
+            let fill = ((x1 - x0) / w as f64).max((y1 - y0) / h as f64);
+            assert!((fill - 0.85).abs() < 0.03, "az {az}: fill {fill}");
+            assert!(
+                ((x0 + x1) / 2.0 - 320.0).abs() < 0.03 * w as f64,
+                "{x0} {x1}"
+            );
+            assert!(
+                ((y0 + y1) / 2.0 - 240.0).abs() < 0.03 * h as f64,
+                "{y0} {y1}"
+            );
+        }
+    }
+
+    #[test]
     fn points_behind_the_camera_do_not_project() {
         let cam = Camera::look_at([0.0, -1.0, 0.0], [0.0; 3], [0.0, 0.0, 1.0], 50.0).expect("c");
         assert!(cam.project([0.0, -2.0, 0.0], 100, 100).is_none());
@@ -228,5 +335,7 @@ mod tests {
         assert!(Camera::look_at([1.0, 0.0, 0.0], [0.0; 3], z, 0.0).is_err());
         assert!(Camera::look_at([f64::NAN, 0.0, 0.0], [0.0; 3], z, 40.0).is_err());
         assert!(Camera::framing(&Aabb::empty(), [1.0, 0.0, 0.0], 40.0, 1.0).is_err());
+        assert!(Camera::framing_points(&[], [1.0, 0.0, 0.0], 40.0, 1.0).is_err());
+        assert!(Camera::framing_points(&[[0.0; 3]], [0.0; 3], 40.0, 1.0).is_err());
     }
 }

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use geom::vec3::{add, cross, norm, normalize, scale, sub, Vec3};
-use geom::{Aabb, Mesh};
+use geom::Mesh;
 use hand::HandModel;
 
 use crate::camera::{orbit_direction, Camera};
@@ -51,18 +51,44 @@ pub fn auto_view_direction(object: &Mesh, hand: &HandModel, grasp: &[f64]) -> Re
     Ok(normalize(add(scale(side, c), [0.0, 0.0, s])))
 }
 
-/// The scene of a grasp: the object in [`OBJECT_COLOUR`], the posed hand in [`HAND_COLOUR`].
-pub fn grasp_scene(
+/// A grasp ready to draw: the posed hand, the camera framing it with the object, and the direction the
+/// camera looks from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspShot {
+    /// The hand posed by the grasp, in [`HAND_COLOUR`].
+    pub hand: SceneMesh,
+    /// Frames [`framed_points`] from `direction`.
+    pub camera: Camera,
+    /// Unit vector from the target to the camera.
+    pub direction: Vec3,
+}
+
+/// Poses `grasp` (the `index`-th, named in errors) and frames it with `object` from `view` for images of
+/// aspect ratio `aspect = width / height`.
+pub fn frame_grasp(
     object: &Mesh,
     hand: &HandModel,
     meshes: &HandMeshes,
     grasp: &[f64],
     index: usize,
-) -> Result<Scene> {
-    let mut scene = Scene::new();
-    scene.push(SceneMesh::from_mesh(object, OBJECT_COLOUR));
-    scene.push(meshes.posed(hand, grasp, index, HAND_COLOUR)?);
-    Ok(scene)
+    view: View,
+    aspect: f64,
+) -> Result<GraspShot> {
+    let posed = meshes.posed(hand, grasp, index, HAND_COLOUR)?;
+    let direction = match view {
+        View::Auto => auto_view_direction(object, hand, grasp)?,
+        View::Orbit {
+            azimuth_deg,
+            elevation_deg,
+        } => orbit_direction(azimuth_deg, elevation_deg),
+    };
+    let camera =
+        Camera::framing_points(&framed_points(object, &posed), direction, FOV_Y_DEG, aspect)?;
+    Ok(GraspShot {
+        hand: posed,
+        camera,
+        direction: normalize(direction),
+    })
 }
 
 /// Renders the object and the hand posed by `grasp` (full-resolution link geometry), framing both.
@@ -88,17 +114,11 @@ pub fn render_grasp_with(
 ) -> Result<Image> {
     // refuse a malformed grasp as a hand error (this API poses one grasp, so no index applies)
     hand.root_pose(grasp)?;
-    let scene = grasp_scene(object, hand, meshes, grasp, 0)?;
-    let bounds = grasp_bounds(object, hand, meshes, grasp, 0)?;
-    let direction = match view {
-        View::Auto => auto_view_direction(object, hand, grasp)?,
-        View::Orbit {
-            azimuth_deg,
-            elevation_deg,
-        } => orbit_direction(azimuth_deg, elevation_deg),
-    };
-    let camera = Camera::framing(&bounds, direction, FOV_Y_DEG, options.aspect())?;
-    render(&scene, &camera, options)
+    let shot = frame_grasp(object, hand, meshes, grasp, 0, view, options.aspect())?;
+    let mut scene = Scene::new();
+    scene.push(SceneMesh::from_mesh(object, OBJECT_COLOUR));
+    scene.push(shot.hand);
+    render(&scene, &shot.camera, options)
 }
 
 /// Renders `grasp` from the automatic view at `width × height` (2× supersampled) and writes a PNG file
@@ -119,22 +139,16 @@ pub fn render_grasp_png(
     render_grasp(object, hand, grasp, View::Auto, &options)?.write_png(path)
 }
 
-/// The box a grasp picture frames: the object and the posed hand's vertices within [`FRAME_REACH_M`]
-/// of the object's box (the fingers and the palm; a long forearm runs out of the frame).
-pub fn grasp_bounds(
-    object: &Mesh,
-    hand: &HandModel,
-    meshes: &HandMeshes,
-    grasp: &[f64],
-    index: usize,
-) -> Result<Aabb> {
+/// The points a grasp picture frames: the object's vertices and the posed hand's vertices within
+/// [`FRAME_REACH_M`] of the object's box (the fingers and the palm; a long forearm runs out of the frame).
+pub fn framed_points(object: &Mesh, hand_mesh: &SceneMesh) -> Vec<Vec3> {
     let object_box = object.bounds();
-    let mut b = object_box;
-    let posed = meshes.posed(hand, grasp, index, HAND_COLOUR)?;
-    for &p in posed.positions() {
-        if object_box.distance_squared(p) <= FRAME_REACH_M * FRAME_REACH_M {
-            b.grow(p);
-        }
-    }
-    Ok(b)
+    let mut points = object.vertices().to_vec();
+    points.extend(
+        hand_mesh
+            .positions()
+            .iter()
+            .filter(|p| object_box.distance_squared(**p) <= FRAME_REACH_M * FRAME_REACH_M),
+    );
+    points
 }

@@ -25,8 +25,8 @@ pub use colour::{lambert, shade, Rgb, BACKGROUND, HAND_COLOUR, OBJECT_COLOUR, TE
 pub use error::{Result, VizError};
 pub use font::{draw_text, text_width, GLYPH_HEIGHT, GLYPH_WIDTH};
 pub use grasp_image::{
-    auto_view_direction, grasp_bounds, grasp_scene, render_grasp, render_grasp_png,
-    render_grasp_with, View, FOV_Y_DEG, FRAME_REACH_M,
+    auto_view_direction, frame_grasp, framed_points, render_grasp, render_grasp_png,
+    render_grasp_with, GraspShot, View, FOV_Y_DEG, FRAME_REACH_M,
 };
 pub use image::{Image, MAX_SIDE};
 pub use posed_hand::{HandMeshes, LinkMesh};
@@ -34,7 +34,7 @@ pub use raster::{light_direction, render, RenderOptions};
 pub use scene::{Scene, SceneMesh};
 pub use sheet::{contact_sheet, SheetOptions, Tile};
 pub use viewer::{
-    read_viewer_data, viewer_html, viewer_page, write_viewer, GraspInfo, QuantisedMesh, ViewerData,
-    ViewerGrasp, ViewerGraspEntry, ViewerLink, LINK_TRIANGLE_BUDGET, OBJECT_TRIANGLE_BUDGET,
-    VIEWER_FORMAT,
+    read_viewer_data, viewer_html, viewer_page, write_viewer, GraspInfo, QuantisedMesh,
+    ViewerCamera, ViewerData, ViewerGrasp, ViewerGraspEntry, ViewerLink, LINK_TRIANGLE_BUDGET,
+    OBJECT_TRIANGLE_BUDGET, VIEWER_ASPECT, VIEWER_FORMAT,
 };

@@ -95,26 +95,22 @@
     return { name: q.name, colour: q.colour, triangles: t, flat: flat, normals: normals, faceNormals: faceNormals };
   }
 
-  // ---- camera: orbit around the current grasp's bounds ----
-  function makeCamera(bounds, azimuthDeg, elevationDeg, zoom, fovYDeg, aspect) {
-    var lo = bounds[0], hi = bounds[1];
-    var centre = scale(add(lo, hi), 0.5);
-    var radius = Math.max(1e-6, Math.sqrt(dot(sub(hi, lo), sub(hi, lo))) / 2);
-    var halfY = fovYDeg * Math.PI / 360;
-    var half = Math.min(halfY, Math.atan(aspect * Math.tan(halfY)));
-    var distance = zoom * radius / Math.min(0.95 * Math.sin(half), 0.999999);
+  // ---- camera: orbit around the view's target at its distance (framed in Rust for viewAspect) ----
+  function makeCamera(view, azimuthDeg, elevationDeg, zoom, fovYDeg, aspect, viewAspect) {
     var az = azimuthDeg * Math.PI / 180, el = elevationDeg * Math.PI / 180;
     var dir = [Math.cos(el) * Math.cos(az), Math.cos(el) * Math.sin(az), Math.sin(el)];
-    var eye = add(centre, scale(dir, distance));
     var forward = scale(dir, -1);
     var worldUp = Math.abs(dir[2]) > 0.999 ? [0, 1, 0] : [0, 0, 1];
     var right = normalize(cross(forward, worldUp));
     var up = cross(right, forward);
+    // a window narrower than the framing's aspect steps back so the width still fits
+    var distance = view.distance * zoom * Math.max(1, viewAspect / aspect);
+    var eye = add(view.target, scale(dir, distance));
     // the light comes from behind the viewer, above and to the left (as in the PNG renderer)
     var light = normalize(add(add(scale(forward, -1), scale(up, 0.55)), scale(right, -0.35)));
     return { eye: eye, right: right, up: up, forward: forward, fovY: fovYDeg * Math.PI / 180,
-             near: Math.max(distance - radius * 1.5, distance * 0.01), far: distance + radius * 1.5,
-             light: light };
+             // the arm may reach far beyond the framed points: keep a generous depth range
+             near: Math.max(0.002, distance * 0.02), far: distance + 2, light: light };
   }
 
   // ---- WebGL renderer ----
@@ -294,18 +290,15 @@
       pick.appendChild(opt);
     });
     var state = { current: 0, azimuth: 0, elevation: 20, zoom: 1 };
-    function resetView() {
+    function currentView() {
       var g = grasps[state.current];
-      state.azimuth = g ? g.view[0] : 30;
-      state.elevation = g ? g.view[1] : 20;
-      state.zoom = 1;
+      return g ? g.camera : data.object_camera;
     }
-
-    function objectBounds() {
-      var lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
-      var f = meshes[0].flat;
-      for (var i = 0; i < f.length; i++) { lo[i % 3] = Math.min(lo[i % 3], f[i]); hi[i % 3] = Math.max(hi[i % 3], f[i]); }
-      return [lo, hi];
+    function resetView() {
+      var v = currentView();
+      state.azimuth = v.view[0];
+      state.elevation = v.view[1];
+      state.zoom = 1;
     }
 
     function describe(g) {
@@ -338,8 +331,8 @@
       var w = Math.max(1, Math.round(canvas.clientWidth * dpr)), h = Math.max(1, Math.round(canvas.clientHeight * dpr));
       if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
       var g = grasps[state.current];
-      var bounds = g ? g.bounds : objectBounds();
-      var camera = makeCamera(bounds, state.azimuth, state.elevation, state.zoom, data.fov_y_deg, w / h);
+      var camera = makeCamera(currentView(), state.azimuth, state.elevation, state.zoom, data.fov_y_deg, w / h,
+                              data.viewer_aspect);
       var items = [{ mesh: 0, pose: IDENTITY_POSE }];
       if (g) {
         for (var l = 0; l < data.hand.length; l++) { items.push({ mesh: l + 1, pose: g.poses[l] }); }

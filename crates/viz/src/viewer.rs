@@ -16,10 +16,11 @@ use geom::{Aabb, Mesh};
 use hand::HandModel;
 use serde::{Deserialize, Serialize};
 
+use crate::camera::Camera;
 use crate::colour::{Rgb, HAND_COLOUR, OBJECT_COLOUR};
 use crate::decimate::cluster_vertices;
 use crate::error::Result;
-use crate::grasp_image::{auto_view_direction, grasp_bounds, FOV_Y_DEG};
+use crate::grasp_image::{frame_grasp, View, FOV_Y_DEG};
 use crate::posed_hand::HandMeshes;
 use crate::raster::RenderOptions;
 
@@ -29,6 +30,10 @@ pub const OBJECT_TRIANGLE_BUDGET: usize = 20_000;
 pub const LINK_TRIANGLE_BUDGET: usize = 600;
 /// The `format` field of the embedded JSON.
 pub const VIEWER_FORMAT: &str = "gagrasp-viewer/1";
+/// Aspect ratio (width / height) the page's initial views are framed for; narrower windows step back.
+pub const VIEWER_ASPECT: f64 = 1.6;
+/// Direction of the initial view of a page without grasps: azimuth and elevation, degrees.
+const OBJECT_VIEW_DEG: [f64; 2] = [30.0, 20.0];
 /// Largest quantised coordinate (16 bits).
 const QUANT_MAX: f64 = 65_535.0;
 /// Decimal places kept of pose entries.
@@ -133,6 +138,32 @@ pub struct ViewerLink {
     pub mesh: QuantisedMesh,
 }
 
+/// An initial view of the page: the camera orbits `target` at `distance` (for [`VIEWER_ASPECT`]) from
+/// azimuth and elevation `view` (degrees, world up +z).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewerCamera {
+    pub target: Vec3,
+    pub distance: f64,
+    pub view: [f64; 2],
+}
+
+impl ViewerCamera {
+    /// The orbit description of `camera`.
+    fn of(camera: &Camera) -> Self {
+        let [_, _, forward] = camera.basis();
+        let eye = camera.eye();
+        let target = camera.target();
+        ViewerCamera {
+            target,
+            distance: geom::vec3::norm(geom::vec3::sub(eye, target)),
+            view: [
+                (-forward[1]).atan2(-forward[0]).to_degrees(),
+                (-forward[2]).clamp(-1.0, 1.0).asin().to_degrees(),
+            ],
+        }
+    }
+}
+
 /// One grasp of the page.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ViewerGraspEntry {
@@ -140,10 +171,8 @@ pub struct ViewerGraspEntry {
     pub index: usize,
     /// Per page link (in the order of `hand`), 12 numbers: the rotation row by row, then the translation.
     pub poses: Vec<[f64; 12]>,
-    /// Box around the object and the posed hand: `[min, max]`.
-    pub bounds: [Vec3; 2],
-    /// The automatic view: `[azimuth, elevation]` in degrees.
-    pub view: [f64; 2],
+    /// The automatic view of this grasp (the one [`crate::render_grasp`] draws with [`View::Auto`]).
+    pub camera: ViewerCamera,
     pub info: Option<GraspInfo>,
 }
 
@@ -155,6 +184,10 @@ pub struct ViewerData {
     pub hand_name: String,
     pub fov_y_deg: f64,
     pub ambient: f64,
+    /// The aspect ratio the views are framed for.
+    pub viewer_aspect: f64,
+    /// The initial view when there are no grasps.
+    pub object_camera: ViewerCamera,
     pub object: QuantisedMesh,
     pub hand: Vec<ViewerLink>,
     pub grasps: Vec<ViewerGraspEntry>,
@@ -181,8 +214,15 @@ impl ViewerData {
         let mut entries = Vec::with_capacity(grasps.len());
         for g in grasps {
             let poses = meshes.link_poses(hand, &g.values, g.index)?;
-            let bounds = grasp_bounds(object, hand, &meshes, &g.values, g.index)?;
-            let dir = auto_view_direction(object, hand, &g.values)?;
+            let shot = frame_grasp(
+                object,
+                hand,
+                &meshes,
+                &g.values,
+                g.index,
+                View::Auto,
+                VIEWER_ASPECT,
+            )?;
             entries.push(ViewerGraspEntry {
                 index: g.index,
                 poses: meshes
@@ -199,11 +239,7 @@ impl ViewerData {
                         .map(round)
                     })
                     .collect(),
-                bounds: [bounds.min, bounds.max],
-                view: [
-                    dir[1].atan2(dir[0]).to_degrees(),
-                    dir[2].clamp(-1.0, 1.0).asin().to_degrees(),
-                ],
+                camera: ViewerCamera::of(&shot.camera),
                 info: g.info.clone(),
             });
         }
@@ -213,6 +249,13 @@ impl ViewerData {
             hand_name: hand.name().to_string(),
             fov_y_deg: FOV_Y_DEG,
             ambient: RenderOptions::default().ambient,
+            viewer_aspect: VIEWER_ASPECT,
+            object_camera: ViewerCamera::of(&Camera::framing_points(
+                object.vertices(),
+                crate::camera::orbit_direction(OBJECT_VIEW_DEG[0], OBJECT_VIEW_DEG[1]),
+                FOV_Y_DEG,
+                VIEWER_ASPECT,
+            )?),
             object: QuantisedMesh::new(
                 object.name(),
                 OBJECT_COLOUR,

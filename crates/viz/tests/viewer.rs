@@ -3,8 +3,8 @@
 use geom::vec3::{norm, sub};
 use hand::HandModel;
 use viz::{
-    read_viewer_data, viewer_html, GraspInfo, ViewerGrasp, LINK_TRIANGLE_BUDGET,
-    OBJECT_TRIANGLE_BUDGET, VIEWER_FORMAT,
+    orbit_direction, read_viewer_data, viewer_html, Camera, GraspInfo, ViewerGrasp,
+    LINK_TRIANGLE_BUDGET, OBJECT_TRIANGLE_BUDGET, VIEWER_FORMAT,
 };
 
 fn object() -> geom::Mesh {
@@ -81,16 +81,33 @@ fn the_page_is_offline_and_its_json_holds_the_geometry() {
                 }
             }
         }
-        // the bounds hold the object and every posed link vertex
-        let [lo, hi] = entry.bounds;
+        // the initial view sees the object and every posed link vertex within reach of it
+        let c = &entry.camera;
+        let eye = geom::vec3::add(
+            c.target,
+            geom::vec3::scale(orbit_direction(c.view[0], c.view[1]), c.distance),
+        );
+        let cam = Camera::look_at(eye, c.target, [0.0, 0.0, 1.0], data.fov_y_deg).expect("camera");
+        let (w, h) = (1600, 1000);
+        assert_eq!(data.viewer_aspect, 1.6);
+        let object_box = object.bounds();
+        let mut seen = object.vertices().to_vec();
         for link in &data.hand {
             let p = &fk[link.link];
-            for v in link.mesh.decoded() {
-                let w = p.apply(v);
-                for k in 0..3 {
-                    assert!(w[k] >= lo[k] - 1e-3 && w[k] <= hi[k] + 1e-3);
-                }
-            }
+            seen.extend(
+                link.mesh
+                    .decoded()
+                    .into_iter()
+                    .map(|v| p.apply(v))
+                    .filter(|w| object_box.distance_squared(*w) < 0.09 * 0.09),
+            );
+        }
+        for p in seen {
+            let q = cam.project(p, w, h).expect("in front");
+            assert!(
+                q.x > 0.0 && q.x < w as f64 && q.y > 0.0 && q.y < h as f64,
+                "{p:?} at {q:?}"
+            );
         }
     }
 }
