@@ -97,7 +97,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     };
     if !parent.is_dir() {
         bail!(
-            "cannot create output directory {}: {} does not exist",
+            "cannot create output directory {}: {} is not an existing directory",
             args.out.display(),
             parent.display()
         );

@@ -97,6 +97,10 @@ fn command_line(a: &ExperimentArgs) -> String {
         a.guidance_last
     )
     .to_lowercase()
+        + &a
+            .checkpoint
+            .as_ref()
+            .map_or(String::new(), |c| format!(" --checkpoint {}", c.display()))
 }
 
 /// Runs `gagrasp experiment`; `shipped` is the default GAGrasp checkpoint. Returns the report's

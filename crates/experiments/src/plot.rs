@@ -36,7 +36,7 @@ const PALETTE: [Rgb; 6] = [
 const WIDTH: u32 = 900;
 const HEIGHT: u32 = 560;
 const LEFT: i64 = 90;
-const RIGHT: i64 = 220;
+const RIGHT: i64 = 270;
 const TOP: i64 = 50;
 const BOTTOM: i64 = 70;
 
@@ -60,6 +60,7 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
 }
 
 fn label(v: f64) -> String {
+    let v = if v.abs() < 1e-12 { 0.0 } else { v };
     if v == 0.0 || (v.abs() >= 0.01 && v.abs() < 1e4) {
         let s = format!("{v:.3}");
         s.trim_end_matches('0').trim_end_matches('.').to_string()

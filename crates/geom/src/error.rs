@@ -54,7 +54,7 @@ pub enum GeomError {
         first: usize,
     },
     /// The bounding box is far larger than any graspable object: the file is probably in millimetres.
-    #[error("{name}: largest extent {extent:.3} m exceeds {limit} m; the mesh is probably in millimetres (scale it by 0.001)")]
+    #[error("{name}: largest extent {extent:.3} m exceeds {limit} m; the mesh is probably in millimetres (scale it by 0.001, e.g. with --scale 0.001)")]
     AbsurdExtent {
         name: String,
         extent: f64,

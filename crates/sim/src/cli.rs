@@ -53,10 +53,21 @@ pub fn multidex_mesh_path(dir: &Path, name: &str) -> PathBuf {
     dir.join(dataset).join(object).join(format!("{object}.stl"))
 }
 
-/// Loads the hand: a URDF (meshes read as Y-up decimetres when under `sr_grasp_description`) or the built-in one.
+/// Names of the built-in hands `--hand` accepts besides a URDF file.
+pub const BUILTIN_HANDS: [&str; 1] = ["shadowhand"];
+
+/// Loads the hand: a built-in one by name (`shadowhand`, the default), or a URDF file (meshes read
+/// as Y-up decimetres when under `sr_grasp_description`). A value that is neither a built-in name
+/// nor an existing file is refused with the names that are known.
 pub fn load_hand(path: Option<&Path>) -> Result<HandModel> {
     match path {
         None => Ok(HandModel::shadowhand()?),
+        Some(p) if p.as_os_str() == BUILTIN_HANDS[0] => Ok(HandModel::shadowhand()?),
+        Some(p) if !p.exists() && p.extension().is_none() => Err(SimError::InvalidArgument(format!(
+            "unknown hand name {:?}: the built-in hands are {}; otherwise give a URDF file",
+            p.display().to_string(),
+            BUILTIN_HANDS.join(", ")
+        ))),
         Some(p) => {
             let axes = if p.to_string_lossy().contains("sr_grasp_description") {
                 hand::MeshAxes::YUp
