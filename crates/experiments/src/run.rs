@@ -99,6 +99,60 @@ const SCORE_HEADER: [&str; 7] = [
     "fingertip-only %",
 ];
 
+/// The identity of a trained model's weights: its location plus the size and modification time of
+/// its weights file (a retrained model gets a new identity).
+fn weights_identity(location: &Path) -> String {
+    let file = ["model.safetensors", "checkpoint/model.safetensors"]
+        .iter()
+        .map(|f| location.join(f))
+        .find(|p| p.is_file());
+    let stamp = file
+        .and_then(|f| std::fs::metadata(f).ok())
+        .map(|m| {
+            let t = m
+                .modified()
+                .ok()
+                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                .map_or(0, |d| d.as_nanos());
+            format!("{}-{t}", m.len())
+        })
+        .unwrap_or_default();
+    format!("{}#{stamp}", location.display())
+}
+
+/// Scores `kind` (trained on `fraction`) with `scoring`, re-using a score computed before for the
+/// same weights, objects and scoring (kept under `RUNS/scores/`), so experiments that share a
+/// configuration (the canonical scores of `ood-poses`, `refinement`, `object-size`, the sweep's
+/// lambda = 0) pay for it once.
+fn cached_score(setup: &Setup, kind: ModelKind, fraction: f64, scoring: &Scoring) -> Result<Score> {
+    let objects: Vec<&str> = setup.objects.iter().map(|o| o.name.as_str()).collect();
+    let key = format!(
+        "{}|{}|{:?}|{:?}",
+        kind.name(),
+        weights_identity(&setup.store.location(kind, fraction)),
+        objects,
+        scoring
+    );
+    let path = setup
+        .store
+        .runs
+        .join("scores")
+        .join(format!("{:016x}.json", model::data::name_hash(&key)));
+    if let Some(s) = std::fs::read(&path)
+        .ok()
+        .and_then(|b| serde_json::from_slice::<Score>(&b).ok())
+    {
+        return Ok(s);
+    }
+    let generator = setup.store.generator(kind, fraction, &setup.hand)?;
+    let s = score(generator.as_ref(), &setup.hand, &setup.objects, scoring)?;
+    std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
+        .map_err(|e| ExperimentError::Input(format!("cannot create {}: {e}", path.display())))?;
+    let json = serde_json::to_vec(&s).map_err(|e| ExperimentError::Input(e.to_string()))?;
+    geom::write_atomic(&path, &json)?;
+    Ok(s)
+}
+
 /// Runs `experiment` and returns the report's path.
 pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
     std::fs::create_dir_all(&setup.out).map_err(|e| {
@@ -174,13 +228,7 @@ fn data_efficiency(
             points: Vec::new(),
         };
         for &f in &setup.fractions {
-            let generator = setup.store.generator(m, f, &setup.hand)?;
-            let s = score(
-                generator.as_ref(),
-                &setup.hand,
-                &setup.objects,
-                &setup.scoring,
-            )?;
+            let s = cached_score(setup, m, f, &setup.scoring)?;
             let label = format!("{} @ {}%", m.name(), 100.0 * f);
             rows.push(score_row(&label, &s));
             si.points.push((100.0 * f, 100.0 * s.isaac()));
@@ -231,23 +279,12 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
     models_trained_note(setup, report, 1.0);
     let mut rows = Vec::new();
     for &m in &setup.models {
-        let generator = setup.store.generator(m, 1.0, &setup.hand)?;
-        let canonical = score(
-            generator.as_ref(),
-            &setup.hand,
-            &setup.objects,
-            &setup.scoring,
-        )?;
+        let canonical = cached_score(setup, m, 1.0, &setup.scoring)?;
         let posed_scoring = Scoring {
             random_pose: Some(setup.scoring.seed ^ 0x000d_05e5),
             ..setup.scoring
         };
-        let posed = score(
-            generator.as_ref(),
-            &setup.hand,
-            &setup.objects,
-            &posed_scoring,
-        )?;
+        let posed = cached_score(setup, m, 1.0, &posed_scoring)?;
         rows.push(score_row(&format!("{} canonical", m.name()), &canonical));
         rows.push(score_row(&format!("{} random pose", m.name()), &posed));
         scores.push((format!("{} canonical", m.name()), canonical));
@@ -274,10 +311,10 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
             continue;
         }
         for lambda in [0.0, setup.lambda] {
-            let s = score(
-                generator.as_ref(),
-                &setup.hand,
-                &setup.objects,
+            let s = cached_score(
+                setup,
+                m,
+                1.0,
                 &Scoring {
                     lambda,
                     ..setup.scoring
@@ -317,14 +354,11 @@ fn lambda_sweep(
         name: "contacts".into(),
         points: Vec::new(),
     };
-    let generator = setup
-        .store
-        .generator(ModelKind::Gagrasp, 1.0, &setup.hand)?;
     for &lambda in &setup.lambdas {
-        let s = score(
-            generator.as_ref(),
-            &setup.hand,
-            &setup.objects,
+        let s = cached_score(
+            setup,
+            ModelKind::Gagrasp,
+            1.0,
             &Scoring {
                 lambda,
                 ..setup.scoring
@@ -403,13 +437,7 @@ fn object_size(
     let mut series = Vec::new();
     let mut rows = Vec::new();
     for &m in &setup.models {
-        let generator = setup.store.generator(m, 1.0, &setup.hand)?;
-        let s = score(
-            generator.as_ref(),
-            &setup.hand,
-            &setup.objects,
-            &setup.scoring,
-        )?;
+        let s = cached_score(setup, m, 1.0, &setup.scoring)?;
         series.push(Series {
             name: m.name().into(),
             points: s

@@ -49,7 +49,7 @@ impl Scoring {
 }
 
 /// One object's figures.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ObjectScore {
     pub object: String,
     pub diagonal_m: f64,
@@ -65,7 +65,7 @@ pub struct ObjectScore {
 }
 
 /// A model's figures over the objects.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Score {
     pub model: String,
     pub per_object: Vec<ObjectScore>,
