@@ -120,18 +120,19 @@ fn weights_identity(location: &Path) -> String {
     format!("{}#{stamp}", location.display())
 }
 
-/// Scores `kind` (trained on `fraction`) with `scoring`, re-using a score computed before for the
-/// same weights, objects and scoring (kept under `RUNS/scores/`), so experiments that share a
-/// configuration (the canonical scores of `ood-poses`, `refinement`, `object-size`, the sweep's
-/// lambda = 0) pay for it once.
+/// Scores `kind` (trained on `fraction`; trained first if it is not yet) with `scoring`, re-using
+/// a score computed before for the same weights, objects and scoring (kept under `RUNS/scores/`),
+/// so experiments that share a configuration (the canonical scores of `ood-poses`, `refinement`,
+/// `object-size`, the sweep's lambda = 0) pay for it once.
 fn cached_score(setup: &Setup, kind: ModelKind, fraction: f64, scoring: &Scoring) -> Result<Score> {
+    let generator = setup.store.generator(kind, fraction, &setup.hand)?;
     let objects: Vec<&str> = setup.objects.iter().map(|o| o.name.as_str()).collect();
     let key = format!(
-        "{}|{}|{:?}|{:?}",
+        "{}|{}|{:?}|{}",
         kind.name(),
         weights_identity(&setup.store.location(kind, fraction)),
         objects,
-        scoring
+        scoring.key()
     );
     let path = setup
         .store
@@ -144,7 +145,6 @@ fn cached_score(setup: &Setup, kind: ModelKind, fraction: f64, scoring: &Scoring
     {
         return Ok(s);
     }
-    let generator = setup.store.generator(kind, fraction, &setup.hand)?;
     let s = score(generator.as_ref(), &setup.hand, &setup.objects, scoring)?;
     std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
         .map_err(|e| ExperimentError::Input(format!("cannot create {}: {e}", path.display())))?;
@@ -273,7 +273,7 @@ fn data_efficiency(
 
 fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
     report.line(&format!(
-        "Each test object is shown in one uniformly random rotation (SO(3)) plus a translation uniform in +-{} m per axis (seeded by the object's name); the sampled grasps are mapped back by the inverse transform and evaluated on the canonical mesh. Models trained on canonical poses only (FFHNet-like: with its random-pose augmentation).",
+        "Each test object is shown in one uniformly random rotation (SO(3)) plus a translation uniform in +-{} m per axis (seeded by the object's name); the sampled grasps are mapped back by the inverse transform and evaluated on the canonical mesh. Models trained on canonical poses only (FFHNet-like: with its random-pose augmentation). The single-view rows show each model, in the canonical pose, only the points a depth camera sees from one direction (seeded per object; 2 mm pixels), resampled to its point count: the model is not told the cloud is partial.",
         setup.scoring.reach
     ));
     models_trained_note(setup, report, 1.0);
@@ -285,10 +285,20 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
             ..setup.scoring
         };
         let posed = cached_score(setup, m, 1.0, &posed_scoring)?;
+        let partial_scoring = Scoring {
+            partial_view: true,
+            ..setup.scoring
+        };
+        let partial = cached_score(setup, m, 1.0, &partial_scoring)?;
         rows.push(score_row(&format!("{} canonical", m.name()), &canonical));
         rows.push(score_row(&format!("{} random pose", m.name()), &posed));
+        rows.push(score_row(
+            &format!("{} single view (canonical pose)", m.name()),
+            &partial,
+        ));
         scores.push((format!("{} canonical", m.name()), canonical));
         scores.push((format!("{} random pose", m.name()), posed));
+        scores.push((format!("{} single view", m.name()), partial));
     }
     report.table(&SCORE_HEADER, &rows);
     Ok(())

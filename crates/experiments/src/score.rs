@@ -31,6 +31,10 @@ pub struct Scoring {
     /// uniform in +-`reach` m; grasps are mapped back to the canonical frame to be evaluated.
     pub random_pose: Option<u64>,
     pub reach: f64,
+    /// Show the model a single-view partial cloud (a depth camera along a direction seeded per
+    /// object, 2 mm pixels; see `geom::single_view_cloud`), resampled to its point count, instead
+    /// of samples of the whole surface. Guidance and evaluation still use the whole mesh.
+    pub partial_view: bool,
 }
 
 impl Scoring {
@@ -44,7 +48,25 @@ impl Scoring {
             guidance_clip: 0.05,
             random_pose: None,
             reach: 0.2,
+            partial_view: false,
         }
+    }
+}
+
+impl Scoring {
+    /// A stable text key of the scoring (for caches): every field, partial views marked only when on.
+    pub fn key(&self) -> String {
+        format!(
+            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}",
+            self.n,
+            self.seed,
+            self.lambda,
+            self.guidance_last,
+            self.guidance_clip,
+            self.random_pose,
+            self.reach,
+            if self.partial_view { " partial_view" } else { "" }
+        )
     }
 }
 
@@ -126,6 +148,15 @@ fn fingertip_only(hand: &HandModel, object: &TestObject, grasp: &[f64]) -> Resul
     Ok(Some(touching.all(|d| d)))
 }
 
+/// A single-view cloud of `object` from a direction drawn with `seed`, resampled to `points`.
+fn partial_cloud(object: &TestObject, points: usize, seed: u64) -> Result<Vec<[f64; 3]>> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7669_6577);
+    let view = RigidTransform::random(&mut rng, 0.0).apply([0.0, 0.0, 1.0]);
+    let visible = geom::single_view_cloud(&object.mesh, view, points, 0.002, seed)?;
+    let cloud = geom::PointCloud::new(format!("{} (single view)", object.name), visible)?;
+    Ok(cloud.resample(points, seed)?)
+}
+
 /// Samples `scoring.n` grasps per object from `generator` and scores them.
 pub fn score(
     generator: &dyn GraspGenerator,
@@ -145,7 +176,12 @@ pub fn score(
     let mut per_object = Vec::with_capacity(objects.len());
     for object in objects {
         let seed = scoring.seed ^ name_hash(&object.name);
-        let mut cloud = object_cloud(&object.mesh, &object.name, generator.cloud_points(), seed);
+        let points = generator.cloud_points();
+        let mut cloud = if scoring.partial_view {
+            partial_cloud(object, points, seed)?
+        } else {
+            object_cloud(&object.mesh, &object.name, points, seed)
+        };
         let pose = scoring.random_pose.map(|s| {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s ^ name_hash(&object.name));
             RigidTransform::random(&mut rng, scoring.reach)
