@@ -1,6 +1,8 @@
 //! Throughput of the whole test on the first 64 GenDexGrasp apple grasps under both variants
 //! (`cargo bench -p sim --bench eval`; needs ../shared/data, skipped without it). Criterion's
-//! throughput line is in grasps per second on rayon's thread pool (`RAYON_NUM_THREADS`).
+//! throughput line is in grasps per second on rayon's thread pool (`RAYON_NUM_THREADS`). The
+//! evaluator stops a grasp's test at its first failed direction (`sim::trial::Pushes`), so the figure
+//! depends on how many grasps fail; `examples/phases.rs` splits one grasp's time into its phases.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use sim::cli::{load_hand, multidex_mesh_path};

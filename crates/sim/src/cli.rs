@@ -63,11 +63,13 @@ pub fn load_hand(path: Option<&Path>) -> Result<HandModel> {
     match path {
         None => Ok(HandModel::shadowhand()?),
         Some(p) if p.as_os_str() == BUILTIN_HANDS[0] => Ok(HandModel::shadowhand()?),
-        Some(p) if !p.exists() && p.extension().is_none() => Err(SimError::InvalidArgument(format!(
-            "unknown hand name {:?}: the built-in hands are {}; otherwise give a URDF file",
-            p.display().to_string(),
-            BUILTIN_HANDS.join(", ")
-        ))),
+        Some(p) if !p.exists() && p.extension().is_none() => {
+            Err(SimError::InvalidArgument(format!(
+                "unknown hand name {:?}: the built-in hands are {}; otherwise give a URDF file",
+                p.display().to_string(),
+                BUILTIN_HANDS.join(", ")
+            )))
+        }
         Some(p) => {
             let axes = if p.to_string_lossy().contains("sr_grasp_description") {
                 hand::MeshAxes::YUp

@@ -1,5 +1,10 @@
 //! Hand surface points against the object: signed distances of the 64-per-link visual surface samples,
 //! from which come the squeeze mask, the penetration depth and the contact count.
+//!
+//! Every consumer asks only whether a point is inside the object (penetration) or within a few
+//! millimetres of it (squeeze mask, contact count), so a point farther than the measurement's cutoff
+//! from the mesh's bounding box (hence from the mesh) is not measured: its distance is `+inf`. The
+//! others get the exact signed distance (BVH closest point, winding-number sign).
 
 use geom::vec3::Vec3;
 use hand::HandModel;
@@ -18,13 +23,20 @@ pub struct SurfaceContact {
     pub points: Vec<Vec3>,
     /// Unit outward normals of the hand surface.
     pub normals: Vec<Vec3>,
-    /// Signed distance to the object surface (negative inside the object).
+    /// Signed distance to the object surface (negative inside the object); `+inf` for points farther
+    /// than the cutoff from the mesh's bounding box.
     pub distances: Vec<f64>,
 }
 
 impl SurfaceContact {
-    /// Places the hand's surface samples at `grasp` and measures them against the object mesh.
-    pub fn measure(hand: &HandModel, object: &ObjectModel, grasp: &[f64]) -> Result<Self> {
+    /// Places the hand's surface samples at `grasp` and measures those within `cutoff` (m) of the object
+    /// mesh's bounding box against the mesh (see the module docs).
+    pub fn measure(
+        hand: &HandModel,
+        object: &ObjectModel,
+        grasp: &[f64],
+        cutoff: f64,
+    ) -> Result<Self> {
         let poses = hand.link_poses(grasp)?;
         let surface = hand.surface();
         let mut out = SurfaceContact {
@@ -40,7 +52,11 @@ impl SurfaceContact {
             out.points.push(p);
             out.normals.push(pose.rotate(*n));
             out.distances
-                .push(object.query().signed_distance(p).distance);
+                .push(if object.bounds().distance_squared(p) > cutoff * cutoff {
+                    f64::INFINITY
+                } else {
+                    object.query().signed_distance(p).distance
+                });
         }
         Ok(out)
     }

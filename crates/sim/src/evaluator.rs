@@ -13,7 +13,7 @@ use crate::report::GraspReport;
 use crate::rig::HandRig;
 use crate::scene::Scene;
 use crate::squeeze::squeeze_targets;
-use crate::trial::{push_test, settle, PushOutcome};
+use crate::trial::{push_test, settle, PushOutcome, Pushes};
 
 /// How far (rad, or m for prismatic joints) a joint may lie outside its limits before the grasp is
 /// rejected; within it, the joint is clamped into its limits (as the anchor's joint limits do silently).
@@ -105,12 +105,13 @@ impl Evaluator {
 
     /// Runs the whole test on one validated grasp.
     pub fn run(&self, object: &ObjectModel, grasp: &[f64]) -> Result<GraspOutcome> {
-        let contact = SurfaceContact::measure(&self.hand, object, grasp)?;
+        let cutoff = CONTACT_DISTANCE.max(self.params.squeeze.contact_distance);
+        let contact = SurfaceContact::measure(&self.hand, object, grasp, cutoff)?;
         let targets = squeeze_targets(&self.params.squeeze, &self.hand, grasp, &contact)?;
         let mut scene =
             Scene::with_hand(&self.params, object, &self.hand, &self.rig, grasp, &targets)?;
         settle(&self.params, &mut scene);
-        let push = push_test(&self.params, object, &mut scene);
+        let push = push_test(&self.params, object, &mut scene, Pushes::UntilFailure);
         Ok(GraspOutcome {
             push,
             penetration_mm: contact.penetration_mm(),
@@ -131,6 +132,7 @@ impl Evaluator {
                 success: o.push.success,
                 displacement_m: o.push.displacement_m,
                 rotation_deg: o.push.rotation_deg,
+                pushes_run: o.push.pushes_run,
                 penetration_mm: o.penetration_mm,
                 contacts: o.contacts,
                 joints: g[9..].to_vec(),

@@ -21,7 +21,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
-use geom::{Mesh, MeshQuery};
+use geom::{Aabb, Mesh, MeshQuery};
 use rapier3d::math::{Pose, Vector};
 use rapier3d::parry::transformation::convex_hull;
 use rapier3d::parry::transformation::vhacd::{VHACDParameters, VHACD};
@@ -260,6 +260,7 @@ pub struct ObjectModel {
     decomposition: Arc<ConvexDecomposition>,
     shape: SharedShape,
     volume: f64,
+    bounds: Aabb,
 }
 
 impl std::fmt::Debug for ObjectModel {
@@ -286,6 +287,7 @@ impl ObjectModel {
         Ok(ObjectModel {
             query: Arc::new(MeshQuery::new(&mesh)),
             volume: mesh.volume().abs(),
+            bounds: mesh.bounds(),
             mesh: Arc::new(mesh),
             name,
             decomposition,
@@ -321,6 +323,11 @@ impl ObjectModel {
     /// The enclosed volume of the mesh (m^3), which sizes the anchor's push force.
     pub fn mesh_volume(&self) -> f64 {
         self.volume
+    }
+
+    /// The mesh's axis-aligned bounding box.
+    pub fn bounds(&self) -> &Aabb {
+        &self.bounds
     }
 
     /// The convex decomposition.

@@ -14,10 +14,16 @@ pub struct GraspReport {
     /// Position of the grasp in its file.
     pub index: usize,
     pub success: bool,
-    /// Displacement per direction (+x, -x, +y, -y, +z, -z), m.
+    /// Displacement per direction (+x, -x, +y, -y, +z, -z), m. The test stops at the first direction
+    /// that fails, so the later ones are NaN, written `null` in the JSON (as all six are for a
+    /// grasp that could not be evaluated).
+    #[serde(deserialize_with = "nan_for_null")]
     pub displacement_m: [f64; 6],
-    /// Rotation per direction, degrees.
+    /// Rotation per direction, degrees (NaN / `null` where not run).
+    #[serde(deserialize_with = "nan_for_null")]
     pub rotation_deg: [f64; 6],
+    /// Directions run (6 unless one failed early; 0 for a grasp that could not be evaluated).
+    pub pushes_run: usize,
     /// Deepest hand surface point inside the object, mm.
     pub penetration_mm: f64,
     /// Links within 5 mm of the object.
@@ -38,12 +44,20 @@ impl GraspReport {
             success: false,
             displacement_m: [f64::NAN; 6],
             rotation_deg: [f64::NAN; 6],
+            pushes_run: 0,
             penetration_mm: f64::NAN,
             contacts: 0,
             joints: Vec::new(),
             error: Some(error),
         }
     }
+}
+
+/// Reads six numbers where `null` (a push that was not run) is NaN, the inverse of how serde_json
+/// writes NaN.
+fn nan_for_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 6], D::Error> {
+    let values = <[Option<f64>; 6]>::deserialize(d)?;
+    Ok(values.map(|v| v.unwrap_or(f64::NAN)))
 }
 
 /// Aggregates over one object's grasps.

@@ -1,4 +1,10 @@
 //! The test proper: settle with the squeeze target held, then the six loads, and the success rule.
+//!
+//! Early stop ([`Pushes::UntilFailure`], what the evaluator runs): success needs every direction under
+//! its limits, so the first direction that breaks one decides the verdict (a failure), and the
+//! remaining directions are not run. Their displacement and rotation are NaN (`null` in the JSON
+//! report) and [`PushOutcome::pushes_run`] says how many ran. The directions that do run are the same
+//! steps from the same state as without the stop, so every verdict is unchanged.
 
 use crate::convert::rotation_angle_deg;
 use crate::object::ObjectModel;
@@ -8,10 +14,13 @@ use crate::scene::{ObjectStep, Scene};
 /// What happened to the object in the six directions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PushOutcome {
-    /// Displacement of the object's origin over each direction (m), in the order of [`DIRECTIONS`].
+    /// Displacement of the object's origin over each direction (m), in the order of [`DIRECTIONS`];
+    /// NaN for the directions after the first failed one (not run).
     pub displacement_m: [f64; 6],
-    /// Rotation of the object over each direction (degrees).
+    /// Rotation of the object over each direction (degrees); NaN where not run.
     pub rotation_deg: [f64; 6],
+    /// Directions run: 6, or the index of the first failed direction plus one.
+    pub pushes_run: usize,
     /// Every displacement (and, where the variant checks it, every rotation) under its limit.
     pub success: bool,
 }
@@ -53,13 +62,34 @@ pub fn settle(params: &ProtocolParams, scene: &mut Scene) {
     }
 }
 
-/// Runs the six loads on a settled scene: back to back (`isaac`) or each from the settled state
-/// (`strict`), and applies the success rule.
-pub fn push_test(params: &ProtocolParams, object: &ObjectModel, scene: &mut Scene) -> PushOutcome {
+/// How many of the six directions [`push_test`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pushes {
+    /// Up to and including the first direction that fails (the verdict is then decided).
+    UntilFailure,
+    /// All six, whatever happens (for calibration and studies of the displacements).
+    All,
+}
+
+/// Whether one direction's displacement (m) and rotation (degrees) are within the variant's limits.
+fn holds(params: &ProtocolParams, displacement: f64, rotation: f64) -> bool {
+    displacement < params.max_displacement
+        && params.max_rotation_deg.is_none_or(|limit| rotation < limit)
+}
+
+/// Runs the loads on a settled scene, back to back (`isaac`) or each from the settled state
+/// (`strict`), as many as `pushes` says (see the module docs), and applies the success rule.
+pub fn push_test(
+    params: &ProtocolParams,
+    object: &ObjectModel,
+    scene: &mut Scene,
+    pushes: Pushes,
+) -> PushOutcome {
     let settled = params.reset_each_direction.then(|| scene.snapshot());
     let mass = scene.object_mass();
-    let mut displacement_m = [0.0; 6];
-    let mut rotation_deg = [0.0; 6];
+    let mut displacement_m = [f64::NAN; 6];
+    let mut rotation_deg = [f64::NAN; 6];
+    let mut pushes_run = 0;
     for (k, dir) in DIRECTIONS.iter().enumerate() {
         if let Some(s) = &settled {
             scene.restore(s);
@@ -72,14 +102,20 @@ pub fn push_test(params: &ProtocolParams, object: &ObjectModel, scene: &mut Scen
         let end = scene.object_pose();
         displacement_m[k] = (end.translation - start.translation).length() as f64;
         rotation_deg[k] = rotation_angle_deg(start.rotation, end.rotation);
+        pushes_run = k + 1;
+        if pushes == Pushes::UntilFailure && !holds(params, displacement_m[k], rotation_deg[k]) {
+            break;
+        }
     }
-    let success = displacement_m.iter().all(|&d| d < params.max_displacement)
-        && params
-            .max_rotation_deg
-            .is_none_or(|limit| rotation_deg.iter().all(|&r| r < limit));
+    let success = pushes_run == DIRECTIONS.len()
+        && displacement_m
+            .iter()
+            .zip(&rotation_deg)
+            .all(|(&d, &r)| holds(params, d, r));
     PushOutcome {
         displacement_m,
         rotation_deg,
+        pushes_run,
         success,
     }
 }

@@ -63,7 +63,10 @@ fn bad_grasps_are_reported_and_the_rest_evaluated() {
     assert_eq!(report.errors, 3);
     for r in &report.per_grasp[..4] {
         assert!(r.error.is_none(), "{:?}", r.error);
-        assert!(r.displacement_m.iter().all(|d| d.is_finite()));
+        assert!((1..=6).contains(&r.pushes_run), "{}", r.pushes_run);
+        assert!(r.displacement_m[..r.pushes_run]
+            .iter()
+            .all(|d| d.is_finite()));
     }
     let e = |i: usize| report.per_grasp[i].error.clone().unwrap();
     assert!(
@@ -163,5 +166,20 @@ fn results_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(bits(&one), bits(&two));
     assert_eq!(bits(&one), bits(&three));
-    assert_eq!(one, two);
+    // the rest field by field (NaN for skipped pushes makes the rows unequal under `==`)
+    let rest = |r: &Vec<sim::GraspReport>| -> Vec<_> {
+        r.iter()
+            .map(|g| {
+                (
+                    g.success,
+                    g.pushes_run,
+                    g.penetration_mm.to_bits(),
+                    g.contacts,
+                    g.error.clone(),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(rest(&one), rest(&two));
+    assert_eq!(rest(&one), rest(&three));
 }

@@ -3,7 +3,7 @@
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::{Load, Protocol};
 use sim::scene::{ObjectStep, Scene};
-use sim::trial::push_test;
+use sim::trial::{push_test, Pushes};
 
 fn box_object() -> ObjectModel {
     let mesh = geom::primitives::box_mesh([0.025, 0.03, 0.035]).unwrap();
@@ -30,7 +30,7 @@ fn isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     assert!((scene.object_mass() - 10_000.0 * volume).abs() < 1e-3 * 10_000.0 * volume);
     let expected = physx_free_motion(0.5, 10.0, 1.0 / 60.0, 60);
     // from rest (the first direction)
-    let outcome = push_test(&params, &object, &mut scene);
+    let outcome = push_test(&params, &object, &mut scene, Pushes::All);
     let d = outcome.displacement_m[0];
     assert!((0.038..=0.045).contains(&d), "{d} m");
     assert!(
@@ -44,7 +44,13 @@ fn isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     }
     // GenDexGrasp's 50 steps: 3.1-3.7 cm
     let mut scene = Scene::object_only(&Protocol::Isaac.params(50), &object);
-    let d50 = push_test(&Protocol::Isaac.params(50), &object, &mut scene).displacement_m[0];
+    let d50 = push_test(
+        &Protocol::Isaac.params(50),
+        &object,
+        &mut scene,
+        Pushes::All,
+    )
+    .displacement_m[0];
     assert!((0.031..=0.037).contains(&d50), "{d50}");
 }
 
@@ -68,7 +74,7 @@ fn a_fine_mesh_gets_its_mass_and_moves_like_the_box() {
     let ratio = scene.object_mass() / (params.object_density * volume);
     // 64 vertices on a sphere keep about 95 % of its volume
     assert!((0.9..=1.0).contains(&ratio), "mass ratio {ratio}");
-    let d = push_test(&params, &object, &mut scene).displacement_m[0];
+    let d = push_test(&params, &object, &mut scene, Pushes::All).displacement_m[0];
     assert!((0.038..=0.045).contains(&d), "{d} m");
 }
 
@@ -79,7 +85,7 @@ fn isaac_without_damping_moves_25_cm() {
     params.load_damping.angular = 0.0;
     let object = box_object();
     let mut scene = Scene::object_only(&params, &object);
-    let d = push_test(&params, &object, &mut scene).displacement_m[0];
+    let d = push_test(&params, &object, &mut scene, Pushes::All).displacement_m[0];
     assert!((d - 0.254).abs() < 0.003, "{d}");
 }
 
@@ -91,7 +97,7 @@ fn strict_free_object_falls_half_a_t_squared() {
     };
     let object = box_object();
     let mut scene = Scene::object_only(&params, &object);
-    let outcome = push_test(&params, &object, &mut scene);
+    let outcome = push_test(&params, &object, &mut scene, Pushes::All);
     let t = 60.0 / 60.0;
     let expected = 0.5 * a * t * t;
     for d in outcome.displacement_m {
