@@ -1,13 +1,14 @@
 //! The offline HTML viewer: one self-contained page (no network, all code inline) that draws the object
 //! and the hand posed by each grasp in 3D with mouse orbit and zoom, a selector over the grasps and, per
 //! grasp, what an evaluation said about it. The page renders with WebGL and falls back to a canvas-2D
-//! painter's-algorithm renderer where WebGL is unavailable.
+//! painter's-algorithm renderer where WebGL is unavailable (`page.html#canvas2d` asks for the fallback).
 //!
 //! Geometry is embedded once as JSON in a `<script type="application/json" id="gagrasp-data">` element
 //! (see [`VIEWER_FORMAT`]): the object simplified to at most [`OBJECT_TRIANGLE_BUDGET`] triangles and
 //! each hand link to at most [`LINK_TRIANGLE_BUDGET`], vertices quantised to 16 bits on their bounding
-//! box; each grasp adds only its link poses (rotation and translation rounded to 1e-5), so a page grows
-//! by about 2.5 kB per grasp of the 25-link ShadowHand.
+//! box; each grasp adds only its link poses (rotation and translation rounded to 1e-5) and its initial
+//! view, so a page grows by about 2.8 kB per grasp of the 25-link ShadowHand (about 0.78 MB for a
+//! 20,000-triangle object and the hand, 0.96 MB with 64 grasps).
 
 use std::path::Path;
 
@@ -27,7 +28,7 @@ use crate::raster::RenderOptions;
 /// Triangles kept of the object mesh in a page.
 pub const OBJECT_TRIANGLE_BUDGET: usize = 20_000;
 /// Triangles kept of each hand link in a page.
-pub const LINK_TRIANGLE_BUDGET: usize = 600;
+pub const LINK_TRIANGLE_BUDGET: usize = 1_200;
 /// The `format` field of the embedded JSON.
 pub const VIEWER_FORMAT: &str = "gagrasp-viewer/1";
 /// Aspect ratio (width / height) the page's initial views are framed for; narrower windows step back.
