@@ -1,9 +1,12 @@
-//! `gagrasp refine`: descend the physics loss L_phys on every grasp of a file.
+//! `gagrasp refine`: descend the physics loss on every grasp of a file: the paper's L_phys plus the
+//! penetration penalty a3 L_pen (`diffphys::PhysConfig::refinement`), so that refinement does not push
+//! the fingers into the object.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Options of `gagrasp refine`.
+/// Options of `gagrasp refine` (the loss is L_phys + 0.1 L_pen, the paper's L_phys with a penetration
+/// penalty; guidance during sampling uses the paper's L_phys alone).
 #[derive(clap::Args)]
 pub struct Args {
     /// Input grasp file (the project's JSON grasp file).
@@ -48,6 +51,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     println!(
         "{:<14} {:>12.5} {:>12.5}",
         "mean L_stab", report.mean_stability_before, report.mean_stability_after
+    );
+    println!(
+        "{:<14} {:>12.2} {:>12.2}",
+        "mean depth mm",
+        1e3 * report.mean_depth_before,
+        1e3 * report.mean_depth_after
     );
     println!(
         "{} grasps written to {}",
