@@ -38,14 +38,17 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kib| kib / 1024.0)
 }
 
-/// Measures `kind` in this process (the child side of [`measure`]).
+/// Measures `kind` in this process (the child side of [`measure`]); GAGrasp at the architecture of
+/// the store's checkpoint (or `gagrasp_size` without one).
 pub fn run_probe(kind: ModelKind, store: &ModelStore, hand: &Arc<HandModel>) -> Result<Probe> {
     let mut tc = TrainConfig::new(store.seed, 100);
     tc.checkpoint_every = 0;
     type Step = Box<dyn FnMut() -> Result<()>>;
     let (parameters, mut step): (usize, Step) = match kind {
         ModelKind::Gagrasp => {
-            let cfg = store.gagrasp_size.config();
+            let cfg = model::Checkpoint::open(&store.gagrasp_checkpoint)
+                .map(|c| c.meta.model)
+                .unwrap_or_else(|_| store.gagrasp_size.config());
             let data = dataset(store, hand, cfg.cloud_points)?;
             let mut trainer = Trainer::new(&cfg, tc.clone(), data, hand.clone())?;
             let n = trainer.parameter_count();
