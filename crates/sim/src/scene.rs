@@ -60,6 +60,11 @@ pub const PREDICTION_DISTANCE: f32 = 5e-4;
 /// substeps. On the first 64 GenDexGrasp apple grasps `isaac` passes 58, 63 and 64 at 4, 8 and 16
 /// substeps (median worst displacement 2.9, 1.5, 0.7 mm) and `strict` 54 and 57 at 4 and 8: 8 is the
 /// fewest at which the outcome has settled, and it gives the independent port's 63/64 and 57/64.
+/// Velocity iterations do not replace substeps (first 64, `isaac`/`strict`): 4 substeps x 2 PGS
+/// iterations 60/55, 4 x 3 59/51, 3 x 3 58/46, 2 x 4 55/34, 6 x 1 58/55; no stabilisation iteration
+/// at 8 substeps 33/4. This is what bounds the evaluator's speed: a step is ~75% Rapier multibody work
+/// (the per-substep mass matrix, its factorisation, the generic joint and contact constraints), so
+/// its cost is set by the substeps times the finger links.
 pub const SOLVER_ITERATIONS: usize = 8;
 
 const HAND_GROUP: Group = Group::GROUP_1;
