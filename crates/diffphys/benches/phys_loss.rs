@@ -1,4 +1,5 @@
-//! L_phys and its gradient for 64 GenDexGrasp apple grasps (M = 6, default T_sim) on 2 threads.
+//! L_phys and its gradient for 64 GenDexGrasp apple grasps (M = 6, default T_sim) on 2 threads: the
+//! paper's loss (guidance) and the refinement loss with the penetration term.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use diffphys::{FieldOptions, ObjectField, PhysConfig, PhysLoss};
@@ -30,6 +31,7 @@ fn bench(c: &mut Criterion) {
         })
         .collect();
     let loss = PhysLoss::new(&field, &hand, PhysConfig::default()).expect("loss");
+    let refinement = PhysLoss::new(&field, &hand, PhysConfig::refinement()).expect("loss");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
@@ -38,6 +40,9 @@ fn bench(c: &mut Criterion) {
     g.sample_size(30);
     g.bench_function("loss_and_grad", |b| {
         b.iter(|| pool.install(|| loss.loss_and_grad(&grasps)))
+    });
+    g.bench_function("loss_and_grad_refinement", |b| {
+        b.iter(|| pool.install(|| refinement.loss_and_grad(&grasps)))
     });
     g.bench_function("loss_only", |b| {
         b.iter(|| pool.install(|| loss.loss(&grasps)))
