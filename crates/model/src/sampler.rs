@@ -136,7 +136,9 @@ impl<'a> Sampler<'a> {
         Ok(out)
     }
 
-    /// `mean -= lambda (dg/dx) grad_g L_phys(g(mean))`, clipped per element.
+    /// `mean -= lambda (dg/dx) grad_g L_phys(g(mean))`, clipped per element. A grasp whose
+    /// physics gradient is not finite (the penalty simulation can overflow for a hand deep inside
+    /// the object) keeps its unguided mean for that step instead of stopping the whole batch.
     fn guide(
         &self,
         mean: &mut [f32],
@@ -161,14 +163,11 @@ impl<'a> Sampler<'a> {
             ));
         }
         for (x, g) in mean.chunks_exact_mut(33).zip(&grads) {
+            if g.iter().any(|v| !v.is_finite()) {
+                continue;
+            }
             for i in 0..33 {
                 let mut step = opts.guidance * jac[i] * f64::from(g[i]);
-                if !step.is_finite() {
-                    return Err(ModelError::NonFinite {
-                        what: "guidance gradient".into(),
-                        detail: format!("component {i}"),
-                    });
-                }
                 if let Some(clip) = opts.guidance_clip {
                     step = step.clamp(-clip, clip);
                 }
