@@ -58,7 +58,24 @@ impl Default for PhysConfig {
 }
 
 impl PhysConfig {
-    /// `a3` of [`PhysConfig::refinement`].
+    /// `a3` of [`PhysConfig::refinement`], chosen by measurement (`refine_figures` example, 100 steps,
+    /// `sim` evaluator success isaac / strict and mean penetration, first 64 GenDexGrasp apple grasps
+    /// from 63 / 58, 18.05 mm; perturbed copies from 62 / 52, 20.58 mm):
+    ///
+    /// | a3 | apple | perturbed |
+    /// |---|---|---|
+    /// | 0 (paper) | 64 / 57, 19.58 mm | 62 / 58, 22.24 mm |
+    /// | 0.01 | 63 / 55, 16.77 mm | 63 / 56, 19.01 mm |
+    /// | 0.03 | 62 / 58, 15.41 mm | 61 / 55, 15.76 mm |
+    /// | 0.1 | 61 / 60, 13.06 mm | 63 / 57, 13.63 mm |
+    /// | 0.3 | 61 / 57, 9.01 mm | 59 / 52, 9.42 mm |
+    /// | 1 | 61 / 52, 5.70 mm | 56 / 47, 4.41 mm |
+    /// | 10 | 42 / 18, 1.33 mm | 39 / 18, 1.36 mm |
+    ///
+    /// The evaluator holds deeply penetrating grasps by resolving the overlap, so every reduction in
+    /// depth costs some success; 0.1 is the largest weight that keeps it within noise. On the first
+    /// 256 grasps: apple 252 / 234, 17.03 mm -> 248 / 235, 11.22 mm (paper: 253 / 237, 17.82 mm);
+    /// perturbed 248 / 221, 20.13 mm -> 249 / 229, 12.09 mm (paper: 249 / 236, 20.37 mm).
     pub const REFINEMENT_PENETRATION_WEIGHT: f64 = 0.1;
 
     /// The paper's loss plus `a3 L_pen` with `a3` = [`PhysConfig::REFINEMENT_PENETRATION_WEIGHT`]: what
