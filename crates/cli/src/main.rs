@@ -46,7 +46,8 @@ enum Command {
     /// Example: gagrasp selftest --seed 7 --trials 2000 --json report.json
     Selftest(selftest::Args),
     /// Refine grasps by gradient descent on the differentiable-physics loss
-    /// L_phys = L_stability + 0.01 L_range + 10 L_limit (paper section 4.3).
+    /// L_phys = L_stability + 0.01 L_range + 10 L_limit (paper section 4.3) plus 0.1 L_pen, a
+    /// penetration penalty (sampling guidance uses the paper's L_phys alone).
     ///
     /// Example: gagrasp refine --grasps grasps.json --object apple.stl --iters 100 --out refined.json
     Refine(refine::Args),
