@@ -37,7 +37,7 @@ const WIDTH: u32 = 900;
 const HEIGHT: u32 = 560;
 const LEFT: i64 = 90;
 const RIGHT: i64 = 270;
-const TOP: i64 = 50;
+const TOP: i64 = 72;
 const BOTTOM: i64 = 70;
 
 /// Round tick positions covering `[lo, hi]` (steps of 1, 2 or 5 times a power of ten).
@@ -167,7 +167,7 @@ impl Chart {
             ink,
             2,
         );
-        draw_text(&mut img, LEFT, 14, &self.title, 3, ink);
+        draw_text(&mut img, LEFT, 10, &self.title, 3, ink);
         let xl = &self.x_label;
         draw_text(
             &mut img,
@@ -177,7 +177,7 @@ impl Chart {
             2,
             ink,
         );
-        draw_text(&mut img, 8, TOP - 22, &self.y_label, 2, ink);
+        draw_text(&mut img, 8, TOP - 26, &self.y_label, 2, ink);
         for (k, s) in self.series.iter().enumerate() {
             let colour = PALETTE[k % PALETTE.len()];
             let mut sorted: Vec<(f64, f64)> = s
