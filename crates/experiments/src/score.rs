@@ -174,7 +174,14 @@ pub fn score(
     let [isaac_eval, strict_eval] = evaluators;
     let (isaac_eval, strict_eval) = (isaac_eval?, strict_eval?);
     let mut per_object = Vec::with_capacity(objects.len());
+    let bar = indicatif::ProgressBar::new(objects.len() as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:30}] {pos}/{len} objects, eta {eta} {msg}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
     for object in objects {
+        bar.set_message(format!("{}: {}", generator.name(), object.name));
         let seed = scoring.seed ^ name_hash(&object.name);
         let points = generator.cloud_points();
         let mut cloud = if scoring.partial_view {
@@ -250,7 +257,9 @@ pub fn score(
                 .then(|| kinds.iter().filter(|&&k| k).count() as f64 / kinds.len() as f64),
             sample_seconds,
         });
+        bar.inc(1);
     }
+    bar.finish_and_clear();
     Ok(Score {
         model: generator.name().to_string(),
         per_object,
