@@ -118,7 +118,10 @@ fn samples_have_the_grasp_shape_and_follow_the_seed() {
         );
     }
     assert!(m.sample(&cloud, 0, 5).unwrap().is_empty());
-    assert!(m.iterative().is_none(), "the cVAE is one-shot: no guidance hook");
+    assert!(
+        m.iterative().is_none(),
+        "the cVAE is one-shot: no guidance hook"
+    );
     assert!(m.sample(&[], 4, 5).is_err());
     assert!(m.sample(&[[f64::NAN, 0.0, 0.0]], 4, 5).is_err());
     // same seed, same parameters

@@ -138,19 +138,20 @@ pub fn load_point_cloud(path: impl AsRef<Path>) -> Result<PointCloud> {
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
-    let points =
-        match extension.as_str() {
-            "ply" => read_ply_points(path)?,
-            "npy" => read_npy_points(path)?,
-            "xyz" | "txt" | "pts" => read_text_points(path)?,
-            _ => return Err(GeomError::malformed(
+    let points = match extension.as_str() {
+        "ply" => read_ply_points(path)?,
+        "npy" => read_npy_points(path)?,
+        "xyz" | "txt" | "pts" => read_text_points(path)?,
+        _ => {
+            return Err(GeomError::malformed(
                 path,
                 "point cloud",
                 format!(
                     "unsupported extension {extension:?} (expected .ply, .npy, .xyz, .txt or .pts)"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     PointCloud::new(path.display().to_string(), points)
 }
 
