@@ -90,7 +90,8 @@ pub fn ancestral_sample(
     Ok(out)
 }
 
-/// `mean -= clip(lambda (dg/dx) grad_g L(g(mean)))` per element.
+/// `mean -= clip(lambda (dg/dx) grad_g L(g(mean)))` per element; a grasp with a non-finite
+/// gradient keeps its unguided mean, as in `model::Sampler`.
 fn guide_mean(
     mean: &mut [f32],
     guidance: &dyn Guidance,
@@ -115,14 +116,11 @@ fn guide_mean(
         ));
     }
     for (x, g) in mean.chunks_exact_mut(33).zip(&grads) {
+        if g.iter().any(|v| !v.is_finite()) {
+            continue;
+        }
         for i in 0..33 {
             let mut step = opts.guidance * jac[i] * f64::from(g[i]);
-            if !step.is_finite() {
-                return Err(BaselineError::non_finite(
-                    "guidance gradient",
-                    format!("component {i}"),
-                ));
-            }
             if let Some(clip) = opts.guidance_clip {
                 step = step.clamp(-clip, clip);
             }

@@ -54,13 +54,6 @@ fn median_s(repeats: usize, mut f: impl FnMut() -> anyhow::Result<()>) -> anyhow
     Ok(t[t.len() / 2])
 }
 
-/// Peak resident set size of this process (KiB), from `/proc/self/status`.
-fn peak_rss_kib() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
 /// Runs the benchmarks.
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     if args.repeats == 0 || args.n == 0 || args.train_steps == 0 {
@@ -168,7 +161,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         batch / per_step,
         "grasps/s".into(),
     ));
-    let rss = peak_rss_kib().map_or(f64::NAN, |k| k as f64 / 1024.0);
+    let rss = experiments::probe::peak_rss_mib();
     rows.push(("peak resident memory".into(), rss, "MiB".into()));
 
     let threads = rayon::current_num_threads();

@@ -27,7 +27,8 @@ pub struct Probe {
     pub peak_rss_mib: f64,
 }
 
-fn peak_rss_mib() -> f64 {
+/// Peak resident set size of this process (MiB, `VmHWM` of `/proc/self/status`); NaN where unknown.
+pub fn peak_rss_mib() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
