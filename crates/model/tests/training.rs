@@ -161,7 +161,23 @@ fn guidance_descends_the_loss_and_checkpoints_load() {
         let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
         assert!(dot.abs() < 1e-6);
     }
+    // a non-finite physics gradient leaves that grasp unguided: all-NaN guidance = no guidance
+    opts.guidance = 0.5;
+    let nan = NanGradient;
+    assert_eq!(
+        sampler.sample(&raw[0].cloud, &opts, Some(&nan)).unwrap(),
+        plain
+    );
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A gradient that is NaN everywhere (a penalty simulation that overflowed).
+struct NanGradient;
+
+impl Guidance for NanGradient {
+    fn grad(&self, grasps: &[[f32; 33]]) -> model::Result<Vec<[f32; 33]>> {
+        Ok(vec![[f32::NAN; 33]; grasps.len()])
+    }
 }
 
 #[test]
