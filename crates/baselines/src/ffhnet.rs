@@ -22,7 +22,7 @@
 
 use crate::bps::BasisPointSet;
 use crate::error::{BaselineError, Result};
-use crate::frame::{normalise_cloud, random_rotation, rotate_cloud, rotate_grasp, to_grasp};
+use crate::frame::{normalise_cloud, random_rotation, rotate_cloud, rotate_grasp};
 use crate::generator::{check_cloud, GraspGenerator};
 use crate::layers::Norm;
 use candle_core::{DType, Device, Module, Tensor, Var, D};
@@ -441,7 +441,10 @@ impl GraspGenerator for FfhnetLike {
                     format!("grasp {}, component {}", i / d, i % d),
                 ));
             }
-            out.extend(x.chunks_exact(d).map(|g| to_grasp(&self.normaliser, g, c)));
+            out.extend(
+                x.chunks_exact(d)
+                    .map(|g| self.normaliser.decode_sample(g, c)),
+            );
         }
         Ok(out)
     }

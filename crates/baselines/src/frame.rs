@@ -1,5 +1,5 @@
-//! The normalised centroid frame shared with GAGrasp (`model::normalise`): clouds in, grasps out,
-//! and the rotations of the FFHNet-like augmentation.
+//! The normalised centroid frame shared with GAGrasp (`model::normalise`): clouds in, and the
+//! rotations of the FFHNet-like augmentation.
 //!
 //! A cloud point maps to `(p - c) / s` and a grasp to `x = [(t - c) / s, r6, q_n]`. A rotation `R`
 //! of the object about its centroid acts on `x` as `t -> R t`, `a -> R a`, `b -> R b` (the two
@@ -19,23 +19,6 @@ pub fn normalise_cloud(norm: &GraspNormaliser, cloud: &[[f64; 3]]) -> ([f64; 3],
         c,
         cloud.iter().map(|&p| norm.normalise_point(p, c)).collect(),
     )
-}
-
-/// `x_0` (network frame, about centroid `c`) to a grasp in the object frame: denormalised, the
-/// rotation columns re-orthonormalised with MultiDex's symmetric decoding, joints clamped to the
-/// limits (what `model::Sampler` does with GAGrasp's samples).
-pub fn to_grasp(norm: &GraspNormaliser, x: &[f32], c: [f64; 3]) -> Vec<f64> {
-    let mut g = norm.denormalise(x, c);
-    let r6: [f64; 6] = core::array::from_fn(|i| g[3 + i]);
-    let r = hand::rot6d_to_matrix(&r6, hand::Rot6dDecoding::Symmetric);
-    g[3..9].copy_from_slice(&hand::matrix_to_rot6d(&r));
-    for (q, (lo, hi)) in g[9..]
-        .iter_mut()
-        .zip(norm.joint_lower.iter().zip(&norm.joint_upper))
-    {
-        *q = q.clamp(*lo, *hi);
-    }
-    g
 }
 
 /// `R v`.

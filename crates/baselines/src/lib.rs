@@ -14,7 +14,6 @@
 pub mod baseline;
 pub mod bps;
 pub mod checkpoint;
-pub mod diffusion;
 pub mod error;
 pub mod ffhnet;
 pub mod frame;

@@ -16,7 +16,6 @@
 //! 33-D `[t, r6, q]` so that it solves the same problem as GAGrasp, and is trained with GAGrasp's
 //! L2 epsilon loss (SceneDiffuser: L1) on canonical object poses only, without augmentation.
 
-use crate::diffusion::ancestral_sample;
 use crate::error::{BaselineError, Result};
 use crate::frame::normalise_cloud;
 use crate::generator::{check_cloud, GraspGenerator, IterativeGenerator};
@@ -433,6 +432,6 @@ impl IterativeGenerator for SceneDiffuserLike {
                 .flatten_all()?
                 .to_vec1::<f32>()?)
         };
-        ancestral_sample(&ddpm, &self.normaliser, c, opts, guidance, &predict)
+        model::sample_grasps(&ddpm, &self.normaliser, c, opts, guidance, &predict)
     }
 }

@@ -1,11 +1,9 @@
-//! The baselines' DDPM loop is GAGrasp's: run on GAGrasp's own network it gives `model::Sampler`'s
-//! samples bit for bit, with and without guidance, so both diffusion models are sampled and
-//! guided identically. And the guidance moves samples down the loss.
+//! The diffusion baselines are sampled by GAGrasp's loop (`model::sample_grasps`): the GAGrasp
+//! generator gives `model::Sampler`'s samples bit for bit, and guidance moves the
+//! SceneDiffuser-like model's samples down the loss.
 
 mod common;
 
-use baselines::diffusion::ancestral_sample;
-use baselines::frame::normalise_cloud;
 use baselines::{
     GagraspGenerator, GraspGenerator, IterativeGenerator, SceneDiffuserConfig, SceneDiffuserLike,
 };
@@ -32,7 +30,7 @@ impl Guidance for Pull {
 }
 
 #[test]
-fn the_loop_reproduces_model_sampler_bitwise() {
+fn gagrasp_generator_samples_what_model_sampler_samples() {
     let data = common::dataset(3, 1, 4, 128);
     let norm = &data.normaliser;
     let ga = GagraspGenerator::untrained("ga", &ModelConfig::tiny(128), norm, None, 2).unwrap();
@@ -40,16 +38,6 @@ fn the_loop_reproduces_model_sampler_bitwise() {
     let pull = Pull {
         target: [0.1, 0.2, -0.1],
     };
-    let (c, points) = normalise_cloud(norm, &cloud);
-    let tokens = ga.model().encode(&points).unwrap();
-    let predict = |x: &[f32], t: &[usize]| -> baselines::Result<Vec<f32>> {
-        Ok(ga
-            .model()
-            .predict_noise(&tokens, x, t)?
-            .flatten_all()?
-            .to_vec1::<f32>()?)
-    };
-    let ddpm = ga.model().config().diffusion.ddpm().unwrap();
     let sampler = Sampler::new(ga.model(), norm).unwrap();
     let mut opts = SamplerOptions::new(5, 9);
     opts.batch = 3;
@@ -58,17 +46,18 @@ fn the_loop_reproduces_model_sampler_bitwise() {
         opts.guidance_last = last;
         opts.guidance_clip = clip;
         let g = (lambda > 0.0).then_some(&pull as &dyn Guidance);
-        let ours = ancestral_sample(&ddpm, norm, c, &opts, g, &predict).unwrap();
-        let theirs = sampler.sample(&cloud, &opts, g).unwrap();
-        assert_eq!(ours, theirs, "lambda {lambda}");
-        assert_eq!(ours, ga.sample_guided(&cloud, &opts, g).unwrap());
+        assert_eq!(
+            ga.sample_guided(&cloud, &opts, g).unwrap(),
+            sampler.sample(&cloud, &opts, g).unwrap(),
+            "lambda {lambda}"
+        );
     }
     // guidance without a term, and a bad batch, are refused
     opts.guidance = 1.0;
-    assert!(ancestral_sample(&ddpm, norm, c, &opts, None, &predict).is_err());
+    assert!(ga.sample_guided(&cloud, &opts, None).is_err());
     opts.guidance = 0.0;
     opts.batch = 0;
-    assert!(ancestral_sample(&ddpm, norm, c, &opts, None, &predict).is_err());
+    assert!(ga.sample_guided(&cloud, &opts, None).is_err());
 }
 
 #[test]

@@ -8,7 +8,7 @@ use anyhow::{bail, Context};
 use hand::HandModel;
 use model::cli::{load_denoiser, sample_for_mesh};
 use model::data::{object_cloud, RawObject};
-use model::{Checkpoint, GraspDataset, SamplerOptions, TrainConfig, Trainer};
+use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
 use sim::{DecompositionCache, Evaluator, ObjectModel, Protocol};
 use std::path::PathBuf;
@@ -89,7 +89,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         guidance: 1.0,
         guidance_last: Some(20),
         guidance_clip: Some(0.05),
-        ..plain
+        ..plain.clone()
     };
     let t = median_s(args.repeats, || {
         sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &guided)?;
@@ -97,6 +97,35 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     })?;
     rows.push((
         format!("sample {} grasps, guidance on last 20 steps", args.n),
+        t,
+        "s".into(),
+    ));
+    let ddim = SamplerOptions {
+        method: SamplingMethod::Ddim {
+            steps: 10,
+            eta: 0.0,
+        },
+        ..plain.clone()
+    };
+    let t = median_s(args.repeats, || {
+        sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &ddim)?;
+        Ok(())
+    })?;
+    rows.push((
+        format!("sample {} grasps, DDIM 10 steps, no guidance", args.n),
+        t,
+        "s".into(),
+    ));
+    let ddim_guided = SamplerOptions {
+        method: ddim.method,
+        ..guided.clone()
+    };
+    let t = median_s(args.repeats, || {
+        sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &ddim_guided)?;
+        Ok(())
+    })?;
+    rows.push((
+        format!("sample {} grasps, DDIM 10 steps, guided at t < 20", args.n),
         t,
         "s".into(),
     ));

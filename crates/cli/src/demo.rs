@@ -136,7 +136,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         guidance: args.guidance,
         guidance_last: Some(args.guidance_last),
         guidance_clip: Some(0.05),
-        batch: 64,
+        ..SamplerOptions::new(args.n, args.seed)
     };
     let grasps = sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &opts)?;
     bar.finish_and_clear();

@@ -63,6 +63,12 @@ pub struct ExperimentArgs {
     /// Guided denoising steps (the last K of 100).
     #[arg(long, default_value_t = 20)]
     pub guidance_last: usize,
+    /// Clip of each guidance step (normalised units; see `gagrasp sample --guidance-clip`).
+    #[arg(long, default_value_t = 0.05)]
+    pub guidance_clip: f64,
+    /// Steps of standalone `refine` after sampling, in `refinement`.
+    #[arg(long, default_value_t = 100)]
+    pub refine_iters: usize,
     /// Internal: measure one model for `params` and print JSON.
     #[arg(long, hide = true)]
     pub probe: Option<String>,
@@ -81,7 +87,7 @@ fn list<T>(text: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Result<
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentArgs) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {}",
+        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -94,7 +100,9 @@ fn command_line(a: &ExperimentArgs) -> String {
         a.fractions,
         a.lambdas,
         a.lambda,
-        a.guidance_last
+        a.guidance_last,
+        a.guidance_clip,
+        a.refine_iters
     )
     .to_lowercase()
         + &a
@@ -120,6 +128,12 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         return Err(ExperimentError::Input(
             "--n and --steps must be at least 1".into(),
         ));
+    }
+    if !(args.guidance_clip > 0.0 && args.guidance_clip.is_finite()) {
+        return Err(ExperimentError::Input(format!(
+            "--guidance-clip {} must be a positive number",
+            args.guidance_clip
+        )));
     }
     let hand = Arc::new(HandModel::shadowhand()?);
     let store = ModelStore {
@@ -166,11 +180,13 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         objects,
         scoring: Scoring {
             guidance_last: args.guidance_last,
+            guidance_clip: args.guidance_clip,
             ..Scoring::new(args.n, args.seed)
         },
         fractions,
         lambdas,
         lambda: args.lambda,
+        refine_iters: args.refine_iters,
         out: args.out.clone(),
         command: command_line(args),
         hand,

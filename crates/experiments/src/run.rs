@@ -53,6 +53,8 @@ pub struct Setup {
     pub lambdas: Vec<f64>,
     /// Lambda of the refinement experiment.
     pub lambda: f64,
+    /// Standalone refinement steps of the refinement experiment.
+    pub refine_iters: usize,
     pub out: PathBuf,
     pub command: String,
     pub hand: Arc<HandModel>,
@@ -306,31 +308,39 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
 
 fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
     report.line(&format!(
-        "Guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the last {} denoising steps, against lambda = 0, for each iterative generator.",
-        setup.lambda, setup.scoring.guidance_last
+        "Two ways to use the refinement layer, against neither: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the last {} denoising steps (iterative generators only; the paper's L_phys), and standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`).",
+        setup.lambda, setup.scoring.guidance_last, setup.refine_iters
     ));
     models_trained_note(setup, report, 1.0);
     let mut rows = Vec::new();
     for &m in &setup.models {
         let generator = setup.store.generator(m, 1.0, &setup.hand)?;
-        if generator.iterative().is_none() {
-            report.line(&format!(
-                "- `{}` samples in one shot: no guidance possible, skipped.",
-                m.name()
-            ));
-            continue;
-        }
-        for lambda in [0.0, setup.lambda] {
-            let s = cached_score(
-                setup,
-                m,
-                1.0,
-                &Scoring {
-                    lambda,
+        let mut runs = vec![(format!("{} lambda=0", m.name()), setup.scoring)];
+        if generator.iterative().is_some() {
+            runs.push((
+                format!("{} lambda={}", m.name(), setup.lambda),
+                Scoring {
+                    lambda: setup.lambda,
                     ..setup.scoring
                 },
-            )?;
-            let label = format!("{} lambda={lambda}", m.name());
+            ));
+        } else {
+            report.line(&format!(
+                "- `{}` samples in one shot: no guidance possible, refine only.",
+                m.name()
+            ));
+        }
+        if setup.refine_iters > 0 {
+            runs.push((
+                format!("{} lambda=0 + refine {}", m.name(), setup.refine_iters),
+                Scoring {
+                    refine_iters: setup.refine_iters,
+                    ..setup.scoring
+                },
+            ));
+        }
+        for (label, scoring) in runs {
+            let s = cached_score(setup, m, 1.0, &scoring)?;
             rows.push(score_row(&label, &s));
             scores.push((label, s));
         }

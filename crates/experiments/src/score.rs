@@ -35,6 +35,9 @@ pub struct Scoring {
     /// object, 2 mm pixels; see `geom::single_view_cloud`), resampled to its point count, instead
     /// of samples of the whole surface. Guidance and evaluation still use the whole mesh.
     pub partial_view: bool,
+    /// Refine the sampled grasps afterwards with `K` steps of `diffphys::refine`
+    /// (`PhysConfig::refinement`, default step sizes; 0: no refinement).
+    pub refine_iters: usize,
 }
 
 impl Scoring {
@@ -49,15 +52,17 @@ impl Scoring {
             random_pose: None,
             reach: 0.2,
             partial_view: false,
+            refine_iters: 0,
         }
     }
 }
 
 impl Scoring {
-    /// A stable text key of the scoring (for caches): every field, partial views marked only when on.
+    /// A stable text key of the scoring (for caches): every field, partial views, refinement and
+    /// the equivariant guidance clip marked only when on.
     pub fn key(&self) -> String {
         format!(
-            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}",
+            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}",
             self.n,
             self.seed,
             self.lambda,
@@ -65,7 +70,13 @@ impl Scoring {
             self.guidance_clip,
             self.random_pose,
             self.reach,
-            if self.partial_view { " partial_view" } else { "" }
+            if self.partial_view { " partial_view" } else { "" },
+            if self.refine_iters > 0 {
+                format!(" refine {}", self.refine_iters)
+            } else {
+                String::new()
+            },
+            if self.lambda > 0.0 { " vector clip" } else { "" }
         )
     }
 }
@@ -157,6 +168,36 @@ fn partial_cloud(object: &TestObject, points: usize, seed: u64) -> Result<Vec<[f
     Ok(cloud.resample(points, seed)?)
 }
 
+/// `grasps` after `iters` steps of `diffphys::refine` on `object` (`PhysConfig::refinement`); a
+/// grasp the loss cannot evaluate is kept as it was.
+fn refine_grasps(
+    hand: &HandModel,
+    object: &TestObject,
+    grasps: &[Vec<f64>],
+    iters: usize,
+) -> Result<Vec<Vec<f64>>> {
+    let phys = |e: diffphys::DiffPhysError| ExperimentError::Phys(e.to_string());
+    let field = diffphys::ObjectField::from_mesh(&object.mesh, &diffphys::FieldOptions::default())
+        .map_err(phys)?;
+    let loss =
+        diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::refinement()).map_err(phys)?;
+    let parsed = grasps
+        .iter()
+        .map(|g| hand::Grasp::from_slice(g, hand.dof()))
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(|e| ExperimentError::Input(e.to_string()))?;
+    let options = diffphys::RefineOptions {
+        iters,
+        ..Default::default()
+    };
+    let refined = diffphys::refine(&loss, &parsed, &options).map_err(phys)?;
+    Ok(refined
+        .into_iter()
+        .zip(grasps)
+        .map(|(r, g)| r.map_or_else(|_| g.clone(), |o| o.grasp.to_vec()))
+        .collect())
+}
+
 /// Samples `scoring.n` grasps per object from `generator` and scores them.
 pub fn score(
     generator: &dyn GraspGenerator,
@@ -224,6 +265,9 @@ pub fn score(
         if let Some(t) = &pose {
             let back = t.inverse();
             grasps.iter_mut().for_each(|g| *g = back.apply_grasp(g));
+        }
+        if scoring.refine_iters > 0 {
+            grasps = refine_grasps(hand, object, &grasps, scoring.refine_iters)?;
         }
         let isaac = EvalReport::new(
             Protocol::Isaac,

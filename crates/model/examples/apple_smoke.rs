@@ -123,6 +123,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             guidance: args.guidance,
             guidance_last: args.guidance_last,
             guidance_clip: 0.1,
+            ddim: None,
+            eta: 0.0,
             seed: 1,
             out: args.out.join("samples"),
             batch: 64,

@@ -4,6 +4,7 @@
 use crate::checkpoint::{sorted_params, Checkpoint};
 use crate::config::ModelConfig;
 use crate::data::{load_selection, object_cloud, DataSelection, GraspDataset, SplitPart};
+use crate::ddpm::SamplingMethod;
 use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
@@ -113,6 +114,13 @@ pub struct SampleArgs {
     /// steps of lambda = 1 throw samples out of the network's range (NaN within a few steps).
     #[arg(long, default_value_t = 0.05)]
     pub guidance_clip: f64,
+    /// Sample with DDIM on N evenly spaced steps of the trained T (e.g. 10: about T / N times
+    /// faster) instead of the ancestral sampler on all T.
+    #[arg(long, value_name = "N")]
+    pub ddim: Option<usize>,
+    /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T); only with --ddim.
+    #[arg(long, default_value_t = 0.0, requires = "ddim")]
+    pub eta: f64,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output directory (grasps.json, grasps.pt).
@@ -293,6 +301,13 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
         guidance_last: args.guidance_last,
         guidance_clip: (args.guidance_clip > 0.0).then_some(args.guidance_clip),
         batch: args.batch,
+        method: match args.ddim {
+            Some(steps) => SamplingMethod::Ddim {
+                steps,
+                eta: args.eta,
+            },
+            None => SamplingMethod::Ancestral,
+        },
     };
     let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), &opts)?;
     write_grasps(&args.out, &hand, &name, &grasps)

@@ -1,5 +1,5 @@
 //! `Ddpm`: the forward process and ancestral sampling of Ho et al. 2020 (paper eq. 5-7) on flat
-//! per-sample vectors, separate from the network (a DDIM sampler needs only another `step`).
+//! per-sample vectors, separate from the network, and the DDIM sampler on the same schedule.
 //!
 //! * forward (eq. 5): `x_t = sqrt(alpha_bar_t) x_0 + sqrt(1 - alpha_bar_t) eps`;
 //! * training (eq. 6): `L = E |eps - eps_theta(x_t, t)|^2`;
@@ -7,6 +7,7 @@
 //!   `x_{t-1} = mu_hat + sigma_t z`, `z ~ N(0, I)` (none at `t = 0`), with the guided mean
 //!   `mu_hat = mu - lambda grad L_phys` ([`crate::sampler`]).
 
+use crate::error::{ModelError, Result};
 use crate::schedule::NoiseSchedule;
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +20,30 @@ pub enum ReverseVariance {
     Posterior,
     /// `beta_t`.
     Beta,
+}
+
+/// How the reverse process walks from `x_T` to `x_0`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum SamplingMethod {
+    /// Eq. 7 on every one of the `T` steps.
+    #[default]
+    Ancestral,
+    /// DDIM (Song, Meng & Ermon 2021, eq. 12) on `steps` evenly spaced timesteps of the same
+    /// trained network: with `x0_hat = (x_t - sqrt(1 - abar_t) eps) / sqrt(abar_t)`,
+    /// `x_s = sqrt(abar_s) x0_hat + sqrt(1 - abar_s - sigma^2) eps + sigma z`,
+    /// `sigma = eta sqrt((1 - abar_s) / (1 - abar_t)) sqrt(1 - abar_t / abar_s)` for the next
+    /// timestep `s < t` (`abar_{-1} = 1`). `eta = 0` is deterministic; `eta = 1` on all `T`
+    /// steps is the ancestral sampler with the posterior variance.
+    Ddim { steps: usize, eta: f64 },
+}
+
+/// One reverse step: its deterministic part (the mean that guidance moves) and the standard
+/// deviation of the noise added to it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReverseStep {
+    pub mean: Vec<f32>,
+    pub sigma: f64,
 }
 
 /// DDPM on a [`NoiseSchedule`].
@@ -85,9 +110,64 @@ impl Ddpm {
         }
     }
 
-    /// One ancestral step: `x_{t-1} = mu_hat + sigma_t z`, given the (possibly guided) mean.
-    pub fn step_from_mean(&self, mean: &[f32], t: usize, z: &[f32]) -> Vec<f32> {
-        let sigma = self.reverse_variance(t).sqrt();
+    /// The timesteps a sampler visits, from `T - 1` down to 0: all of them for the ancestral
+    /// sampler, `steps` evenly spaced ones (`floor(k T / steps)`, `k = steps - 1 .. 0`) for DDIM.
+    pub fn timesteps(&self, method: SamplingMethod) -> Result<Vec<usize>> {
+        let big_t = self.steps();
+        match method {
+            SamplingMethod::Ancestral => Ok((0..big_t).rev().collect()),
+            SamplingMethod::Ddim { steps, eta } => {
+                if steps == 0 || steps > big_t {
+                    return Err(ModelError::config(
+                        "DDIM",
+                        format!("steps must be in 1..={big_t} (the trained T), got {steps}"),
+                    ));
+                }
+                if !(0.0..=1.0).contains(&eta) {
+                    return Err(ModelError::config(
+                        "DDIM",
+                        format!("eta must be in [0, 1], got {eta}"),
+                    ));
+                }
+                Ok((0..steps).rev().map(|k| k * big_t / steps).collect())
+            }
+        }
+    }
+
+    /// The reverse step from `x_t` to timestep `next` (`None`: to `x_0`) with the noise estimate
+    /// `eps`: eq. 7 for the ancestral sampler (`next` must be `t - 1`), eq. 12 of DDIM otherwise.
+    pub fn reverse_step(
+        &self,
+        method: SamplingMethod,
+        xt: &[f32],
+        t: usize,
+        next: Option<usize>,
+        eps: &[f32],
+    ) -> ReverseStep {
+        match method {
+            SamplingMethod::Ancestral => ReverseStep {
+                mean: self.posterior_mean(xt, t, eps),
+                sigma: self.reverse_variance(t).sqrt(),
+            },
+            SamplingMethod::Ddim { eta, .. } => {
+                let s = &self.schedule;
+                let ab_t = s.alpha_bar(t);
+                let ab_s = next.map_or(1.0, |n| s.alpha_bar(n));
+                let sigma = eta * ((1.0 - ab_s) / (1.0 - ab_t) * (1.0 - ab_t / ab_s)).sqrt();
+                let (a, b) = (ab_s.sqrt(), (1.0 - ab_s - sigma * sigma).max(0.0).sqrt());
+                let mean = self
+                    .predict_x0(xt, t, eps)
+                    .iter()
+                    .zip(eps)
+                    .map(|(&x0, &e)| (a * x0 as f64 + b * e as f64) as f32)
+                    .collect();
+                ReverseStep { mean, sigma }
+            }
+        }
+    }
+
+    /// `x_next = mean + sigma z`.
+    pub fn add_noise(mean: &[f32], sigma: f64, z: &[f32]) -> Vec<f32> {
         mean.iter()
             .zip(z)
             .map(|(&m, &z)| (m as f64 + sigma * z as f64) as f32)

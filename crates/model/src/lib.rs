@@ -6,7 +6,7 @@
 //!   network (GATr encoder with down-sampling run once per object, cross-attention decoder);
 //! * [`Trainer`]: grouped-by-object batches, AdamW with warm-up + cosine, EMA, gradient clipping,
 //!   metrics CSV, atomic checkpoints and exact resume;
-//! * [`Sampler`]: ancestral sampling with physics guidance through the [`Guidance`] trait;
+//! * [`Sampler`]: ancestral or DDIM sampling with physics guidance through the [`Guidance`] trait;
 //! * [`Checkpoint`]: safetensors + JSON;
 //! * [`cli`]: `gagrasp train` and `gagrasp sample`.
 
@@ -30,13 +30,16 @@ pub mod trainer;
 pub use checkpoint::Checkpoint;
 pub use config::{DiffusionConfig, ModelConfig};
 pub use data::{GraspDataset, ObjectGrasps};
-pub use ddpm::{Ddpm, ReverseVariance};
+pub use ddpm::{Ddpm, ReverseStep, ReverseVariance, SamplingMethod};
 pub use denoiser::GraspDenoiser;
 pub use embedding::{GraspEmbedding, GraspTokens};
 pub use encoder::{ObjectEncoder, ObjectTokens};
 pub use error::{ModelError, Result};
 pub use guidance::{Guidance, PhysGuidance};
 pub use normalise::GraspNormaliser;
-pub use sampler::{Sampler, SamplerOptions};
+pub use sampler::{
+    sample_grasps, sample_grasps_with_noise, seeded_noise, NoisePredictor, NoiseSource, Sampler,
+    SamplerOptions,
+};
 pub use schedule::{BetaSchedule, NoiseSchedule};
 pub use trainer::{TrainConfig, Trainer};

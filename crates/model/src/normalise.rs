@@ -120,6 +120,23 @@ impl GraspNormaliser {
         g
     }
 
+    /// A sampled `x_0` to a grasp in the object frame: denormalised, the rotation columns
+    /// re-orthonormalised with MultiDex's symmetric decoding, and the joints clamped to their
+    /// limits.
+    pub fn decode_sample(&self, x: &[f32], centroid: [f64; 3]) -> Vec<f64> {
+        let mut g = self.denormalise(x, centroid);
+        let r6: [f64; 6] = core::array::from_fn(|i| g[3 + i]);
+        let r = hand::rot6d_to_matrix(&r6, hand::Rot6dDecoding::Symmetric);
+        g[3..9].copy_from_slice(&hand::matrix_to_rot6d(&r));
+        for (q, (lo, hi)) in g[9..]
+            .iter_mut()
+            .zip(self.joint_lower.iter().zip(&self.joint_upper))
+        {
+            *q = q.clamp(*lo, *hi);
+        }
+        g
+    }
+
     /// `dg/dx`, the diagonal of the Jacobian: `[s; 3, 1; 6, (hi - lo) / 2; n]`. A gradient in `g`
     /// pulls back to `x` as `dL/dx = (dg/dx) dL/dg`.
     pub fn jacobian_diagonal(&self) -> Vec<f64> {

@@ -1,13 +1,17 @@
-//! `Sampler`: ancestral DDPM sampling (paper eq. 7) with the physics refinement as guidance
-//! (paper section 4.3): at the guided steps
+//! `Sampler`: reverse diffusion (ancestral DDPM, paper eq. 7, or DDIM) with the physics
+//! refinement as guidance (paper section 4.3). At the guided steps the deterministic part of the
+//! step is moved down the physics loss:
 //!
-//! `mu_hat = mu - lambda (dg/dx)^T grad_g L_phys(g(mu))`,
+//! `mu_hat = mu - clip(lambda (dg/dx)^T grad_g L_phys(g(mu)))`,
 //!
-//! i.e. a descent step on `L_phys` (the paper writes `+`; descent is `-`) taken in the normalised
+//! a descent step on `L_phys` (the paper writes `+`; descent is `-`) taken in the normalised
 //! variable `x` (the gradient is pulled back through the diagonal map `g(x)` of
-//! [`crate::normalise`]), optionally clipped per element, then `x_{t-1} = mu_hat + sigma_t z`.
+//! [`crate::normalise`]), optionally clipped per element, then `x_next = mu_hat + sigma z`.
+//!
+//! [`sample_grasps`] is the loop for any epsilon network (the baselines' diffusion model uses
+//! it too, so both are sampled and guided identically); [`Sampler`] runs it on GAGrasp's.
 
-use crate::ddpm::Ddpm;
+use crate::ddpm::{Ddpm, SamplingMethod};
 use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::Guidance;
@@ -25,16 +29,19 @@ pub struct SamplerOptions {
     pub seed: u64,
     /// `lambda` (0: no guidance).
     pub guidance: f64,
-    /// Guide only the last `K` steps (`t < K`); `None`: every step.
+    /// Guide only the steps at timesteps `t < K`; `None`: every step.
     pub guidance_last: Option<usize>,
-    /// Clip each element of `lambda (dg/dx)^T grad` to `+-clip` (`None`: no clip).
+    /// Clip `lambda (dg/dx)^T grad`: its translation and rotation columns to norm `<= clip`,
+    /// each joint to `+-clip` (`None`: no clip).
     pub guidance_clip: Option<f64>,
     /// Grasps denoised together.
     pub batch: usize,
+    /// Ancestral DDPM or DDIM.
+    pub method: SamplingMethod,
 }
 
 impl SamplerOptions {
-    /// `n` grasps, seed `seed`, no guidance, batches of 64.
+    /// `n` grasps, seed `seed`, ancestral sampling, no guidance, batches of 64.
     pub fn new(n: usize, seed: u64) -> Self {
         Self {
             n,
@@ -43,11 +50,188 @@ impl SamplerOptions {
             guidance_last: None,
             guidance_clip: None,
             batch: 64,
+            method: SamplingMethod::Ancestral,
         }
     }
 }
 
-/// Draws grasps for one object.
+/// `eps_theta` of a batch: flat normalised grasps `x [B * d]` and timesteps `t [B]` to `[B * d]`,
+/// failing with the caller's error type `E`.
+pub type NoisePredictor<'a, E = ModelError> =
+    dyn Fn(&[f32], &[usize]) -> std::result::Result<Vec<f32>, E> + 'a;
+
+/// The Gaussian draws of a sampler (`x_T`, then one `z` per step): `len` floats per call.
+pub type NoiseSource<'a> = dyn FnMut(usize) -> Vec<f32> + 'a;
+
+/// Standard normal draws from ChaCha8 seeded by `seed`: the sampler's default noise.
+pub fn seeded_noise(seed: u64) -> impl FnMut(usize) -> Vec<f32> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    move |len| {
+        (0..len)
+            .map(|_| rand_distr::StandardNormal.sample(&mut rng))
+            .collect()
+    }
+}
+
+/// Draws `opts.n` grasps `[t, r6, q]` in the object frame about the cloud centroid `centroid`
+/// with the noise predictor `predict`, guided by `guidance` when `opts.guidance > 0`. `x_T` and
+/// every `z` come from ChaCha8 seeded by `opts.seed`, batch by batch.
+pub fn sample_grasps<E: From<ModelError>>(
+    ddpm: &Ddpm,
+    norm: &GraspNormaliser,
+    centroid: [f64; 3],
+    opts: &SamplerOptions,
+    guidance: Option<&dyn Guidance>,
+    predict: &NoisePredictor<E>,
+) -> std::result::Result<Vec<Vec<f64>>, E> {
+    let mut noise = seeded_noise(opts.seed);
+    sample_grasps_with_noise(ddpm, norm, centroid, opts, guidance, predict, &mut noise)
+}
+
+/// [`sample_grasps`] with the Gaussian draws taken from `noise` (`opts.seed` unused), e.g. noise
+/// moved by a rigid motion to check that the sampler is equivariant end to end.
+pub fn sample_grasps_with_noise<E: From<ModelError>>(
+    ddpm: &Ddpm,
+    norm: &GraspNormaliser,
+    centroid: [f64; 3],
+    opts: &SamplerOptions,
+    guidance: Option<&dyn Guidance>,
+    predict: &NoisePredictor<E>,
+    noise: &mut NoiseSource,
+) -> std::result::Result<Vec<Vec<f64>>, E> {
+    if opts.batch == 0 || !opts.guidance.is_finite() || opts.guidance < 0.0 {
+        return Err(ModelError::config(
+            "sampler",
+            format!(
+                "batch {} / guidance {} out of range",
+                opts.batch, opts.guidance
+            ),
+        )
+        .into());
+    }
+    let guide = match (opts.guidance > 0.0, guidance) {
+        (false, _) => None,
+        (true, Some(g)) => Some(g),
+        (true, None) => {
+            return Err(ModelError::config("sampler", "guidance > 0 needs a guidance term").into())
+        }
+    };
+    let d = grasp_len(norm.joints());
+    if guide.is_some() && d != 33 {
+        return Err(ModelError::config("sampler", "guidance needs 33-D grasps").into());
+    }
+    let timesteps = ddpm.timesteps(opts.method)?;
+    let jac = norm.jacobian_diagonal();
+    let mut out = Vec::with_capacity(opts.n);
+    let mut left = opts.n;
+    while left > 0 {
+        let b = left.min(opts.batch);
+        left -= b;
+        let mut x = noise(b * d);
+        check_noise(&x, b * d)?;
+        for (k, &t) in timesteps.iter().enumerate() {
+            let eps = predict(&x, &vec![t; b])?;
+            if eps.len() != b * d {
+                return Err(ModelError::shape(
+                    "noise prediction",
+                    format!("{b} x {d} floats"),
+                    eps.len().to_string(),
+                )
+                .into());
+            }
+            let next = timesteps.get(k + 1).copied();
+            let mut step = ddpm.reverse_step(opts.method, &x, t, next, &eps);
+            if let Some(g) = guide.filter(|_| opts.guidance_last.is_none_or(|last| t < last)) {
+                guide_mean(&mut step.mean, g, norm, centroid, &jac, opts)?;
+            }
+            let z = noise(b * d);
+            check_noise(&z, b * d)?;
+            x = Ddpm::add_noise(&step.mean, step.sigma, &z);
+            if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+                return Err(ModelError::NonFinite {
+                    what: "sample".into(),
+                    detail: format!("step {t}, grasp {}, component {}", i / d, i % d),
+                }
+                .into());
+            }
+        }
+        out.extend(x.chunks_exact(d).map(|g| norm.decode_sample(g, centroid)));
+    }
+    Ok(out)
+}
+
+/// A draw of the noise source has the length asked for.
+fn check_noise(z: &[f32], len: usize) -> Result<()> {
+    if z.len() == len {
+        Ok(())
+    } else {
+        Err(ModelError::shape(
+            "sampler noise",
+            format!("{len} floats"),
+            z.len().to_string(),
+        ))
+    }
+}
+
+/// `mean -= clip(lambda (dg/dx) grad_g L_phys(g(mean)))` ([`clip_step`]). A grasp whose physics
+/// gradient is not finite (the penalty simulation can overflow for a hand deep inside the
+/// object) keeps its unguided mean for that step instead of stopping the whole batch.
+fn guide_mean(
+    mean: &mut [f32],
+    guidance: &dyn Guidance,
+    norm: &GraspNormaliser,
+    c: [f64; 3],
+    jac: &[f64],
+    opts: &SamplerOptions,
+) -> Result<()> {
+    let grasps: Vec<[f32; 33]> = mean
+        .chunks_exact(33)
+        .map(|x| {
+            let g = norm.denormalise(x, c);
+            core::array::from_fn(|i| g[i] as f32)
+        })
+        .collect();
+    let grads = guidance.grad(&grasps)?;
+    if grads.len() != grasps.len() {
+        return Err(ModelError::shape(
+            "guidance gradients",
+            format!("{} grasps", grasps.len()),
+            grads.len().to_string(),
+        ));
+    }
+    for (x, g) in mean.chunks_exact_mut(33).zip(&grads) {
+        if g.iter().any(|v| !v.is_finite()) {
+            continue;
+        }
+        let mut step: [f64; 33] =
+            core::array::from_fn(|i| opts.guidance * jac[i] * f64::from(g[i]));
+        if let Some(clip) = opts.guidance_clip {
+            clip_step(&mut step, clip);
+        }
+        for (x, s) in x.iter_mut().zip(step) {
+            *x -= s as f32;
+        }
+    }
+    Ok(())
+}
+
+/// Clips a guidance step so that it commutes with rigid motions: the translation and each of the
+/// two rotation columns (vectors under SO(3)) are scaled down to norm `<= clip`, each joint
+/// (an invariant scalar) is clamped to `+-clip`. Clipping the vector parts element by element
+/// would depend on the object's orientation and break the sampler's equivariance.
+fn clip_step(step: &mut [f64; 33], clip: f64) {
+    for v in step[..9].chunks_exact_mut(3) {
+        let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        if n > clip {
+            v.iter_mut().for_each(|a| *a *= clip / n);
+        }
+    }
+    for q in &mut step[9..] {
+        *q = q.clamp(-clip, clip);
+    }
+}
+
+/// Draws grasps for one object with GAGrasp's network.
 pub struct Sampler<'a> {
     model: &'a GraspDenoiser,
     ddpm: Ddpm,
@@ -65,133 +249,48 @@ impl<'a> Sampler<'a> {
     }
 
     /// `opts.n` grasps `[t, r6, q]` in the object frame for the object cloud `cloud` (object
-    /// frame, metres), guided by `guidance` when `opts.guidance > 0`.
+    /// frame, metres): the cloud is encoded once, then [`sample_grasps`] runs.
     pub fn sample(
         &self,
         cloud: &[[f64; 3]],
         opts: &SamplerOptions,
         guidance: Option<&dyn Guidance>,
     ) -> Result<Vec<Vec<f64>>> {
-        if opts.batch == 0 || !opts.guidance.is_finite() || opts.guidance < 0.0 {
-            return Err(ModelError::config(
-                "sampler",
-                format!(
-                    "batch {} / guidance {} out of range",
-                    opts.batch, opts.guidance
-                ),
-            ));
-        }
-        let guide = match (opts.guidance > 0.0, guidance) {
-            (false, _) => None,
-            (true, Some(g)) => Some(g),
-            (true, None) => {
-                return Err(ModelError::config(
-                    "sampler",
-                    "guidance > 0 needs a guidance term",
-                ))
-            }
-        };
-        let d = grasp_len(self.normaliser.joints());
-        if guide.is_some() && d != 33 {
-            return Err(ModelError::config("sampler", "guidance needs 33-D grasps"));
-        }
+        let mut noise = seeded_noise(opts.seed);
+        self.sample_with_noise(cloud, opts, guidance, &mut noise)
+    }
+
+    /// [`Sampler::sample`] with the Gaussian draws taken from `noise`
+    /// ([`sample_grasps_with_noise`]).
+    pub fn sample_with_noise(
+        &self,
+        cloud: &[[f64; 3]],
+        opts: &SamplerOptions,
+        guidance: Option<&dyn Guidance>,
+        noise: &mut NoiseSource,
+    ) -> Result<Vec<Vec<f64>>> {
         let c = centroid(cloud);
         let points: Vec<[f32; 3]> = cloud
             .iter()
             .map(|&p| self.normaliser.normalise_point(p, c))
             .collect();
         let tokens = self.model.encode(&points)?;
-        let jac = self.normaliser.jacobian_diagonal();
-        let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
-        let normal = rand_distr::StandardNormal;
-        let mut out = Vec::with_capacity(opts.n);
-        let mut left = opts.n;
-        while left > 0 {
-            let b = left.min(opts.batch);
-            left -= b;
-            let mut x: Vec<f32> = (0..b * d).map(|_| normal.sample(&mut rng)).collect();
-            for t in (0..self.ddpm.steps()).rev() {
-                let ts = vec![t; b];
-                let eps = self
-                    .model
-                    .predict_noise(&tokens, &x, &ts)?
-                    .to_dtype(DType::F32)?
-                    .flatten_all()?
-                    .to_vec1::<f32>()?;
-                let mut mean = self.ddpm.posterior_mean(&x, t, &eps);
-                if let Some(g) = guide.filter(|_| opts.guidance_last.is_none_or(|k| t < k)) {
-                    self.guide(&mut mean, g, c, &jac, opts)?;
-                }
-                let z: Vec<f32> = (0..b * d).map(|_| normal.sample(&mut rng)).collect();
-                x = self.ddpm.step_from_mean(&mean, t, &z);
-                if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-                    return Err(ModelError::NonFinite {
-                        what: "sample".into(),
-                        detail: format!("step {t}, grasp {}, component {}", i / d, i % d),
-                    });
-                }
-            }
-            out.extend(x.chunks_exact(d).map(|g| self.finish(g, c)));
-        }
-        Ok(out)
-    }
-
-    /// `mean -= lambda (dg/dx) grad_g L_phys(g(mean))`, clipped per element. A grasp whose
-    /// physics gradient is not finite (the penalty simulation can overflow for a hand deep inside
-    /// the object) keeps its unguided mean for that step instead of stopping the whole batch.
-    fn guide(
-        &self,
-        mean: &mut [f32],
-        guidance: &dyn Guidance,
-        c: [f64; 3],
-        jac: &[f64],
-        opts: &SamplerOptions,
-    ) -> Result<()> {
-        let grasps: Vec<[f32; 33]> = mean
-            .chunks_exact(33)
-            .map(|x| {
-                let g = self.normaliser.denormalise(x, c);
-                core::array::from_fn(|i| g[i] as f32)
-            })
-            .collect();
-        let grads = guidance.grad(&grasps)?;
-        if grads.len() != grasps.len() {
-            return Err(ModelError::shape(
-                "guidance gradients",
-                format!("{} grasps", grasps.len()),
-                grads.len().to_string(),
-            ));
-        }
-        for (x, g) in mean.chunks_exact_mut(33).zip(&grads) {
-            if g.iter().any(|v| !v.is_finite()) {
-                continue;
-            }
-            for i in 0..33 {
-                let mut step = opts.guidance * jac[i] * f64::from(g[i]);
-                if let Some(clip) = opts.guidance_clip {
-                    step = step.clamp(-clip, clip);
-                }
-                x[i] -= step as f32;
-            }
-        }
-        Ok(())
-    }
-
-    /// `x_0` to the object frame, with the rotation re-orthonormalised (MultiDex decoding) and
-    /// the joints clamped to their limits.
-    fn finish(&self, x: &[f32], c: [f64; 3]) -> Vec<f64> {
-        let mut g = self.normaliser.denormalise(x, c);
-        let r6: [f64; 6] = core::array::from_fn(|i| g[3 + i]);
-        let r = hand::rot6d_to_matrix(&r6, hand::Rot6dDecoding::Symmetric);
-        g[3..9].copy_from_slice(&hand::matrix_to_rot6d(&r));
-        for (q, (lo, hi)) in g[9..].iter_mut().zip(
-            self.normaliser
-                .joint_lower
-                .iter()
-                .zip(&self.normaliser.joint_upper),
-        ) {
-            *q = q.clamp(*lo, *hi);
-        }
-        g
+        let predict = |x: &[f32], t: &[usize]| -> Result<Vec<f32>> {
+            Ok(self
+                .model
+                .predict_noise(&tokens, x, t)?
+                .to_dtype(DType::F32)?
+                .flatten_all()?
+                .to_vec1::<f32>()?)
+        };
+        sample_grasps_with_noise(
+            &self.ddpm,
+            self.normaliser,
+            c,
+            opts,
+            guidance,
+            &predict,
+            noise,
+        )
     }
 }

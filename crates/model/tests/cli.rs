@@ -80,6 +80,8 @@ fn train_resume_and_sample_through_the_cli_functions() {
         guidance: 0.0,
         guidance_last: None,
         guidance_clip: 0.0,
+        ddim: None,
+        eta: 0.0,
         seed: 0,
         out: samples.clone(),
         batch: 2,

@@ -1,6 +1,6 @@
 //! DDPM schedule identities and the forward / reverse process consistency (f64 arithmetic).
 
-use model::{BetaSchedule, Ddpm, NoiseSchedule, ReverseVariance};
+use model::{BetaSchedule, Ddpm, NoiseSchedule, ReverseVariance, SamplingMethod};
 
 #[test]
 fn linear_schedule_matches_scene_diffuser() {
@@ -110,9 +110,16 @@ fn eps_form_mean_equals_x0_form_mean() {
         }
     }
     // the last step adds no noise; others add sigma_t z
-    assert_eq!(ddpm.step_from_mean(&[1.0], 0, &[5.0]), vec![1.0]);
-    let sigma = s.posterior_variance(10).sqrt();
-    let x = ddpm.step_from_mean(&[1.0], 10, &[2.0]);
+    let ancestral = SamplingMethod::Ancestral;
+    assert_eq!(
+        ddpm.reverse_step(ancestral, &[1.0], 0, None, &[0.0]).sigma,
+        0.0
+    );
+    let sigma = ddpm
+        .reverse_step(ancestral, &[1.0], 10, Some(9), &[0.0])
+        .sigma;
+    assert!((sigma - s.posterior_variance(10).sqrt()).abs() < 1e-12);
+    let x = Ddpm::add_noise(&[1.0], sigma, &[2.0]);
     assert!((x[0] as f64 - (1.0 + 2.0 * sigma)).abs() < 1e-6);
 }
 
@@ -136,4 +143,79 @@ fn forward_marginal_statistics() {
     assert!((mean - 2.0 * ab.sqrt()).abs() < 0.02, "{mean}");
     assert!((var - (1.0 - ab)).abs() < 0.02, "{var}");
     assert_eq!(ddpm.reverse_variance(t), ddpm.schedule().beta(t));
+}
+
+#[test]
+fn ddim_timesteps_and_bad_settings() {
+    let ddpm = Ddpm::new(NoiseSchedule::scene_diffuser(), ReverseVariance::Posterior);
+    let ts = ddpm
+        .timesteps(SamplingMethod::Ddim {
+            steps: 10,
+            eta: 0.0,
+        })
+        .unwrap();
+    assert_eq!(ts, vec![90, 80, 70, 60, 50, 40, 30, 20, 10, 0]);
+    assert_eq!(
+        ddpm.timesteps(SamplingMethod::Ancestral).unwrap(),
+        (0..100).rev().collect::<Vec<_>>()
+    );
+    for (steps, eta) in [(0, 0.0), (101, 0.0), (10, -0.1), (10, 1.5), (10, f64::NAN)] {
+        let err = ddpm
+            .timesteps(SamplingMethod::Ddim { steps, eta })
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("DDIM"), "{err}");
+    }
+}
+
+#[test]
+fn ddim_with_eta_one_on_every_step_is_the_ancestral_step() {
+    let ddpm = Ddpm::new(NoiseSchedule::scene_diffuser(), ReverseVariance::Posterior);
+    let ddim = SamplingMethod::Ddim {
+        steps: 100,
+        eta: 1.0,
+    };
+    let xt = [0.7f32, -1.3, 0.2, 2.1];
+    let eps = [-0.4f32, 0.9, 1.1, -0.05];
+    for t in [1, 17, 50, 99] {
+        let a = ddpm.reverse_step(SamplingMethod::Ancestral, &xt, t, Some(t - 1), &eps);
+        let b = ddpm.reverse_step(ddim, &xt, t, Some(t - 1), &eps);
+        assert!((a.sigma - b.sigma).abs() < 1e-12, "t = {t}");
+        for (p, q) in a.mean.iter().zip(&b.mean) {
+            assert!((p - q).abs() < 1e-5, "t = {t}: {p} vs {q}");
+        }
+    }
+    // the last step lands on x0_hat with no noise
+    let last = ddpm.reverse_step(ddim, &xt, 0, None, &eps);
+    assert_eq!(last.sigma, 0.0);
+    for (p, q) in last.mean.iter().zip(ddpm.predict_x0(&xt, 0, &eps)) {
+        assert!((p - q).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn deterministic_ddim_with_the_true_noise_walks_the_forward_marginals() {
+    // x_t = q_sample(x0, t, eps) steps to exactly q_sample(x0, s, eps) when eps is the truth
+    let ddpm = Ddpm::new(
+        NoiseSchedule::new(100, BetaSchedule::Cosine { s: 0.008 }).unwrap(),
+        ReverseVariance::Posterior,
+    );
+    let method = SamplingMethod::Ddim { steps: 7, eta: 0.0 };
+    let x0 = [0.3f32, -0.8, 1.2];
+    let eps = [1.0f32, 0.5, -1.5];
+    let ts = ddpm.timesteps(method).unwrap();
+    let mut x = ddpm.q_sample(&x0, ts[0], &eps);
+    for (k, &t) in ts.iter().enumerate() {
+        let next = ts.get(k + 1).copied();
+        let step = ddpm.reverse_step(method, &x, t, next, &eps);
+        assert_eq!(step.sigma, 0.0);
+        x = step.mean;
+        let want = match next {
+            Some(s) => ddpm.q_sample(&x0, s, &eps),
+            None => x0.to_vec(),
+        };
+        for (a, b) in x.iter().zip(&want) {
+            assert!((a - b).abs() < 1e-4, "step {t} -> {next:?}: {a} vs {b}");
+        }
+    }
 }
