@@ -66,6 +66,9 @@ pub struct ExperimentArgs {
     /// Clip of each guidance step (normalised units; see `gagrasp sample --guidance-clip`).
     #[arg(long, default_value_t = 0.05)]
     pub guidance_clip: f64,
+    /// Sample the diffusion models with DDIM on N steps (eta 0) instead of ancestral sampling.
+    #[arg(long, value_name = "N")]
+    pub ddim: Option<usize>,
     /// Steps of standalone `refine` after sampling, in `refinement`.
     #[arg(long, default_value_t = 100)]
     pub refine_iters: usize,
@@ -87,7 +90,7 @@ fn list<T>(text: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Result<
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentArgs) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}",
+        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -102,7 +105,8 @@ fn command_line(a: &ExperimentArgs) -> String {
         a.lambda,
         a.guidance_last,
         a.guidance_clip,
-        a.refine_iters
+        a.refine_iters,
+        a.ddim.map_or(String::new(), |k| format!(" --ddim {k}"))
     )
     .to_lowercase()
         + &a
@@ -181,6 +185,9 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         scoring: Scoring {
             guidance_last: args.guidance_last,
             guidance_clip: args.guidance_clip,
+            method: args.ddim.map_or(model::SamplingMethod::Ancestral, |steps| {
+                model::SamplingMethod::Ddim { steps, eta: 0.0 }
+            }),
             ..Scoring::new(args.n, args.seed)
         },
         fractions,

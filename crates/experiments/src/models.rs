@@ -84,6 +84,10 @@ impl ModelStore {
             ModelKind::Gagrasp => {
                 let dir = self.run_dir(kind, fraction);
                 if model::Checkpoint::open(&dir).is_err() {
+                    // the data-efficiency models share the main checkpoint's choices
+                    let main = model::Checkpoint::open(&self.gagrasp_checkpoint)
+                        .ok()
+                        .map(|c| c.meta.model);
                     let args = TrainArgs {
                         data: self.data.clone(),
                         out: dir.clone(),
@@ -94,7 +98,13 @@ impl ModelStore {
                         meshes: Some(self.meshes.clone()),
                         steps: self.steps,
                         size: self.gagrasp_size,
-                        keypoints: false,
+                        keypoints: main.as_ref().is_some_and(|m| m.keypoints),
+                        schedule: match main.map(|m| m.diffusion.betas) {
+                            Some(model::BetaSchedule::Cosine { .. }) => {
+                                model::cli::ScheduleKind::Cosine
+                            }
+                            _ => model::cli::ScheduleKind::Linear,
+                        },
                         objects_per_batch: 4,
                         grasps_per_object: 16,
                         lr: 3e-4,

@@ -10,7 +10,7 @@ use crate::pose::RigidTransform;
 use baselines::GraspGenerator;
 use hand::HandModel;
 use model::data::{name_hash, object_cloud};
-use model::{Guidance, PhysGuidance, SamplerOptions};
+use model::{Guidance, PhysGuidance, SamplerOptions, SamplingMethod};
 use rand::SeedableRng;
 use serde::Serialize;
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
@@ -38,6 +38,8 @@ pub struct Scoring {
     /// Refine the sampled grasps afterwards with `K` steps of `diffphys::refine`
     /// (`PhysConfig::refinement`, default step sizes; 0: no refinement).
     pub refine_iters: usize,
+    /// How iterative generators sample (one-shot generators ignore it).
+    pub method: SamplingMethod,
 }
 
 impl Scoring {
@@ -53,6 +55,7 @@ impl Scoring {
             reach: 0.2,
             partial_view: false,
             refine_iters: 0,
+            method: SamplingMethod::Ancestral,
         }
     }
 }
@@ -62,7 +65,7 @@ impl Scoring {
     /// the equivariant guidance clip marked only when on.
     pub fn key(&self) -> String {
         format!(
-            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}",
+            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}{}",
             self.n,
             self.seed,
             self.lambda,
@@ -76,7 +79,11 @@ impl Scoring {
             } else {
                 String::new()
             },
-            if self.lambda > 0.0 { " vector clip" } else { "" }
+            if self.lambda > 0.0 { " vector clip" } else { "" },
+            match self.method {
+                SamplingMethod::Ancestral => String::new(),
+                m => format!(" {m:?}"),
+            }
         )
     }
 }
@@ -238,28 +245,34 @@ pub fn score(
             cloud.iter_mut().for_each(|p| *p = t.apply(*p));
         }
         let start = std::time::Instant::now();
-        let mut grasps = if scoring.lambda > 0.0 {
-            let iterative = generator.iterative().ok_or_else(|| {
-                ExperimentError::Input(format!(
+        let opts = SamplerOptions {
+            guidance: scoring.lambda,
+            guidance_last: Some(scoring.guidance_last),
+            guidance_clip: Some(scoring.guidance_clip),
+            method: scoring.method,
+            ..SamplerOptions::new(scoring.n, seed)
+        };
+        let mut grasps = match generator.iterative() {
+            Some(iterative) if scoring.lambda > 0.0 => {
+                let phys = |e: diffphys::DiffPhysError| ExperimentError::Phys(e.to_string());
+                let field = diffphys::ObjectField::from_mesh(
+                    &object.mesh,
+                    &diffphys::FieldOptions::default(),
+                )
+                .map_err(phys)?;
+                let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
+                    .map_err(phys)?;
+                let guidance = PhysGuidance::new(loss)?;
+                iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?
+            }
+            Some(iterative) => iterative.sample_guided(&cloud, &opts, None)?,
+            None if scoring.lambda > 0.0 => {
+                return Err(ExperimentError::Input(format!(
                     "{} samples in one shot and cannot be guided",
                     generator.name()
-                ))
-            })?;
-            let field =
-                diffphys::ObjectField::from_mesh(&object.mesh, &diffphys::FieldOptions::default())
-                    .map_err(|e| ExperimentError::Phys(e.to_string()))?;
-            let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
-                .map_err(|e| ExperimentError::Phys(e.to_string()))?;
-            let guidance = PhysGuidance::new(loss)?;
-            let opts = SamplerOptions {
-                guidance: scoring.lambda,
-                guidance_last: Some(scoring.guidance_last),
-                guidance_clip: Some(scoring.guidance_clip),
-                ..SamplerOptions::new(scoring.n, seed)
-            };
-            iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?
-        } else {
-            generator.sample(&cloud, scoring.n, seed)?
+                )))
+            }
+            None => generator.sample(&cloud, scoring.n, seed)?,
         };
         let sample_seconds = start.elapsed().as_secs_f64();
         if let Some(t) = &pose {

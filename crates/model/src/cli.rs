@@ -2,7 +2,7 @@
 //! return typed results (the binary only prints them).
 
 use crate::checkpoint::{sorted_params, Checkpoint};
-use crate::config::ModelConfig;
+use crate::config::{DiffusionConfig, ModelConfig};
 use crate::data::{load_selection, object_cloud, DataSelection, GraspDataset, SplitPart};
 use crate::ddpm::SamplingMethod;
 use crate::denoiser::GraspDenoiser;
@@ -10,6 +10,7 @@ use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
 use crate::progress::{ProgressBar, TrainObserver};
 use crate::sampler::{Sampler, SamplerOptions};
+use crate::schedule::BetaSchedule;
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device};
 use gatr::ParamStore;
@@ -36,6 +37,25 @@ impl ModelSize {
             ModelSize::Default => ModelConfig::default(),
             ModelSize::Small => ModelConfig::small(),
             ModelSize::Tiny => ModelConfig::tiny(256),
+        }
+    }
+}
+
+/// `--schedule`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ScheduleKind {
+    /// Linear betas 1e-4 to 1e-2 (SceneDiffuser's).
+    Linear,
+    /// The cosine schedule with offset s = 0.008.
+    Cosine,
+}
+
+impl ScheduleKind {
+    /// The betas it names.
+    pub fn betas(self) -> BetaSchedule {
+        match self {
+            ScheduleKind::Linear => DiffusionConfig::default().betas,
+            ScheduleKind::Cosine => BetaSchedule::Cosine { s: 0.008 },
         }
     }
 }
@@ -71,6 +91,11 @@ pub struct TrainArgs {
     /// Add hand keypoints from forward kinematics as grasp tokens.
     #[arg(long)]
     pub keypoints: bool,
+    /// Noise schedule over T = 100 steps: SceneDiffuser's linear betas 1e-4 to 1e-2 (which
+    /// leave alpha_bar_T = 0.60: x_T still holds 77% of the grasp, while sampling starts from pure
+    /// noise), or Nichol & Dhariwal's cosine (alpha_bar_T = 0).
+    #[arg(long, value_enum, default_value_t = ScheduleKind::Linear)]
+    pub schedule: ScheduleKind,
     #[arg(long, default_value_t = 4)]
     pub objects_per_batch: usize,
     #[arg(long, default_value_t = 16)]
@@ -201,6 +226,7 @@ pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Res
         }
         let mut cfg = args.size.config();
         cfg.keypoints = args.keypoints;
+        cfg.diffusion.betas = args.schedule.betas();
         let raw = load(cfg.cloud_points, args.seed)?;
         let norm = GraspDataset::fit_normaliser(&raw, hand.limits())?;
         let dataset = GraspDataset::new(&raw, norm)?;
