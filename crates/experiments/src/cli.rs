@@ -69,6 +69,9 @@ pub struct ExperimentArgs {
     /// Sample the diffusion models with DDIM on N steps (eta 0) instead of ancestral sampling.
     #[arg(long, value_name = "N")]
     pub ddim: Option<usize>,
+    /// Where guidance takes the physics gradient: the step's mean or the clean estimate x0.
+    #[arg(long, value_enum, default_value_t = model::GuidePoint::Mean)]
+    pub guide_at: model::GuidePoint,
     /// Steps of standalone `refine` after sampling, in `refinement`.
     #[arg(long, default_value_t = 100)]
     pub refine_iters: usize,
@@ -90,7 +93,7 @@ fn list<T>(text: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Result<
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentArgs) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}",
+        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -106,7 +109,12 @@ fn command_line(a: &ExperimentArgs) -> String {
         a.guidance_last,
         a.guidance_clip,
         a.refine_iters,
-        a.ddim.map_or(String::new(), |k| format!(" --ddim {k}"))
+        a.ddim.map_or(String::new(), |k| format!(" --ddim {k}")),
+        if a.guide_at == model::GuidePoint::Mean {
+            ""
+        } else {
+            " --guide-at x0"
+        }
     )
     .to_lowercase()
         + &a
@@ -188,6 +196,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
             method: args.ddim.map_or(model::SamplingMethod::Ancestral, |steps| {
                 model::SamplingMethod::Ddim { steps, eta: 0.0 }
             }),
+            guide_at: args.guide_at,
             ..Scoring::new(args.n, args.seed)
         },
         fractions,

@@ -10,7 +10,7 @@ use crate::pose::RigidTransform;
 use baselines::GraspGenerator;
 use hand::HandModel;
 use model::data::{name_hash, object_cloud};
-use model::{Guidance, PhysGuidance, SamplerOptions, SamplingMethod};
+use model::{Guidance, GuidePoint, PhysGuidance, SamplerOptions, SamplingMethod};
 use rand::SeedableRng;
 use serde::Serialize;
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
@@ -40,6 +40,8 @@ pub struct Scoring {
     pub refine_iters: usize,
     /// How iterative generators sample (one-shot generators ignore it).
     pub method: SamplingMethod,
+    /// Where guidance takes the physics gradient.
+    pub guide_at: GuidePoint,
 }
 
 impl Scoring {
@@ -56,6 +58,7 @@ impl Scoring {
             partial_view: false,
             refine_iters: 0,
             method: SamplingMethod::Ancestral,
+            guide_at: GuidePoint::Mean,
         }
     }
 }
@@ -65,7 +68,7 @@ impl Scoring {
     /// the equivariant guidance clip marked only when on.
     pub fn key(&self) -> String {
         format!(
-            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}{}",
+            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}{}{}",
             self.n,
             self.seed,
             self.lambda,
@@ -83,6 +86,11 @@ impl Scoring {
             match self.method {
                 SamplingMethod::Ancestral => String::new(),
                 m => format!(" {m:?}"),
+            },
+            if self.lambda > 0.0 && self.guide_at != GuidePoint::Mean {
+                format!(" at {:?}", self.guide_at)
+            } else {
+                String::new()
             }
         )
     }
@@ -250,6 +258,7 @@ pub fn score(
             guidance_last: Some(scoring.guidance_last),
             guidance_clip: Some(scoring.guidance_clip),
             method: scoring.method,
+            guide_at: scoring.guide_at,
             ..SamplerOptions::new(scoring.n, seed)
         };
         let mut grasps = match generator.iterative() {

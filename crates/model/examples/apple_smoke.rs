@@ -125,6 +125,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             guidance_last: args.guidance_last,
             guidance_clip: 0.1,
             ddim: None,
+            guide_at: model::GuidePoint::Mean,
             eta: 0.0,
             seed: 1,
             out: args.out.join("samples"),

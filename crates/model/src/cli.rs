@@ -9,7 +9,7 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
 use crate::progress::{ProgressBar, TrainObserver};
-use crate::sampler::{Sampler, SamplerOptions};
+use crate::sampler::{GuidePoint, Sampler, SamplerOptions};
 use crate::schedule::BetaSchedule;
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device};
@@ -143,6 +143,10 @@ pub struct SampleArgs {
     /// faster) instead of the ancestral sampler on all T.
     #[arg(long, value_name = "N")]
     pub ddim: Option<usize>,
+    /// Where the physics gradient is taken: at the step's mean (the paper) or at the clean
+    /// estimate x0_hat.
+    #[arg(long, value_enum, default_value_t = GuidePoint::Mean)]
+    pub guide_at: GuidePoint,
     /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T); only with --ddim.
     #[arg(long, default_value_t = 0.0, requires = "ddim")]
     pub eta: f64,
@@ -334,6 +338,7 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
             },
             None => SamplingMethod::Ancestral,
         },
+        guide_at: args.guide_at,
     };
     let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), &opts)?;
     write_grasps(&args.out, &hand, &name, &grasps)

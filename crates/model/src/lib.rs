@@ -38,8 +38,8 @@ pub use error::{ModelError, Result};
 pub use guidance::{Guidance, PhysGuidance};
 pub use normalise::GraspNormaliser;
 pub use sampler::{
-    sample_grasps, sample_grasps_with_noise, seeded_noise, NoisePredictor, NoiseSource, Sampler,
-    SamplerOptions,
+    sample_grasps, sample_grasps_with_noise, seeded_noise, GuidePoint, NoisePredictor, NoiseSource,
+    Sampler, SamplerOptions,
 };
 pub use schedule::{BetaSchedule, NoiseSchedule};
 pub use trainer::{TrainConfig, Trainer};

@@ -38,6 +38,21 @@ pub struct SamplerOptions {
     pub batch: usize,
     /// Ancestral DDPM or DDIM.
     pub method: SamplingMethod,
+    /// Where the physics gradient is taken.
+    pub guide_at: GuidePoint,
+}
+
+/// The grasp at which guidance evaluates `grad L_phys` (the step is applied to the mean either way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum GuidePoint {
+    /// The step's mean `mu` (the paper's eq.: `mu_hat = mu - lambda grad L(mu)`).
+    #[default]
+    Mean,
+    /// The clean estimate `x0_hat = (x_t - sqrt(1 - abar_t) eps) / sqrt(abar_t)`: the physics of the
+    /// grasp the step is heading to rather than of a still-noisy one (the network's Jacobian is not
+    /// back-propagated through, as in universal / manifold-free guidance).
+    #[value(name = "x0")]
+    PredictedX0,
 }
 
 impl SamplerOptions {
@@ -51,6 +66,7 @@ impl SamplerOptions {
             guidance_clip: None,
             batch: 64,
             method: SamplingMethod::Ancestral,
+            guide_at: GuidePoint::Mean,
         }
     }
 }
@@ -142,7 +158,11 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
             let next = timesteps.get(k + 1).copied();
             let mut step = ddpm.reverse_step(opts.method, &x, t, next, &eps);
             if let Some(g) = guide.filter(|_| opts.guidance_last.is_none_or(|last| t < last)) {
-                guide_mean(&mut step.mean, g, norm, centroid, &jac, opts)?;
+                let at = match opts.guide_at {
+                    GuidePoint::Mean => step.mean.clone(),
+                    GuidePoint::PredictedX0 => ddpm.predict_x0(&x, t, &eps),
+                };
+                guide_mean(&mut step.mean, &at, g, norm, centroid, &jac, opts)?;
             }
             let z = noise(b * d);
             check_noise(&z, b * d)?;
@@ -173,18 +193,20 @@ fn check_noise(z: &[f32], len: usize) -> Result<()> {
     }
 }
 
-/// `mean -= clip(lambda (dg/dx) grad_g L_phys(g(mean)))` ([`clip_step`]). A grasp whose physics
+/// `mean -= clip(lambda (dg/dx) grad_g L_phys(g(at)))` ([`clip_step`]), `at` the mean or the
+/// clean estimate ([`GuidePoint`]). A grasp whose physics
 /// gradient is not finite (the penalty simulation can overflow for a hand deep inside the
 /// object) keeps its unguided mean for that step instead of stopping the whole batch.
 fn guide_mean(
     mean: &mut [f32],
+    at: &[f32],
     guidance: &dyn Guidance,
     norm: &GraspNormaliser,
     c: [f64; 3],
     jac: &[f64],
     opts: &SamplerOptions,
 ) -> Result<()> {
-    let grasps: Vec<[f32; 33]> = mean
+    let grasps: Vec<[f32; 33]> = at
         .chunks_exact(33)
         .map(|x| {
             let g = norm.denormalise(x, c);

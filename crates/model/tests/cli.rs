@@ -82,6 +82,7 @@ fn train_resume_and_sample_through_the_cli_functions() {
         guidance_last: None,
         guidance_clip: 0.0,
         ddim: None,
+        guide_at: model::GuidePoint::Mean,
         eta: 0.0,
         seed: 0,
         out: samples.clone(),
