@@ -16,6 +16,35 @@
 //! instead of 0.5: every grasp "failed" by hundreds of metres. Each part's polyhedron volume is
 //! therefore checked against the divergence-theorem volume of its hull triangles
 //! ([`HULL_VOLUME_TOLERANCE`]).
+//!
+//! A part that fails that check is repaired, not refused, when it can be (`repair_part`). The cause
+//! is parry's `ConvexPolyhedron::from_convex_mesh`: it merges every pair of adjacent hull triangles
+//! whose normals differ by less than `acos(1 - sqrt(f32::EPSILON))` (about 1.5 degrees) into one face,
+//! transitively, and its mass properties come from a fan over each merged face's contour
+//! (`to_trimesh`). On the nearly flat, scan-noisy sides of a box (ycb+cracker_box, gelatin_box,
+//! pudding_box, sponge, wood_block) and on smooth slender parts (the handle of ycb+pitcher_base, a
+//! 1.7 mm thick sliver of contactdb+toothpaste), the merged "faces" are not planar (by up to about
+//! 1 mm) and their contours are not simple (they pass through a vertex twice), so the fan counts some
+//! area twice or with the wrong sign: the polyhedron's volume came out 7-18% above its hull's on the
+//! boxes, which no convex part can have, and 6-11% below on the other two. The hull itself (the
+//! support map that GJK uses) is right; the polyhedron's face structure and mass are not. The repair
+//! removes, one at a time, the vertex whose removal keeps the part closest to its original hull
+//! (volume given up plus the remaining polyhedron's volume error) until parry's polyhedron passes the
+//! same check; a part that would first give up more than [`REPAIR_MAX_VOLUME_LOSS`] of its hull is
+//! refused as before. Removing one vertex (at most 0.03% of the part's volume) fixes each box part
+//! and the pitcher's (the polyhedron is then within 0.4% of its hull); the toothpaste's sliver loses
+//! 16 of its 64 vertices (1.6% of its volume; polyhedron within 4.9%), a mass deficit of 0.013% of
+//! the object.
+//!
+//! VHACD voxelises the mesh and flood-fills its outside, so an open mesh can leak: the parts of
+//! contactdb+piggy_bank (a 4 cm opening underneath and a coin slot) were a shell holding 19% of its
+//! volume (one shell piece also failed the polyhedron check). When the parts hold less than
+//! [`MIN_PARTS_VOLUME`] of the mesh's volume, the mesh's holes are closed for the voxelisation
+//! (`close_holes`) and VHACD runs again.
+//!
+//! Neither step touches a mesh that decomposed before they existed (its parts pass the check and
+//! hold at least 99.7% of its volume), so those decompositions are unchanged, bit for bit, and so is
+//! the cache key.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -23,8 +52,8 @@ use std::sync::{Arc, Mutex};
 
 use geom::{Aabb, Mesh, MeshQuery};
 use rapier3d::math::{Pose, Vector};
-use rapier3d::parry::transformation::convex_hull;
 use rapier3d::parry::transformation::vhacd::{VHACDParameters, VHACD};
+use rapier3d::parry::transformation::{convex_hull, try_convex_hull};
 use rapier3d::prelude::SharedShape;
 
 use crate::convert::vector;
@@ -44,6 +73,17 @@ pub const MAX_HULL_VERTICES: usize = 64;
 /// thin parts legitimately differ by about a percent (contactdb+cell_phone: 1.3%, from parry's f32 hull
 /// of a flat point set), so the bound is 5%.
 pub const HULL_VOLUME_TOLERANCE: f64 = 0.05;
+/// Largest share of a part's hull volume that the repair (`repair_part`) may give up: the same 5%
+/// bound, so the repaired part stays as close to the true part as the check asks of its polyhedron.
+pub const REPAIR_MAX_VOLUME_LOSS: f64 = 0.05;
+
+/// Smallest share of the mesh's volume that VHACD's parts must hold. Below it the voxel flood fill
+/// leaked through holes of an open mesh and the parts are a shell: contactdb+piggy_bank (a 4 cm
+/// opening underneath and its coin slot) came out as 51 shell pieces holding 19% of its volume. Its
+/// holes are then closed for the voxelisation (`close_holes`) and VHACD runs again (16 parts, 106%).
+/// Every other MultiDex object that VHACD decomposes holds at least 99.7%, open ones included
+/// (contactdb+flashlight, stapler, train, toothpaste), so half is far from both.
+pub const MIN_PARTS_VOLUME: f64 = 0.5;
 
 /// Smallest hull volume (m^3) of a usable object (a 1 mm cube).
 pub const MIN_VOLUME: f64 = 1e-9;
@@ -75,13 +115,24 @@ impl ConvexDecomposition {
         let hulls = if hull_volume <= volume * (1.0 + CONVEX_TOLERANCE) {
             vec![(hull_points, hull_triangles)]
         } else {
-            let params = VHACDParameters {
-                resolution: VHACD_RESOLUTION,
-                concavity: VHACD_CONCAVITY,
-                ..VHACDParameters::default()
-            };
-            VHACD::decompose(&params, &points, mesh.triangles(), true)
-                .compute_exact_convex_hulls(&points, mesh.triangles())
+            let hulls = vhacd(&points, mesh.triangles());
+            let held =
+                |h: &[ConvexHull]| h.iter().map(|(v, t)| triangles_volume(v, t)).sum::<f64>();
+            if held(&hulls) >= MIN_PARTS_VOLUME * volume {
+                hulls
+            } else {
+                // The voxel flood fill leaked through the mesh's holes and left a shell.
+                let (closed_points, closed_triangles) = close_holes(mesh);
+                let closed = vhacd(&closed_points, &closed_triangles);
+                if held(&closed) < MIN_PARTS_VOLUME * volume {
+                    return Err(fail(format!(
+                        "VHACD's parts hold {:.3e} m^3 of the mesh's {volume:.3e} m^3 (open or \
+                         inside-out mesh?)",
+                        held(&hulls).max(held(&closed))
+                    )));
+                }
+                closed
+            }
         };
         let mut parts = Vec::with_capacity(hulls.len());
         for (vertices, triangles) in hulls {
@@ -207,6 +258,93 @@ impl DecompositionCache {
     }
 }
 
+/// A convex hull as parry returns it: vertices and outward triangles.
+type ConvexHull = (Vec<Vector>, Vec<[u32; 3]>);
+
+/// VHACD's parts of a mesh, each the exact hull of the mesh vertices it covers.
+fn vhacd(points: &[Vector], triangles: &[[u32; 3]]) -> Vec<ConvexHull> {
+    let params = VHACDParameters {
+        resolution: VHACD_RESOLUTION,
+        concavity: VHACD_CONCAVITY,
+        ..VHACDParameters::default()
+    };
+    VHACD::decompose(&params, points, triangles, true).compute_exact_convex_hulls(points, triangles)
+}
+
+/// The mesh's points and triangles (as f32 points, the input of VHACD) with every hole closed: the
+/// vertices are welded as [`Mesh::watertightness`] does (to 1e-8 m), the directed edges that no
+/// triangle traverses the other way are grouped by connected boundary, and each group is closed by a
+/// fan of triangles `(b, a, centroid)` over its edges `a -> b` (so the caps are oriented like the
+/// mesh). Only the voxelisation needs the caps to be watertight; the mesh itself is not changed.
+fn close_holes(mesh: &Mesh) -> (Vec<Vector>, Vec<[u32; 3]>) {
+    let vertices = mesh.vertices();
+    let mut weld: HashMap<[i64; 3], u32> = HashMap::new();
+    let mut first = Vec::new(); // welded id -> its first vertex index
+    let ids: Vec<u32> = vertices
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let next = weld.len() as u32;
+            let id = *weld
+                .entry(v.map(|c| (c * 1e8).round() as i64))
+                .or_insert(next);
+            if id == next {
+                first.push(i as u32);
+            }
+            id
+        })
+        .collect();
+    let mut directed: HashMap<(u32, u32), u32> = HashMap::new();
+    for t in mesh.triangles() {
+        for k in 0..3 {
+            let edge = (ids[t[k] as usize], ids[t[(k + 1) % 3] as usize]);
+            *directed.entry(edge).or_insert(0) += 1;
+        }
+    }
+    let mut boundary: Vec<(u32, u32)> = directed
+        .iter()
+        .filter(|&(&(a, b), &n)| n == 1 && !directed.contains_key(&(b, a)))
+        .map(|(&e, _)| e)
+        .collect();
+    boundary.sort_unstable();
+    let mut root: Vec<u32> = (0..first.len() as u32).collect();
+    fn find(root: &mut [u32], mut x: u32) -> u32 {
+        while root[x as usize] != x {
+            root[x as usize] = root[root[x as usize] as usize];
+            x = root[x as usize];
+        }
+        x
+    }
+    for &(a, b) in &boundary {
+        let (ra, rb) = (find(&mut root, a), find(&mut root, b));
+        root[ra.max(rb) as usize] = ra.min(rb);
+    }
+    let mut holes: std::collections::BTreeMap<u32, Vec<(u32, u32)>> = Default::default();
+    for &(a, b) in &boundary {
+        holes.entry(find(&mut root, a)).or_default().push((a, b));
+    }
+    let mut points: Vec<Vector> = vertices.iter().map(|&v| vector(v)).collect();
+    let mut triangles = mesh.triangles().to_vec();
+    for edges in holes.values() {
+        let mut corners: Vec<u32> = edges.iter().flat_map(|&(a, b)| [a, b]).collect();
+        corners.sort_unstable();
+        corners.dedup();
+        let mut centroid = [0.0; 3];
+        for &c in &corners {
+            let v = vertices[first[c as usize] as usize];
+            for k in 0..3 {
+                centroid[k] += v[k] / corners.len() as f64;
+            }
+        }
+        let centre = points.len() as u32;
+        points.push(vector(centroid));
+        for &(a, b) in edges {
+            triangles.push([first[b as usize], first[a as usize], centre]);
+        }
+    }
+    (points, triangles)
+}
+
 /// The enclosed volume of a closed, outward-oriented triangle mesh (m^3).
 fn triangles_volume(vertices: &[Vector], triangles: &[[u32; 3]]) -> f64 {
     triangles
@@ -236,11 +374,58 @@ fn capped_hull(hull_vertices: &[Vector]) -> std::result::Result<Vec<[f32; 3]>, S
         .ok_or_else(|| "a part's vertices span no volume".to_string())?;
     let polyhedron = shape.mass_properties(1.0).mass() as f64;
     if (polyhedron - exact).abs() > HULL_VOLUME_TOLERANCE * exact {
-        return Err(format!(
-            "a part's collision polyhedron has volume {polyhedron:.4e} m^3, its hull {exact:.4e} m^3"
-        ));
+        return repair_part(&points, exact)
+            .map(|r| r.iter().map(|p| [p.x, p.y, p.z]).collect())
+            .ok_or_else(|| {
+                format!(
+                    "a part's collision polyhedron has volume {polyhedron:.4e} m^3, its hull \
+                     {exact:.4e} m^3 (no repair within {:.0}% of its volume)",
+                    100.0 * REPAIR_MAX_VOLUME_LOSS
+                )
+            });
     }
     Ok(kept)
+}
+
+/// The divergence-theorem volume of the hull of `points` and the volume of parry's collision
+/// polyhedron built from them; `None` when they span no volume.
+fn part_volumes(points: &[Vector]) -> Option<(f64, f64)> {
+    let (v, t) = try_convex_hull(points).ok()?;
+    let exact = triangles_volume(&v, &t);
+    let shape = SharedShape::convex_hull(points)?;
+    Some((exact, shape.mass_properties(1.0).mass() as f64))
+}
+
+/// Repairs a part whose collision polyhedron disagrees with its hull (hull volume `volume`; see the
+/// module docs): greedily removes the vertex whose removal minimises the volume given up plus the
+/// remaining polyhedron's volume error, until the polyhedron passes [`HULL_VOLUME_TOLERANCE`].
+/// `None` when that would give up more than [`REPAIR_MAX_VOLUME_LOSS`] of `volume` (or leave fewer
+/// than 4 vertices). Deterministic: candidates are tried in order and the first best one is taken.
+fn repair_part(points: &[Vector], volume: f64) -> Option<Vec<Vector>> {
+    let mut kept = points.to_vec();
+    while kept.len() > 4 {
+        let mut best: Option<(f64, usize, f64, f64)> = None;
+        for i in 0..kept.len() {
+            let mut rest = kept.clone();
+            rest.remove(i);
+            let Some((exact, polyhedron)) = part_volumes(&rest) else {
+                continue;
+            };
+            let cost = (volume - exact) + (polyhedron - exact).abs();
+            if exact > 0.0 && cost.is_finite() && best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, i, exact, polyhedron));
+            }
+        }
+        let (_, i, exact, polyhedron) = best?;
+        if volume - exact > REPAIR_MAX_VOLUME_LOSS * volume {
+            return None;
+        }
+        kept.remove(i);
+        if (polyhedron - exact).abs() <= HULL_VOLUME_TOLERANCE * exact {
+            return Some(kept);
+        }
+    }
+    None
 }
 
 fn write_cache(path: &Path, bytes: &[u8]) -> Result<()> {
