@@ -88,7 +88,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let guided = SamplerOptions {
         guidance: 1.0,
         guidance_last: Some(20),
-        guidance_clip: Some(0.05),
+        guidance_clip: Some(model::DEFAULT_GUIDANCE_CLIP),
         ..plain.clone()
     };
     let t = median_s(args.repeats, || {

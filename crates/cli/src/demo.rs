@@ -135,7 +135,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         seed: args.seed,
         guidance: args.guidance,
         guidance_last: Some(args.guidance_last),
-        guidance_clip: Some(0.05),
+        guidance_clip: Some(model::DEFAULT_GUIDANCE_CLIP),
         ..SamplerOptions::new(args.n, args.seed)
     };
     let grasps = sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &opts)?;

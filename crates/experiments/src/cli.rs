@@ -64,7 +64,7 @@ pub struct ExperimentArgs {
     #[arg(long, default_value_t = 20)]
     pub guidance_last: usize,
     /// Clip of each guidance step (normalised units; see `gagrasp sample --guidance-clip`).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = model::DEFAULT_GUIDANCE_CLIP)]
     pub guidance_clip: f64,
     /// Sample the diffusion models with DDIM on N steps (eta 0) instead of ancestral sampling.
     #[arg(long, value_name = "N")]

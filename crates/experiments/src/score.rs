@@ -52,7 +52,7 @@ impl Scoring {
             seed,
             lambda: 0.0,
             guidance_last: 20,
-            guidance_clip: 0.05,
+            guidance_clip: model::DEFAULT_GUIDANCE_CLIP,
             random_pose: None,
             reach: 0.2,
             partial_view: false,

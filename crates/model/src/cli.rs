@@ -9,7 +9,7 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
 use crate::progress::{ProgressBar, TrainObserver};
-use crate::sampler::{GuidePoint, Sampler, SamplerOptions};
+use crate::sampler::{GuidePoint, Sampler, SamplerOptions, DEFAULT_GUIDANCE_CLIP};
 use crate::schedule::BetaSchedule;
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device};
@@ -134,10 +134,12 @@ pub struct SampleArgs {
     /// Guide only the last K denoising steps.
     #[arg(long)]
     pub guidance_last: Option<usize>,
-    /// Clip each guidance step element to +-CLIP (normalised units; 0: no clip). The raw
-    /// gradient of L_phys reaches 1e3 and more where fingers sink into the object, and unclipped
-    /// steps of lambda = 1 throw samples out of the network's range (NaN within a few steps).
-    #[arg(long, default_value_t = 0.05)]
+    /// Clip each guidance step (normalised units; 0: no clip): the translation and each rotation
+    /// column to norm <= CLIP, each joint to +-CLIP. The raw gradient of L_phys reaches 1e3 and
+    /// more where fingers sink into the object; unclipped steps throw samples out of the
+    /// network's range, and large clipped ones pull the hand off the object (see
+    /// `model::DEFAULT_GUIDANCE_CLIP` for the measurement).
+    #[arg(long, default_value_t = DEFAULT_GUIDANCE_CLIP)]
     pub guidance_clip: f64,
     /// Sample with DDIM on N evenly spaced steps of the trained T (e.g. 10: about T / N times
     /// faster) instead of the ancestral sampler on all T.

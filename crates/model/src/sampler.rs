@@ -21,6 +21,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
 
+/// The guidance clip used by default (`gagrasp sample`, `demo`, `bench`, `experiment`), in
+/// normalised units: 0.002 moves the root at most 0.4 mm per guided step (the shipped model's length
+/// scale is 0.215 m). Measured with the previous checkpoint, lambda = 1 on the last 20 steps, 3 test
+/// objects x 32 grasps (unguided 27.1% isaac / 13.5% strict): clip 0.05 gives 7.3 / 5.2, 0.01
+/// 24.0 / 13.5, 0.005 24.0 / 14.6, 0.002 25.0 / 19.8, 0.001 25.0 / 17.7. Larger steps (a 0.05 clip
+/// moves the root 1 cm per step) pull the hand off the object.
+pub const DEFAULT_GUIDANCE_CLIP: f64 = 0.002;
+
 /// Sampling settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SamplerOptions {
