@@ -165,11 +165,19 @@ impl ModelStore {
     }
 }
 
-/// Whether `path` exists (for messages).
+/// `path` for reports: relative to the working directory when inside it (so reports do not carry
+/// this machine's absolute paths), marked when missing.
 pub fn describe(path: &Path) -> String {
+    let shown = std::fs::canonicalize(path)
+        .ok()
+        .and_then(|p| {
+            let cwd = std::env::current_dir().ok()?.canonicalize().ok()?;
+            p.strip_prefix(&cwd).ok().map(Path::to_path_buf)
+        })
+        .unwrap_or_else(|| path.to_path_buf());
     if path.exists() {
-        path.display().to_string()
+        shown.display().to_string()
     } else {
-        format!("{} (missing)", path.display())
+        format!("{} (missing)", shown.display())
     }
 }

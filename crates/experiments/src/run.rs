@@ -161,8 +161,9 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
         ExperimentError::Input(format!("cannot create {}: {e}", setup.out.display()))
     })?;
     let mut report = Report::new(experiment.name(), &setup.command);
+    let guides = matches!(experiment, Experiment::Refinement | Experiment::LambdaSweep);
     report.line(&format!(
-        "Objects: {} ({}); {} grasps per object; seed {}; guidance steps: last {} of 100, clip {}.",
+        "Objects: {} ({}); {} grasps per object; seed {}; {}{}.",
         setup.objects.len(),
         setup
             .objects
@@ -172,8 +173,18 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
             .join(", "),
         setup.scoring.n,
         setup.scoring.seed,
-        setup.scoring.guidance_last,
-        setup.scoring.guidance_clip
+        match setup.scoring.method {
+            model::SamplingMethod::Ancestral => "ancestral sampling (100 steps)".to_string(),
+            m => format!("{m:?} sampling"),
+        },
+        if guides {
+            format!(
+                "; guidance on the steps t < {}, clip {} ({:?})",
+                setup.scoring.guidance_last, setup.scoring.guidance_clip, setup.scoring.guide_at
+            )
+        } else {
+            String::new()
+        }
     ));
     let mut scores: Vec<(String, Score)> = Vec::new();
     match experiment {
