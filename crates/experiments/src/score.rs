@@ -331,3 +331,55 @@ pub fn score(
         per_object,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_setting_that_changes_the_grasps_changes_the_key() {
+        let base = Scoring::new(64, 0);
+        // the key of the default scoring is the one earlier runs cached under
+        assert_eq!(
+            Scoring {
+                guidance_clip: 0.05,
+                ..base
+            }
+            .key(),
+            "Scoring { n: 64, seed: 0, lambda: 0.0, guidance_last: 20, guidance_clip: 0.05, random_pose: None, reach: 0.2 }"
+        );
+        let guided = Scoring {
+            lambda: 1.0,
+            ..base
+        };
+        let variants = [
+            base,
+            guided,
+            Scoring {
+                guide_at: GuidePoint::PredictedX0,
+                ..guided
+            },
+            Scoring {
+                refine_iters: 100,
+                ..base
+            },
+            Scoring {
+                method: SamplingMethod::Ddim {
+                    steps: 10,
+                    eta: 0.0,
+                },
+                ..base
+            },
+            Scoring {
+                partial_view: true,
+                ..base
+            },
+            Scoring {
+                random_pose: Some(3),
+                ..base
+            },
+        ];
+        let keys: std::collections::HashSet<String> = variants.iter().map(Scoring::key).collect();
+        assert_eq!(keys.len(), variants.len());
+    }
+}
