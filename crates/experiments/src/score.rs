@@ -64,16 +64,20 @@ impl Scoring {
 }
 
 impl Scoring {
-    /// A stable text key of the scoring (for caches): every field, partial views, refinement and
-    /// the equivariant guidance clip marked only when on.
+    /// A stable text key of the scoring (for caches): every field that changes the grasps.
+    /// Partial views, refinement, DDIM and the guidance point are marked only when on. Unguided
+    /// scorings share one key whatever the guidance settings, which do not touch them; it writes
+    /// those settings as 20 and 0.05, the values of the first cached runs, so their caches stay
+    /// valid.
     pub fn key(&self) -> String {
+        let guided = self.lambda > 0.0;
         format!(
             "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}{}{}",
             self.n,
             self.seed,
             self.lambda,
-            self.guidance_last,
-            self.guidance_clip,
+            if guided { self.guidance_last } else { 20 },
+            if guided { self.guidance_clip } else { 0.05 },
             self.random_pose,
             self.reach,
             if self.partial_view { " partial_view" } else { "" },
@@ -82,12 +86,12 @@ impl Scoring {
             } else {
                 String::new()
             },
-            if self.lambda > 0.0 { " vector clip" } else { "" },
+            if guided { " vector clip" } else { "" },
             match self.method {
                 SamplingMethod::Ancestral => String::new(),
                 m => format!(" {m:?}"),
             },
-            if self.lambda > 0.0 && self.guide_at != GuidePoint::Mean {
+            if guided && self.guide_at != GuidePoint::Mean {
                 format!(" at {:?}", self.guide_at)
             } else {
                 String::new()
@@ -339,13 +343,19 @@ mod tests {
     #[test]
     fn every_setting_that_changes_the_grasps_changes_the_key() {
         let base = Scoring::new(64, 0);
-        // the key of the default scoring is the one earlier runs cached under
+        // the key of the default scoring is the one earlier runs cached under, whatever the
+        // (unused) guidance settings
         assert_eq!(
+            base.key(),
             Scoring {
-                guidance_clip: 0.05,
+                guidance_clip: 0.3,
+                guidance_last: 7,
                 ..base
             }
-            .key(),
+            .key()
+        );
+        assert_eq!(
+            base.key(),
             "Scoring { n: 64, seed: 0, lambda: 0.0, guidance_last: 20, guidance_clip: 0.05, random_pose: None, reach: 0.2 }"
         );
         let guided = Scoring {
