@@ -1,8 +1,9 @@
 //! `gagrasp bench`: the user-level figures of this build on this machine, as one table of medians —
-//! sampling latency for 64 grasps (without and with physics guidance on the last 20 steps), the
-//! physics loss and its gradient for 64 grasps, evaluator throughput in both variants, training
-//! throughput of the checkpoint's model, and the process's peak resident memory. Runs on the
-//! built-in object and the shipped checkpoint, so it needs no data files.
+//! sampling latency for 64 grasps (ancestral on all 100 steps and DDIM on 10, each without and with
+//! physics guidance on the steps t < 20), the physics loss and its gradient for 64 grasps,
+//! evaluator throughput in both variants, training throughput of the checkpoint's model, and the
+//! process's peak resident memory. Runs on the built-in object and the shipped checkpoint, so it
+//! needs no data files.
 
 use anyhow::{bail, Context};
 use hand::HandModel;
