@@ -93,7 +93,9 @@ pub struct TrainArgs {
     pub keypoints: bool,
     /// Noise schedule over T = 100 steps: SceneDiffuser's linear betas 1e-4 to 1e-2 (which
     /// leave alpha_bar_T = 0.60: x_T still holds 77% of the grasp, while sampling starts from pure
-    /// noise), or Nichol & Dhariwal's cosine (alpha_bar_T = 0).
+    /// noise), or Nichol & Dhariwal's cosine (alpha_bar_T = 0). Cosine is experimental: its
+    /// first reverse steps multiply the mean by up to 1 / sqrt(1 - 0.999) = 32, and a small model
+    /// after 300 updates sampled non-finite grasps with it (no x0 clipping yet).
     #[arg(long, value_enum, default_value_t = ScheduleKind::Linear)]
     pub schedule: ScheduleKind,
     #[arg(long, default_value_t = 4)]
