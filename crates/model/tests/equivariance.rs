@@ -7,7 +7,7 @@
 mod common;
 
 use candle_core::{DType, Device};
-use common::{cloud, grasp, hand, normaliser, rel_err, rng};
+use common::{cloud, grasp, hand, move_grasp, normaliser, rel_err, rng};
 use gatr::ParamStore;
 use model::normalise::centroid;
 use model::{GraspDenoiser, ModelConfig};
@@ -32,15 +32,6 @@ fn eps(model: &GraspDenoiser, cloud: &[[f64; 3]], grasps: &[Vec<f64>], t: &[usiz
         .unwrap()
         .to_vec1::<f64>()
         .unwrap()
-}
-
-/// Applies `u` to a grasp: the position as a point, the two columns as directions.
-fn move_grasp(u: &Versor<f64>, g: &[f64]) -> Vec<f64> {
-    let mut out = g.to_vec();
-    out[..3].copy_from_slice(&u.apply_point([g[0], g[1], g[2]]));
-    out[3..6].copy_from_slice(&u.apply_direction([g[3], g[4], g[5]]));
-    out[6..9].copy_from_slice(&u.apply_direction([g[6], g[7], g[8]]));
-    out
 }
 
 /// The expected eps after `u`: the three vectors transformed as directions, joints unchanged.

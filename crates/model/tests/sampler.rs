@@ -8,7 +8,7 @@
 mod common;
 
 use candle_core::{DType, Device};
-use common::{cloud, hand, normaliser, rel_err, rng};
+use common::{cloud, hand, move_grasp, normaliser, rel_err, rng};
 use gatr::ParamStore;
 use model::{
     seeded_noise, GraspDenoiser, Guidance, ModelConfig, ModelError, Sampler, SamplerOptions,
@@ -59,27 +59,24 @@ fn moved_noise(u: Versor<f64>, seed: u64) -> impl FnMut(usize) -> Vec<f32> {
     }
 }
 
-fn move_grasp(u: &Versor<f64>, g: &[f64]) -> Vec<f64> {
-    let mut out = g.to_vec();
-    out[..3].copy_from_slice(&u.apply_point([g[0], g[1], g[2]]));
-    out[3..6].copy_from_slice(&u.apply_direction([g[3], g[4], g[5]]));
-    out[6..9].copy_from_slice(&u.apply_direction([g[6], g[7], g[8]]));
-    out
+/// An untrained tiny denoiser (weights seeded by `seed`).
+fn tiny_model(keypoints: bool, seed: u64, norm: &model::GraspNormaliser) -> GraspDenoiser {
+    let mut cfg = ModelConfig::tiny(64);
+    cfg.keypoints = keypoints;
+    let store = ParamStore::new(seed);
+    GraspDenoiser::new(
+        store.var_builder(DType::F32, &Device::Cpu),
+        &cfg,
+        norm,
+        Some(hand()),
+    )
+    .unwrap()
 }
 
 #[test]
 fn sampling_is_se3_equivariant_end_to_end() {
-    let mut cfg = ModelConfig::tiny(64);
-    cfg.keypoints = true;
     let norm = normaliser(0.1);
-    let store = ParamStore::new(11);
-    let model = GraspDenoiser::new(
-        store.var_builder(DType::F32, &Device::Cpu),
-        &cfg,
-        &norm,
-        Some(hand()),
-    )
-    .unwrap();
+    let model = tiny_model(true, 11, &norm);
     let sampler = Sampler::new(&model, &norm).unwrap();
     let mut r = rng(3);
     let centre = [0.2, -0.1, 0.05];
@@ -140,16 +137,8 @@ fn sampling_is_se3_equivariant_end_to_end() {
 
 #[test]
 fn guidance_changes_the_samples_and_a_short_noise_source_is_refused() {
-    let cfg = ModelConfig::tiny(64);
     let norm = normaliser(0.1);
-    let store = ParamStore::new(2);
-    let model = GraspDenoiser::new(
-        store.var_builder(DType::F32, &Device::Cpu),
-        &cfg,
-        &norm,
-        Some(hand()),
-    )
-    .unwrap();
+    let model = tiny_model(false, 2, &norm);
     let sampler = Sampler::new(&model, &norm).unwrap();
     let cl = cloud(&mut rng(5), 64, [0.0; 3]);
     let anchor = Anchor {

@@ -93,3 +93,12 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
     assert!(den > 0.0);
     (num / den).sqrt()
 }
+
+/// Applies `u` to a grasp: the position as a point, the two columns as directions.
+pub fn move_grasp(u: &pga::Versor<f64>, g: &[f64]) -> Vec<f64> {
+    let mut out = g.to_vec();
+    out[..3].copy_from_slice(&u.apply_point([g[0], g[1], g[2]]));
+    out[3..6].copy_from_slice(&u.apply_direction([g[3], g[4], g[5]]));
+    out[6..9].copy_from_slice(&u.apply_direction([g[6], g[7], g[8]]));
+    out
+}
