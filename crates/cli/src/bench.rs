@@ -104,7 +104,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let ddim = SamplerOptions {
         method: SamplingMethod::Ddim {
             steps: 10,
-            eta: 0.0,
+            eta: 1.0,
         },
         ..plain.clone()
     };

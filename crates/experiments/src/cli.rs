@@ -66,9 +66,12 @@ pub struct ExperimentArgs {
     /// Clip of each guidance step (normalised units; see `gagrasp sample --guidance-clip`).
     #[arg(long, default_value_t = model::DEFAULT_GUIDANCE_CLIP)]
     pub guidance_clip: f64,
-    /// Sample the diffusion models with DDIM on N steps (eta 0) instead of ancestral sampling.
+    /// Sample the diffusion models with DDIM on N steps instead of ancestral sampling.
     #[arg(long, value_name = "N")]
     pub ddim: Option<usize>,
+    /// DDIM's eta in [0, 1] (0: deterministic); only with --ddim.
+    #[arg(long, default_value_t = 0.0, requires = "ddim")]
+    pub eta: f64,
     /// Where guidance takes the physics gradient: the step's mean or the clean estimate x0.
     #[arg(long, value_enum, default_value_t = model::GuidePoint::Mean)]
     pub guide_at: model::GuidePoint,
@@ -109,7 +112,8 @@ fn command_line(a: &ExperimentArgs) -> String {
         a.guidance_last,
         a.guidance_clip,
         a.refine_iters,
-        a.ddim.map_or(String::new(), |k| format!(" --ddim {k}")),
+        a.ddim
+            .map_or(String::new(), |k| format!(" --ddim {k} --eta {}", a.eta)),
         if a.guide_at == model::GuidePoint::Mean {
             ""
         } else {
@@ -194,7 +198,10 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
             guidance_last: args.guidance_last,
             guidance_clip: args.guidance_clip,
             method: args.ddim.map_or(model::SamplingMethod::Ancestral, |steps| {
-                model::SamplingMethod::Ddim { steps, eta: 0.0 }
+                model::SamplingMethod::Ddim {
+                    steps,
+                    eta: args.eta,
+                }
             }),
             guide_at: args.guide_at,
             ..Scoring::new(args.n, args.seed)

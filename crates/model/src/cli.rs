@@ -151,8 +151,10 @@ pub struct SampleArgs {
     /// estimate x0_hat.
     #[arg(long, value_enum, default_value_t = GuidePoint::Mean)]
     pub guide_at: GuidePoint,
-    /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T); only with --ddim.
-    #[arg(long, default_value_t = 0.0, requires = "ddim")]
+    /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T); only with --ddim. With
+    /// the shipped model, 10 steps give 39.7% isaac success at eta 1 and 11.7% at eta 0
+    /// (ancestral: 59.8%; docs/results/ddim*).
+    #[arg(long, default_value_t = 1.0, requires = "ddim")]
     pub eta: f64,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
