@@ -82,25 +82,17 @@ fn the_objects_the_volume_check_refused_now_decompose() {
     }
 }
 
-/// A 4 cm cube without its top face, as 8 shared vertices and 10 triangles.
+/// A 4 cm cube without its top face: `geom::primitives::box_mesh` less the two +z triangles.
 fn open_box() -> geom::Mesh {
-    let a = 0.02;
-    let v: Vec<[f64; 3]> = (0..8)
-        .map(|i| [0, 1, 2].map(|k| if i >> k & 1 == 1 { a } else { -a }))
-        .collect();
-    // outward quads (counter-clockwise from outside), the +z one left out
-    let quads = [
-        [0, 2, 3, 1],
-        [0, 1, 5, 4],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-        [2, 6, 7, 3],
-    ];
-    let t = quads
+    let closed = geom::primitives::box_mesh([0.02; 3]).unwrap();
+    let v = closed.vertices();
+    let t = closed
+        .triangles()
         .iter()
-        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .filter(|tri| !tri.iter().all(|&k| v[k as usize][2] > 0.0))
+        .copied()
         .collect();
-    geom::Mesh::new("open box", v, t).unwrap()
+    geom::Mesh::new("open box", v.to_vec(), t).unwrap()
 }
 
 #[test]
