@@ -166,11 +166,18 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
             let next = timesteps.get(k + 1).copied();
             let mut step = ddpm.reverse_step(opts.method, &x, t, next, &eps);
             if let Some(g) = guide.filter(|_| opts.guidance_last.is_none_or(|last| t < last)) {
-                let at = match opts.guide_at {
-                    GuidePoint::Mean => step.mean.clone(),
-                    GuidePoint::PredictedX0 => ddpm.predict_x0(&x, t, &eps),
+                let steps = match opts.guide_at {
+                    GuidePoint::Mean => guidance_steps(&step.mean, g, norm, centroid, &jac, opts)?,
+                    GuidePoint::PredictedX0 => {
+                        let x0 = ddpm.predict_x0(&x, t, &eps);
+                        guidance_steps(&x0, g, norm, centroid, &jac, opts)?
+                    }
                 };
-                guide_mean(&mut step.mean, &at, g, norm, centroid, &jac, opts)?;
+                for (m, s) in step.mean.chunks_exact_mut(33).zip(steps) {
+                    for (m, s) in m.iter_mut().zip(s.iter().flatten()) {
+                        *m -= *s as f32;
+                    }
+                }
             }
             let z = noise(b * d);
             check_noise(&z, b * d)?;
@@ -201,19 +208,19 @@ fn check_noise(z: &[f32], len: usize) -> Result<()> {
     }
 }
 
-/// `mean -= clip(lambda (dg/dx) grad_g L_phys(g(at)))` ([`clip_step`]), `at` the mean or the
-/// clean estimate ([`GuidePoint`]). A grasp whose physics
-/// gradient is not finite (the penalty simulation can overflow for a hand deep inside the
-/// object) keeps its unguided mean for that step instead of stopping the whole batch.
-fn guide_mean(
-    mean: &mut [f32],
+/// The guided steps `clip(lambda (dg/dx) grad_g L_phys(g(x)))` ([`clip_step`]) for each grasp of
+/// `at` (the step's mean or the clean estimate, [`GuidePoint`]), to be subtracted from the mean. A
+/// grasp whose physics gradient is not finite (the penalty simulation can overflow for a hand deep
+/// inside the object) gets `None` and keeps its unguided mean for that step instead of stopping the
+/// whole batch.
+fn guidance_steps(
     at: &[f32],
     guidance: &dyn Guidance,
     norm: &GraspNormaliser,
     c: [f64; 3],
     jac: &[f64],
     opts: &SamplerOptions,
-) -> Result<()> {
+) -> Result<Vec<Option<[f64; 33]>>> {
     let grasps: Vec<[f32; 33]> = at
         .chunks_exact(33)
         .map(|x| {
@@ -229,20 +236,19 @@ fn guide_mean(
             grads.len().to_string(),
         ));
     }
-    for (x, g) in mean.chunks_exact_mut(33).zip(&grads) {
-        if g.iter().any(|v| !v.is_finite()) {
-            continue;
-        }
-        let mut step: [f64; 33] =
-            core::array::from_fn(|i| opts.guidance * jac[i] * f64::from(g[i]));
-        if let Some(clip) = opts.guidance_clip {
-            clip_step(&mut step, clip);
-        }
-        for (x, s) in x.iter_mut().zip(step) {
-            *x -= s as f32;
-        }
-    }
-    Ok(())
+    Ok(grads
+        .iter()
+        .map(|g| {
+            g.iter().all(|v| v.is_finite()).then(|| {
+                let mut step: [f64; 33] =
+                    core::array::from_fn(|i| opts.guidance * jac[i] * f64::from(g[i]));
+                if let Some(clip) = opts.guidance_clip {
+                    clip_step(&mut step, clip);
+                }
+                step
+            })
+        })
+        .collect())
 }
 
 /// Clips a guidance step so that it commutes with rigid motions: the translation and each of the
