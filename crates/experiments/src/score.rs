@@ -187,6 +187,16 @@ fn partial_cloud(object: &TestObject, points: usize, seed: u64) -> Result<Vec<[f
     Ok(cloud.resample(points, seed)?)
 }
 
+fn phys_error(e: diffphys::DiffPhysError) -> ExperimentError {
+    ExperimentError::Phys(e.to_string())
+}
+
+/// The signed-distance field of `object` that guidance and refinement differentiate.
+fn object_field(object: &TestObject) -> Result<diffphys::ObjectField> {
+    diffphys::ObjectField::from_mesh(&object.mesh, &diffphys::FieldOptions::default())
+        .map_err(phys_error)
+}
+
 /// `grasps` after `iters` steps of `diffphys::refine` on `object` (`PhysConfig::refinement`); a
 /// grasp the loss cannot evaluate is kept as it was.
 fn refine_grasps(
@@ -195,11 +205,9 @@ fn refine_grasps(
     grasps: &[Vec<f64>],
     iters: usize,
 ) -> Result<Vec<Vec<f64>>> {
-    let phys = |e: diffphys::DiffPhysError| ExperimentError::Phys(e.to_string());
-    let field = diffphys::ObjectField::from_mesh(&object.mesh, &diffphys::FieldOptions::default())
-        .map_err(phys)?;
-    let loss =
-        diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::refinement()).map_err(phys)?;
+    let field = object_field(object)?;
+    let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::refinement())
+        .map_err(phys_error)?;
     let parsed = grasps
         .iter()
         .map(|g| hand::Grasp::from_slice(g, hand.dof()))
@@ -209,7 +217,7 @@ fn refine_grasps(
         iters,
         ..Default::default()
     };
-    let refined = diffphys::refine(&loss, &parsed, &options).map_err(phys)?;
+    let refined = diffphys::refine(&loss, &parsed, &options).map_err(phys_error)?;
     Ok(refined
         .into_iter()
         .zip(grasps)
@@ -267,14 +275,9 @@ pub fn score(
         };
         let mut grasps = match generator.iterative() {
             Some(iterative) if scoring.lambda > 0.0 => {
-                let phys = |e: diffphys::DiffPhysError| ExperimentError::Phys(e.to_string());
-                let field = diffphys::ObjectField::from_mesh(
-                    &object.mesh,
-                    &diffphys::FieldOptions::default(),
-                )
-                .map_err(phys)?;
+                let field = object_field(object)?;
                 let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
-                    .map_err(phys)?;
+                    .map_err(phys_error)?;
                 let guidance = PhysGuidance::new(loss)?;
                 iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?
             }
