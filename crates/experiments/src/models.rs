@@ -99,12 +99,9 @@ impl ModelStore {
                         steps: self.steps,
                         size: self.gagrasp_size,
                         keypoints: main.as_ref().is_some_and(|m| m.keypoints),
-                        schedule: match main.map(|m| m.diffusion.betas) {
-                            Some(model::BetaSchedule::Cosine { .. }) => {
-                                model::cli::ScheduleKind::Cosine
-                            }
-                            _ => model::cli::ScheduleKind::Linear,
-                        },
+                        schedule: main.map_or(model::cli::ScheduleKind::Linear, |m| {
+                            model::cli::ScheduleKind::of(m.diffusion.betas)
+                        }),
                         objects_per_batch: 4,
                         grasps_per_object: 16,
                         lr: 3e-4,

@@ -58,6 +58,13 @@ impl ScheduleKind {
             ScheduleKind::Cosine => BetaSchedule::Cosine { s: 0.008 },
         }
     }
+    /// The kind of `betas` (a linear schedule of any range counts as linear).
+    pub fn of(betas: BetaSchedule) -> Self {
+        match betas {
+            BetaSchedule::Linear { .. } => ScheduleKind::Linear,
+            BetaSchedule::Cosine { .. } => ScheduleKind::Cosine,
+        }
+    }
 }
 
 /// `gagrasp train`.
