@@ -75,61 +75,47 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let (mesh, name) = builtin_object()?;
     let mut rows: Vec<(String, f64, String)> = Vec::new();
 
-    let mut grasps = Vec::new();
     let plain = SamplerOptions::new(args.n, args.seed);
-    let t = median_s(args.repeats, || {
-        grasps = sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &plain)?;
-        Ok(())
-    })?;
-    rows.push((
-        format!("sample {} grasps, no guidance", args.n),
-        t,
-        "s".into(),
-    ));
     let guided = SamplerOptions {
         guidance: 1.0,
         guidance_last: Some(20),
         guidance_clip: Some(model::DEFAULT_GUIDANCE_CLIP),
         ..plain.clone()
     };
-    let t = median_s(args.repeats, || {
-        sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &guided)?;
-        Ok(())
-    })?;
-    rows.push((
-        format!("sample {} grasps, guidance on last 20 steps", args.n),
-        t,
-        "s".into(),
-    ));
-    let ddim = SamplerOptions {
-        method: SamplingMethod::Ddim {
-            steps: 10,
-            eta: 1.0,
-        },
-        ..plain.clone()
+    let ddim = SamplingMethod::Ddim {
+        steps: 10,
+        eta: 1.0,
     };
-    let t = median_s(args.repeats, || {
-        sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &ddim)?;
-        Ok(())
-    })?;
-    rows.push((
-        format!("sample {} grasps, DDIM 10 steps, no guidance", args.n),
-        t,
-        "s".into(),
-    ));
-    let ddim_guided = SamplerOptions {
-        method: ddim.method,
-        ..guided.clone()
-    };
-    let t = median_s(args.repeats, || {
-        sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &ddim_guided)?;
-        Ok(())
-    })?;
-    rows.push((
-        format!("sample {} grasps, DDIM 10 steps, guided at t < 20", args.n),
-        t,
-        "s".into(),
-    ));
+    let samplers = [
+        ("no guidance", plain.clone()),
+        ("guidance on last 20 steps", guided.clone()),
+        (
+            "DDIM 10 steps, no guidance",
+            SamplerOptions {
+                method: ddim,
+                ..plain
+            },
+        ),
+        (
+            "DDIM 10 steps, guided at t < 20",
+            SamplerOptions {
+                method: ddim,
+                ..guided
+            },
+        ),
+    ];
+    // the unguided ancestral samples feed the L_phys and evaluator figures below
+    let mut grasps = Vec::new();
+    for (k, (label, opts)) in samplers.iter().enumerate() {
+        let t = median_s(args.repeats, || {
+            let sampled = sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, opts)?;
+            if k == 0 {
+                grasps = sampled;
+            }
+            Ok(())
+        })?;
+        rows.push((format!("sample {} grasps, {label}", args.n), t, "s".into()));
+    }
 
     let field = diffphys::ObjectField::from_mesh(&mesh, &diffphys::FieldOptions::default())?;
     let loss = diffphys::PhysLoss::new(&field, &hand, diffphys::PhysConfig::default())?;
