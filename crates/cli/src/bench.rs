@@ -144,15 +144,22 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         ));
     }
 
-    let raw = vec![RawObject {
-        cloud: object_cloud(&mesh, &name, ckpt.meta.model.cloud_points, args.seed),
-        name: name.clone(),
-        grasps: grasps.clone(),
-    }];
-    let dataset = GraspDataset::new(&raw, ckpt.meta.normaliser.clone())?;
+    // training's batch shape: 4 objects (here 4 point samplings of the built-in object, so that
+    // the encoder runs 4 times per update, as it does on a dataset) x 16 grasps
     let mut tc = TrainConfig::new(args.seed, 1000);
     tc.objects_per_batch = 4;
     tc.grasps_per_object = 16;
+    let raw: Vec<RawObject> = (0..tc.objects_per_batch)
+        .map(|k| {
+            let copy = format!("{name} #{k}");
+            RawObject {
+                cloud: object_cloud(&mesh, &copy, ckpt.meta.model.cloud_points, args.seed),
+                name: copy,
+                grasps: grasps.clone(),
+            }
+        })
+        .collect();
+    let dataset = GraspDataset::new(&raw, ckpt.meta.normaliser.clone())?;
     let mut trainer = Trainer::new(&ckpt.meta.model, tc.clone(), dataset, hand.clone())?;
     let t = median_s(args.repeats, || {
         for _ in 0..args.train_steps {

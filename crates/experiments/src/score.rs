@@ -65,7 +65,8 @@ impl Scoring {
 
 impl Scoring {
     /// A stable text key of the scoring (for caches): every field that changes the grasps.
-    /// Partial views, refinement, DDIM and the guidance point are marked only when on. Unguided
+    /// Partial views, refinement, DDIM (with its timestep spacing, [`model::ddpm::quadratic_timesteps`])
+    /// and the guidance point are marked only when on. Unguided
     /// scorings share one key whatever the guidance settings, which do not touch them; it writes
     /// those settings as 20 and 0.05, the values of the first cached runs, so their caches stay
     /// valid.
@@ -89,7 +90,7 @@ impl Scoring {
             if guided { " vector clip" } else { "" },
             match self.method {
                 SamplingMethod::Ancestral => String::new(),
-                m => format!(" {m:?}"),
+                m => format!(" {m:?} quadratic"),
             },
             if guided && self.guide_at != GuidePoint::Mean {
                 format!(" at {:?}", self.guide_at)

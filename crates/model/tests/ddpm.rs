@@ -1,5 +1,6 @@
 //! DDPM schedule identities and the forward / reverse process consistency (f64 arithmetic).
 
+use model::ddpm::quadratic_timesteps;
 use model::{BetaSchedule, Ddpm, NoiseSchedule, ReverseVariance, SamplingMethod};
 
 #[test]
@@ -154,7 +155,7 @@ fn ddim_timesteps_and_bad_settings() {
             eta: 0.0,
         })
         .unwrap();
-    assert_eq!(ts, vec![90, 80, 70, 60, 50, 40, 30, 20, 10, 0]);
+    assert_eq!(ts, vec![99, 78, 60, 44, 31, 20, 11, 5, 1, 0]);
     assert_eq!(
         ddpm.timesteps(SamplingMethod::Ancestral).unwrap(),
         (0..100).rev().collect::<Vec<_>>()
@@ -165,6 +166,28 @@ fn ddim_timesteps_and_bad_settings() {
             .unwrap_err()
             .to_string();
         assert!(err.contains("DDIM"), "{err}");
+    }
+}
+
+#[test]
+fn quadratic_timesteps_are_distinct_and_span_the_chain() {
+    for big_t in [1, 2, 7, 100, 1000] {
+        for n in 1..=big_t.min(200) {
+            let ts = quadratic_timesteps(big_t, n);
+            assert_eq!(ts.len(), n, "T {big_t}, n {n}");
+            assert_eq!(ts[0], big_t - 1, "T {big_t}, n {n}: {ts:?}");
+            if n > 1 {
+                assert_eq!(ts[n - 1], 0, "T {big_t}, n {n}");
+            }
+            assert!(
+                ts.windows(2).all(|w| w[0] > w[1]),
+                "T {big_t}, n {n}: {ts:?}"
+            );
+        }
+        assert_eq!(
+            quadratic_timesteps(big_t, big_t),
+            (0..big_t).rev().collect::<Vec<_>>()
+        );
     }
 }
 
