@@ -25,6 +25,9 @@ pub fn train(args: &model::cli::TrainArgs) -> anyhow::Result<ExitCode> {
 /// Samples grasps for one object and prints where they went.
 pub fn sample(args: &model::cli::SampleArgs) -> anyhow::Result<ExitCode> {
     let outcome = model::cli::run_sample(args)?;
+    for w in &outcome.warnings {
+        eprintln!("warning: {w}");
+    }
     println!(
         "{} grasps written to {} and {}",
         outcome.grasps.len(),

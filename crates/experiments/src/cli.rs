@@ -54,6 +54,9 @@ pub struct ExperimentArgs {
     /// Training-set fractions of `data-efficiency`, comma-separated.
     #[arg(long, default_value = "0.05,0.1,0.25,0.5,1")]
     pub fractions: String,
+    /// Object scale factors of `object-size`, comma-separated (1: as they are).
+    #[arg(long, default_value = "1")]
+    pub scales: String,
     /// Guidance weights of `lambda-sweep`, comma-separated.
     #[arg(long, default_value = "0,0.3,1,3,10")]
     pub lambdas: String,
@@ -96,7 +99,7 @@ fn list<T>(text: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Result<
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentArgs) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}{}",
+        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}{}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -112,6 +115,11 @@ fn command_line(a: &ExperimentArgs) -> String {
         a.guidance_last,
         a.guidance_clip,
         a.refine_iters,
+        if a.scales.trim() == "1" {
+            String::new()
+        } else {
+            format!(" --scales {}", a.scales)
+        },
         a.ddim
             .map_or(String::new(), |k| format!(" --ddim {k} --eta {}", a.eta)),
         if a.guide_at == model::GuidePoint::Mean {
@@ -182,6 +190,9 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
     let fractions = list(&args.fractions, "fractions", |s| {
         s.parse::<f64>().ok().filter(|f| *f > 0.0 && *f <= 1.0)
     })?;
+    let scales = list(&args.scales, "scales", |s| {
+        s.parse::<f64>().ok().filter(|f| *f > 0.0 && f.is_finite())
+    })?;
     let lambdas = list(&args.lambdas, "lambdas", |s| {
         s.parse::<f64>().ok().filter(|l| *l >= 0.0 && l.is_finite())
     })?;
@@ -208,6 +219,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         },
         fractions,
         lambdas,
+        scales,
         lambda: args.lambda,
         refine_iters: args.refine_iters,
         out: args.out.clone(),

@@ -25,14 +25,33 @@ pub fn split_objects(
     limit: Option<usize>,
     cache: &Path,
 ) -> Result<Vec<TestObject>> {
+    let mut names = split_names(data, part)?;
+    if let Some(k) = limit.filter(|&k| k > 0 && k < names.len()) {
+        let step = names.len() as f64 / k as f64;
+        names = (0..k)
+            .map(|i| names[(i as f64 * step) as usize].clone())
+            .collect();
+    }
+    let decomposition = DecompositionCache::with_dir(cache);
+    names
+        .into_iter()
+        .map(|name| {
+            let mesh = geom::load_mesh(find_mesh(meshes, &name)?)?;
+            TestObject::new(name, mesh, &decomposition)
+        })
+        .collect()
+}
+
+/// The names of split `part` of the dataset in `data`, in name order.
+fn split_names(data: &Path, part: &str) -> Result<Vec<String>> {
     let splits = dataset_splits(data)?.ok_or_else(|| {
         ExperimentError::Input(format!(
             "{}: no manifest.json, so no train/test split (run `gagrasp synth` or pass a synthesised dataset)",
             data.display()
         ))
     })?;
-    let mut names: Vec<&String> = splits
-        .iter()
+    let names: Vec<String> = splits
+        .into_iter()
         .filter(|(_, s)| s.as_str() == part)
         .map(|(n, _)| n)
         .collect();
@@ -42,25 +61,79 @@ pub fn split_objects(
             data.display()
         )));
     }
-    if let Some(k) = limit.filter(|&k| k > 0 && k < names.len()) {
-        let step = names.len() as f64 / k as f64;
-        names = (0..k).map(|i| names[(i as f64 * step) as usize]).collect();
+    Ok(names)
+}
+
+/// The smallest and largest bounding-box diagonal (m) of the meshes of split `part`.
+pub fn split_diagonal_range(data: &Path, meshes: &Path, part: &str) -> Result<(f64, f64)> {
+    let mut range = (f64::INFINITY, 0.0f64);
+    for name in split_names(data, part)? {
+        let d = diagonal(&geom::load_mesh(find_mesh(meshes, &name)?)?);
+        range = (range.0.min(d), range.1.max(d));
     }
-    let decomposition = DecompositionCache::with_dir(cache);
-    names
-        .into_iter()
-        .map(|name| {
-            let path = find_mesh(meshes, name)?;
-            let mesh = geom::load_mesh(&path)?;
-            let extent = mesh.bounds().extent();
-            let diagonal_m = (extent[0].powi(2) + extent[1].powi(2) + extent[2].powi(2)).sqrt();
-            let model = ObjectModel::new(name.clone(), mesh.clone(), &decomposition)?;
-            Ok(TestObject {
-                name: name.clone(),
-                mesh,
-                model,
-                diagonal_m,
-            })
+    Ok(range)
+}
+
+fn diagonal(mesh: &geom::Mesh) -> f64 {
+    let extent = mesh.bounds().extent();
+    (extent[0].powi(2) + extent[1].powi(2) + extent[2].powi(2)).sqrt()
+}
+
+impl TestObject {
+    /// `mesh` as object `name`, with its simulator model (decomposed through `decomposition`).
+    pub fn new(name: String, mesh: geom::Mesh, decomposition: &DecompositionCache) -> Result<Self> {
+        let model = ObjectModel::new(name.clone(), mesh.clone(), decomposition)?;
+        Ok(TestObject {
+            diagonal_m: diagonal(&mesh),
+            name,
+            mesh,
+            model,
         })
-        .collect()
+    }
+
+    /// The object scaled by `factor` about its mesh's origin (near the centre of mass), named
+    /// `"NAME x FACTOR"` (the name seeds its point samples), decomposed afresh through the cache
+    /// in `cache` (decompositions are keyed by mesh content).
+    pub fn scaled(&self, factor: f64, cache: &Path) -> Result<TestObject> {
+        if !(factor > 0.0 && factor.is_finite()) {
+            return Err(ExperimentError::Input(format!(
+                "object scale {factor} must be a positive number"
+            )));
+        }
+        let unchecked = geom::MeshValidation {
+            max_extent: f64::INFINITY,
+            ..geom::MeshValidation::default()
+        };
+        let mesh = self
+            .mesh
+            .map_vertices(&unchecked, |v| geom::vec3::scale(v, factor))?;
+        TestObject::new(
+            format!("{} x{factor}", self.name),
+            mesh,
+            &DecompositionCache::with_dir(cache),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scaled_objects_are_the_same_shape_at_another_size() {
+        let mesh = geom::primitives::box_mesh([0.03, 0.04, 0.05]).unwrap();
+        let object =
+            TestObject::new("test+box".into(), mesh, &DecompositionCache::in_memory()).unwrap();
+        let cache = std::env::temp_dir().join(format!("objects-scaled-{}", std::process::id()));
+        let half = object.scaled(0.5, &cache).unwrap();
+        assert_eq!(half.name, "test+box x0.5");
+        assert!((half.diagonal_m - 0.5 * object.diagonal_m).abs() < 1e-12);
+        assert!((half.mesh.volume() - object.mesh.volume() / 8.0).abs() < 1e-12);
+        assert!((half.model.mesh_volume() - object.model.mesh_volume() / 8.0).abs() < 1e-9);
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let err = object.scaled(bad, &cache).err().expect("refused");
+            assert!(err.to_string().contains("scale"), "{err}");
+        }
+        let _ = std::fs::remove_dir_all(cache);
+    }
 }

@@ -10,7 +10,7 @@
 
 use crate::error::{ExperimentError, Result};
 use crate::models::{ModelKind, ModelStore};
-use crate::objects::{split_objects, TestObject};
+use crate::objects::{split_diagonal_range, split_objects, TestObject};
 use crate::plot::{Chart, Series};
 use crate::report::Report;
 use crate::score::{score, Score, Scoring};
@@ -51,6 +51,8 @@ pub struct Setup {
     pub scoring: Scoring,
     pub fractions: Vec<f64>,
     pub lambdas: Vec<f64>,
+    /// Object scale factors of `object-size` (1: the objects as they are).
+    pub scales: Vec<f64>,
     /// Lambda of the refinement experiment.
     pub lambda: f64,
     /// Standalone refinement steps of the refinement experiment.
@@ -127,13 +129,24 @@ fn weights_identity(location: &Path) -> String {
 /// so experiments that share a configuration (the canonical scores of `ood-poses`, `refinement`,
 /// `object-size`, the sweep's lambda = 0) pay for it once.
 fn cached_score(setup: &Setup, kind: ModelKind, fraction: f64, scoring: &Scoring) -> Result<Score> {
+    cached_score_on(setup, &setup.objects, kind, fraction, scoring)
+}
+
+/// [`cached_score`] on `objects` instead of the setup's.
+fn cached_score_on(
+    setup: &Setup,
+    objects: &[TestObject],
+    kind: ModelKind,
+    fraction: f64,
+    scoring: &Scoring,
+) -> Result<Score> {
     let generator = setup.store.generator(kind, fraction, &setup.hand)?;
-    let objects: Vec<&str> = setup.objects.iter().map(|o| o.name.as_str()).collect();
+    let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
     let key = format!(
         "{}|{}|{:?}|{}",
         kind.name(),
         weights_identity(&setup.store.location(kind, fraction)),
-        objects,
+        names,
         scoring.key()
     );
     let path = setup
@@ -147,7 +160,7 @@ fn cached_score(setup: &Setup, kind: ModelKind, fraction: f64, scoring: &Scoring
     {
         return Ok(s);
     }
-    let s = score(generator.as_ref(), &setup.hand, &setup.objects, scoring)?;
+    let s = score(generator.as_ref(), &setup.hand, objects, scoring)?;
     std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
         .map_err(|e| ExperimentError::Input(format!("cannot create {}: {e}", path.display())))?;
     let json = serde_json::to_vec(&s).map_err(|e| ExperimentError::Input(e.to_string()))?;
@@ -464,30 +477,87 @@ fn object_size(
     report: &mut Report,
     scores: &mut Vec<(String, Score)>,
 ) -> Result<()> {
+    let (lo, hi) = split_diagonal_range(&setup.store.data, &setup.store.meshes, "train")?;
+    report.line(&format!(
+        "The training objects' bounding-box diagonals span {:.1} to {:.1} cm. Scale factors other than 1 score the same objects scaled about their origin (named `NAME xS`), to see how success falls off towards and beyond the ends of that range: the models are trained on real sizes only, and nothing in them is scale-invariant (GAGrasp normalises every object by one fixed length, and a hand has one size). `gagrasp sample` warns when an object lies outside the training range.",
+        100.0 * lo,
+        100.0 * hi
+    ));
     models_trained_note(setup, report, 1.0);
+    let cache = setup.store.runs.join("decomposition");
+    let mut sets: Vec<(f64, Vec<TestObject>)> = Vec::new();
+    for &factor in &setup.scales {
+        let objects = if factor == 1.0 {
+            Vec::new()
+        } else {
+            setup
+                .objects
+                .iter()
+                .map(|o| o.scaled(factor, &cache))
+                .collect::<Result<Vec<_>>>()?
+        };
+        sets.push((factor, objects));
+    }
     let mut series = Vec::new();
     let mut rows = Vec::new();
+    let mut summary = Vec::new();
     for &m in &setup.models {
-        let s = cached_score(setup, m, 1.0, &setup.scoring)?;
+        let mut points = Vec::new();
+        for (factor, scaled) in &sets {
+            let objects = if *factor == 1.0 {
+                &setup.objects
+            } else {
+                scaled
+            };
+            let s = cached_score_on(setup, objects, m, 1.0, &setup.scoring)?;
+            points.extend(
+                s.per_object
+                    .iter()
+                    .map(|o| (100.0 * o.diagonal_m, 100.0 * o.isaac)),
+            );
+            for o in &s.per_object {
+                rows.push(vec![
+                    m.name().to_string(),
+                    o.object.clone(),
+                    format!("{:.1}", 100.0 * o.diagonal_m),
+                    pct(o.isaac),
+                    pct(o.strict),
+                ]);
+            }
+            let diagonals = s.per_object.iter().map(|o| o.diagonal_m);
+            let (dmin, dmax) =
+                diagonals.fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(d), b.max(d)));
+            summary.push(vec![
+                m.name().to_string(),
+                format!("{factor}"),
+                format!("{:.1} - {:.1}", 100.0 * dmin, 100.0 * dmax),
+                pct(s.isaac()),
+                pct(s.strict()),
+                opt(s.diversity(), 3),
+            ]);
+            let label = if *factor == 1.0 {
+                m.name().to_string()
+            } else {
+                format!("{} x{factor}", m.name())
+            };
+            scores.push((label, s));
+        }
         series.push(Series {
             name: m.name().into(),
-            points: s
-                .per_object
-                .iter()
-                .map(|o| (100.0 * o.diagonal_m, 100.0 * o.isaac))
-                .collect(),
+            points,
         });
-        for o in &s.per_object {
-            rows.push(vec![
-                m.name().to_string(),
-                o.object.clone(),
-                format!("{:.1}", 100.0 * o.diagonal_m),
-                pct(o.isaac),
-                pct(o.strict),
-            ]);
-        }
-        scores.push((m.name().to_string(), s));
     }
+    report.table(
+        &[
+            "model",
+            "scale",
+            "bbox diagonals (cm)",
+            "isaac %",
+            "strict %",
+            "diversity (rad)",
+        ],
+        &summary,
+    );
     report.table(
         &[
             "model",

@@ -44,6 +44,36 @@ pub struct CheckpointMeta {
     /// The hand's name and joint order.
     pub hand: String,
     pub joint_names: Vec<String>,
+    /// Bounding-box diagonals (m) of the smallest and largest training object (their point
+    /// clouds); absent in checkpoints written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object_diagonals_m: Option<[f64; 2]>,
+}
+
+/// Relative slack of [`CheckpointMeta::size_warning`]: two point samplings of one surface differ
+/// in their extreme points by about a percent.
+pub const SIZE_MARGIN: f64 = 0.05;
+
+impl CheckpointMeta {
+    /// A warning when an object whose cloud has bounding-box diagonal `diagonal_m` lies more than
+    /// [`SIZE_MARGIN`] outside the training objects' range: success falls off there
+    /// (`docs/results/object-size.md`).
+    pub fn size_warning(&self, diagonal_m: f64) -> Option<String> {
+        let [lo, hi] = self.object_diagonals_m?;
+        let side = if diagonal_m < lo * (1.0 - SIZE_MARGIN) {
+            "smaller than the smallest"
+        } else if diagonal_m > hi * (1.0 + SIZE_MARGIN) {
+            "larger than the largest"
+        } else {
+            return None;
+        };
+        Some(format!(
+            "the object is {:.1} cm across (bounding-box diagonal), {side} training object ({:.1} to {:.1} cm): expect fewer stable grasps",
+            100.0 * diagonal_m,
+            100.0 * lo,
+            100.0 * hi
+        ))
+    }
 }
 
 /// The training state to save.

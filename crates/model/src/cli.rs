@@ -3,7 +3,9 @@
 
 use crate::checkpoint::{sorted_params, Checkpoint};
 use crate::config::{DiffusionConfig, ModelConfig};
-use crate::data::{load_selection, object_cloud, DataSelection, GraspDataset, SplitPart};
+use crate::data::{
+    cloud_diagonal, load_selection, object_cloud, DataSelection, GraspDataset, SplitPart,
+};
 use crate::ddpm::SamplingMethod;
 use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
@@ -187,6 +189,8 @@ pub struct SampleOutcome {
     pub grasps: Vec<Vec<f64>>,
     pub json: PathBuf,
     pub pt: PathBuf,
+    /// What the user should know about the result (an object outside the training sizes).
+    pub warnings: Vec<String>,
 }
 
 fn shadowhand() -> Result<Arc<HandModel>> {
@@ -353,8 +357,16 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
         },
         guide_at: args.guide_at,
     };
+    let warnings: Vec<String> = ckpt
+        .meta
+        .size_warning(cloud_diagonal(cloud.iter().copied()))
+        .into_iter()
+        .collect();
     let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), &opts)?;
-    write_grasps(&args.out, &hand, &name, &grasps)
+    Ok(SampleOutcome {
+        warnings,
+        ..write_grasps(&args.out, &hand, &name, &grasps)?
+    })
 }
 
 /// Loads a mesh whose units are `scale` metres (1 for metres, 0.001 for millimetres): the
@@ -454,5 +466,6 @@ pub fn write_grasps(
         grasps: grasps.to_vec(),
         json,
         pt,
+        warnings: Vec::new(),
     })
 }

@@ -43,7 +43,37 @@ pub struct GraspDataset {
     pub normaliser: GraspNormaliser,
 }
 
+/// The bounding-box diagonal (m) of a point cloud (0 for an empty one).
+pub fn cloud_diagonal(points: impl IntoIterator<Item = [f64; 3]>) -> f64 {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut any = false;
+    for p in points {
+        any = true;
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if !any {
+        return 0.0;
+    }
+    (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt()
+}
+
 impl GraspDataset {
+    /// The smallest and largest bounding-box diagonal (m) of the objects' clouds; `None` for an
+    /// empty dataset.
+    pub fn object_diagonals_m(&self) -> Option<[f64; 2]> {
+        let s = self.normaliser.length_scale;
+        self.objects
+            .iter()
+            .map(|o| s * cloud_diagonal(o.cloud.iter().map(|p| p.map(f64::from))))
+            .fold(None, |range: Option<[f64; 2]>, d| {
+                Some(range.map_or([d, d], |[lo, hi]| [lo.min(d), hi.max(d)]))
+            })
+    }
+
     /// Normalises `raw` with `normaliser` (objects without grasps are dropped).
     pub fn new(raw: &[RawObject], normaliser: GraspNormaliser) -> Result<Self> {
         let mut objects = Vec::with_capacity(raw.len());

@@ -363,6 +363,7 @@ impl Trainer {
                 .iter()
                 .map(|s| s.to_string())
                 .collect(),
+            object_diagonals_m: self.dataset.object_diagonals_m(),
         };
         Checkpoint::save(
             out,

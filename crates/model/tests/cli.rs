@@ -71,7 +71,45 @@ fn train_resume_and_sample_through_the_cli_functions() {
     let more = run_train_with(&args(&data, &out, 3, true), &mut Silent).unwrap();
     assert_eq!((more.summary.first_step, more.summary.last_step), (2, 3));
 
+    // the checkpoint records the training object's size, and sampling warns outside it
+    let box_mesh = geom::load_mesh(data.join("meshes/box.stl")).unwrap();
+    let e = box_mesh.bounds().extent();
+    let diagonal = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+    let [lo, hi] = model::Checkpoint::open(&out)
+        .unwrap()
+        .meta
+        .object_diagonals_m
+        .unwrap();
+    assert_eq!(lo, hi);
+    assert!(lo <= diagonal && lo > 0.97 * diagonal, "{lo} vs {diagonal}");
+
     let samples = tmp("samples");
+    let sample_args = |scale: f64| SampleArgs {
+        checkpoint: out.clone(),
+        object: Some(data.join("meshes/box.stl")),
+        cloud: None,
+        scale,
+        n: 3,
+        guidance: 0.0,
+        guidance_last: None,
+        guidance_clip: 0.0,
+        ddim: None,
+        guide_at: model::GuidePoint::Mean,
+        eta: 0.0,
+        seed: 0,
+        out: samples.clone(),
+        batch: 2,
+    };
+    for (scale, warning) in [(0.5, Some("smaller")), (1.6, Some("larger")), (1.0, None)] {
+        let warnings = run_sample(&sample_args(scale)).unwrap().warnings;
+        match warning {
+            Some(w) => assert!(
+                warnings.len() == 1 && warnings[0].contains(w),
+                "{warnings:?}"
+            ),
+            None => assert!(warnings.is_empty(), "{warnings:?}"),
+        }
+    }
     let s = run_sample(&SampleArgs {
         checkpoint: out.clone(),
         object: Some(data.join("meshes/box.stl")),
