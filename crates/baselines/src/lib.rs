@@ -14,6 +14,7 @@
 pub mod baseline;
 pub mod bps;
 pub mod checkpoint;
+pub mod control;
 pub mod error;
 pub mod ffhnet;
 pub mod frame;
@@ -26,6 +27,7 @@ pub mod trainer;
 
 pub use baseline::{Baseline, BaselineConfig, Preset};
 pub use bps::BasisPointSet;
+pub use control::TrainingGrasps;
 pub use error::{BaselineError, Result};
 pub use ffhnet::{FfhnetConfig, FfhnetLike};
 pub use gagrasp::GagraspGenerator;

@@ -31,8 +31,12 @@ pub struct ExperimentArgs {
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
     /// Models, comma-separated: gagrasp, scenediffuser, scenediffuser-matched, ffhnet,
-    /// ffhnet-canonical.
-    #[arg(long, default_value = "gagrasp,scenediffuser-matched,ffhnet")]
+    /// ffhnet-canonical, and the object-agnostic control training-grasps (grasps of random
+    /// training objects, placed at the object's centroid).
+    #[arg(
+        long,
+        default_value = "gagrasp,scenediffuser-matched,ffhnet,training-grasps"
+    )]
     pub models: String,
     /// Grasps sampled per object.
     #[arg(long, default_value_t = 64)]

@@ -3,7 +3,7 @@
 //! experiment (or another one that needs the same model) loads it instead of training again.
 
 use crate::error::{ExperimentError, Result};
-use baselines::{Baseline, GagraspGenerator, GraspGenerator, Preset};
+use baselines::{Baseline, GagraspGenerator, GraspGenerator, Preset, TrainingGrasps};
 use hand::HandModel;
 use model::cli::ModelSize;
 use model::cli::{run_train_with, TrainArgs};
@@ -35,13 +35,18 @@ pub enum ModelKind {
     Gagrasp,
     /// A baseline preset.
     Baseline(Preset),
+    /// The object-agnostic control `training-grasps` (`baselines::TrainingGrasps`): grasps of
+    /// random training objects, nothing learned.
+    TrainingGrasps,
 }
 
 impl ModelKind {
     /// Parses `gagrasp` or a baseline preset name.
     pub fn parse(s: &str) -> Result<Self> {
-        if s == "gagrasp" {
-            return Ok(ModelKind::Gagrasp);
+        match s {
+            "gagrasp" => return Ok(ModelKind::Gagrasp),
+            "training-grasps" => return Ok(ModelKind::TrainingGrasps),
+            _ => {}
         }
         s.parse::<Preset>()
             .map(ModelKind::Baseline)
@@ -53,6 +58,7 @@ impl ModelKind {
         match self {
             ModelKind::Gagrasp => "gagrasp",
             ModelKind::Baseline(p) => p.name(),
+            ModelKind::TrainingGrasps => "training-grasps",
         }
     }
 }
@@ -115,6 +121,23 @@ impl ModelStore {
                     hand.clone(),
                 )?))
             }
+            ModelKind::TrainingGrasps => {
+                let points = model::ModelConfig::default().cloud_points;
+                let selection = DataSelection {
+                    part: SplitPart::Train,
+                    fraction,
+                    max_grasps: None,
+                };
+                let raw = load_selection(
+                    &self.data,
+                    Some(&self.meshes),
+                    hand,
+                    points,
+                    self.seed,
+                    &selection,
+                )?;
+                Ok(Box::new(TrainingGrasps::new(&raw, points)?))
+            }
             ModelKind::Baseline(preset) => {
                 let dir = self.run_dir(kind, fraction);
                 let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
@@ -157,6 +180,7 @@ impl ModelStore {
     pub fn location(&self, kind: ModelKind, fraction: f64) -> PathBuf {
         match kind {
             ModelKind::Gagrasp if fraction >= 1.0 => self.gagrasp_checkpoint.clone(),
+            ModelKind::TrainingGrasps => self.data.join("grasps.json"),
             _ => self.run_dir(kind, fraction),
         }
     }

@@ -61,6 +61,11 @@ pub fn run_probe(kind: ModelKind, store: &ModelStore, hand: &Arc<HandModel>) -> 
                 }),
             )
         }
+        ModelKind::TrainingGrasps => {
+            return Err(ExperimentError::Input(
+                "training-grasps learns nothing: there is no training update to measure".into(),
+            ))
+        }
         ModelKind::Baseline(preset) => {
             let config = preset.config();
             let data = dataset(store, hand, config.cloud_points())?;

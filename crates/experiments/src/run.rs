@@ -104,11 +104,13 @@ const SCORE_HEADER: [&str; 7] = [
 ];
 
 /// The identity of a trained model's weights: its location plus the size and modification time of
-/// its weights file (a retrained model gets a new identity).
+/// its weights file, or of the location itself when that is a file (the control's grasp file), so
+/// a retrained model gets a new identity.
 fn weights_identity(location: &Path) -> String {
     let file = ["model.safetensors", "checkpoint/model.safetensors"]
         .iter()
         .map(|f| location.join(f))
+        .chain(std::iter::once(location.to_path_buf()))
         .find(|p| p.is_file());
     let stamp = file
         .and_then(|f| std::fs::metadata(f).ok())
@@ -448,7 +450,11 @@ fn lambda_sweep(
 
 fn params(setup: &Setup, report: &mut Report) -> Result<()> {
     let mut rows = Vec::new();
-    for &m in &setup.models {
+    for &m in setup
+        .models
+        .iter()
+        .filter(|&&m| m != ModelKind::TrainingGrasps)
+    {
         let probe = crate::probe::measure(m, setup)?;
         rows.push(vec![
             m.name().to_string(),
