@@ -85,6 +85,9 @@ pub struct ExperimentArgs {
     /// Steps of standalone `refine` after sampling, in `refinement`.
     #[arg(long, default_value_t = 100)]
     pub refine_iters: usize,
+    /// Score again instead of re-using scores cached under RUNS/scores (and replace them).
+    #[arg(long)]
+    pub rescore: bool,
     /// Internal: measure one model for `params` and print JSON.
     #[arg(long, hide = true)]
     pub probe: Option<String>,
@@ -224,6 +227,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         fractions,
         lambdas,
         scales,
+        rescore: args.rescore,
         lambda: args.lambda,
         refine_iters: args.refine_iters,
         out: args.out.clone(),

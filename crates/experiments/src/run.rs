@@ -53,6 +53,8 @@ pub struct Setup {
     pub lambdas: Vec<f64>,
     /// Object scale factors of `object-size` (1: the objects as they are).
     pub scales: Vec<f64>,
+    /// Ignore cached scores (and overwrite them).
+    pub rescore: bool,
     /// Lambda of the refinement experiment.
     pub lambda: f64,
     /// Standalone refinement steps of the refinement experiment.
@@ -86,6 +88,8 @@ fn score_row(label: &str, s: &Score) -> Vec<String> {
         label.to_string(),
         pct(s.isaac()),
         pct(s.strict()),
+        opt(s.isaac_clean().map(|v| 100.0 * v), 1),
+        opt(s.strict_clean().map(|v| 100.0 * v), 1),
         opt(s.diversity(), 3),
         opt(s.penetration(), 2),
         opt(s.contacts(), 2),
@@ -93,10 +97,12 @@ fn score_row(label: &str, s: &Score) -> Vec<String> {
     ]
 }
 
-const SCORE_HEADER: [&str; 7] = [
+const SCORE_HEADER: [&str; 9] = [
     "",
     "isaac success %",
     "strict success %",
+    "isaac, pen <= 5 mm %",
+    "strict, pen <= 5 mm %",
     "diversity (rad)",
     "penetration (mm)",
     "contacts",
@@ -158,6 +164,7 @@ fn cached_score_on(
         .join(format!("{:016x}.json", model::data::name_hash(&key)));
     if let Some(s) = std::fs::read(&path)
         .ok()
+        .filter(|_| !setup.rescore)
         .and_then(|b| serde_json::from_slice::<Score>(&b).ok())
     {
         return Ok(s);
@@ -201,6 +208,13 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
             String::new()
         }
     ));
+    if experiment != Experiment::Params {
+        report.line(&format!(
+            "The success test ignores penetration, and a hand sunk deep into an object can hold it wedged, so the `pen <= {} mm` columns count only the grasps that pass with the hand at most {} mm inside the object (`-`: a score cached before this was measured).",
+            crate::score::CLEAN_PENETRATION_MM,
+            crate::score::CLEAN_PENETRATION_MM
+        ));
+    }
     let mut scores: Vec<(String, Score)> = Vec::new();
     match experiment {
         Experiment::DataEfficiency => data_efficiency(setup, &mut report, &mut scores)?,
@@ -539,6 +553,9 @@ fn object_size(
                 format!("{:.1} - {:.1}", 100.0 * dmin, 100.0 * dmax),
                 pct(s.isaac()),
                 pct(s.strict()),
+                opt(s.isaac_clean().map(|v| 100.0 * v), 1),
+                opt(s.strict_clean().map(|v| 100.0 * v), 1),
+                opt(s.penetration(), 1),
                 opt(s.diversity(), 3),
             ]);
             let label = if *factor == 1.0 {
@@ -560,6 +577,9 @@ fn object_size(
             "bbox diagonals (cm)",
             "isaac %",
             "strict %",
+            "isaac, pen <= 5 mm %",
+            "strict, pen <= 5 mm %",
+            "penetration (mm)",
             "diversity (rad)",
         ],
         &summary,
