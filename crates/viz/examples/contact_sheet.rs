@@ -1,10 +1,11 @@
-//! Regenerates a contact sheet of a synthesised dataset: a few grasps per object, one row per object.
+//! Regenerates a contact sheet of grasps (a synthesised dataset, or the output of `gagrasp sample`
+//! for several objects): a few grasps per object, one row per object.
 //!
 //! ```sh
 //! cargo run --release -p viz --example contact_sheet -- \
 //!     data/synth/grasps.json ../shared/data/multidex/objects docs/contact_sheet.png [PER_OBJECT] [OBJECTS] [COLUMNS]
 //! ```
-//! Reads the project's JSON grasp file (read-only), takes `PER_OBJECT` grasps (default 4) spread evenly
+//! Reads the project's JSON grasp files (read-only; several comma-separated), takes `PER_OBJECT` grasps (default 4) spread evenly
 //! over each of the first `OBJECTS` objects (default 12, in name order), renders each from the automatic
 //! view and writes the sheet, `COLUMNS` tiles a row (default 8). Prints the render time per tile.
 
@@ -16,29 +17,44 @@ use hand::io::GraspFile;
 use hand::HandModel;
 use viz::{contact_sheet, render_grasp_with, HandMeshes, RenderOptions, SheetOptions, Tile, View};
 
-fn mesh_path(objects: &Path, name: &str) -> PathBuf {
-    let (dataset, object) = name.split_once('+').unwrap_or(("", name));
-    objects
-        .join(dataset)
-        .join(object)
-        .join(format!("{object}.stl"))
+/// `OBJECTS/<dataset>/<object>/<object>.stl` for `dataset+object`; for a bare `object` (as
+/// `gagrasp sample` names it), the first dataset folder that has it.
+fn mesh_path(objects: &Path, name: &str) -> Result<PathBuf, Box<dyn std::error::Error>> {
+    let file = |dataset: &Path, object: &str| dataset.join(object).join(format!("{object}.stl"));
+    if let Some((dataset, object)) = name.split_once('+') {
+        return Ok(file(&objects.join(dataset), object));
+    }
+    let mut datasets: Vec<PathBuf> = std::fs::read_dir(objects)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    datasets.sort();
+    datasets
+        .iter()
+        .map(|d| file(d, name))
+        .find(|p| p.is_file())
+        .ok_or_else(|| format!("no mesh for {name} under {}", objects.display()).into())
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.len() < 3 {
         return Err(
-            "usage: contact_sheet GRASPS.json OBJECTS_DIR OUT.png [PER_OBJECT] [OBJECTS]".into(),
+            "usage: contact_sheet GRASPS.json[,MORE.json...] OBJECTS_DIR OUT.png [PER_OBJECT] [OBJECTS] [COLUMNS]".into(),
         );
     }
     let per_object: usize = args.get(3).map_or(Ok(4), |s| s.parse())?;
     let max_objects: usize = args.get(4).map_or(Ok(12), |s| s.parse())?;
     let columns: usize = args.get(5).map_or(Ok(8), |s| s.parse())?;
     let hand = HandModel::shadowhand()?;
-    let file = GraspFile::read(&args[0])?;
-    let grasps = file.grasps_for(&hand, &args[0])?;
+    let mut grasps = Vec::new();
+    let mut objects = Vec::new();
+    for path in args[0].split(',') {
+        let file = GraspFile::read(path)?;
+        grasps.extend(file.grasps_for(&hand, path)?);
+        objects.extend(file.objects);
+    }
     let mut by_object: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
-    for (i, name) in file.objects.iter().enumerate() {
+    for (i, name) in objects.iter().enumerate() {
         by_object.entry(name).or_default().push(i);
     }
     let meshes = HandMeshes::new(&hand, None)?;
@@ -50,7 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut tiles = Vec::new();
     let start = Instant::now();
     for (name, indices) in by_object.iter().take(max_objects) {
-        let object = geom::load_mesh(mesh_path(Path::new(&args[1]), name))?;
+        let object = geom::load_mesh(mesh_path(Path::new(&args[1]), name)?)?;
         let short = name.split_once('+').map_or(*name, |(_, o)| o);
         for k in 0..per_object.min(indices.len()) {
             let i = indices[k * indices.len() / per_object];
