@@ -85,7 +85,8 @@ pub struct ExperimentArgs {
     /// Steps of standalone `refine` after sampling, in `refinement`.
     #[arg(long, default_value_t = 100)]
     pub refine_iters: usize,
-    /// Score again instead of re-using scores cached under RUNS/scores (and replace them).
+    /// Score again (and replace) each score cached under RUNS/scores that lacks a figure added
+    /// after it was cached (the success rates with at most 5 mm of penetration).
     #[arg(long)]
     pub rescore: bool,
     /// Internal: measure one model for `params` and print JSON.

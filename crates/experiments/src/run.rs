@@ -53,7 +53,7 @@ pub struct Setup {
     pub lambdas: Vec<f64>,
     /// Object scale factors of `object-size` (1: the objects as they are).
     pub scales: Vec<f64>,
-    /// Ignore cached scores (and overwrite them).
+    /// Score again where a cached score lacks a figure added after it was cached.
     pub rescore: bool,
     /// Lambda of the refinement experiment.
     pub lambda: f64,
@@ -164,8 +164,8 @@ fn cached_score_on(
         .join(format!("{:016x}.json", model::data::name_hash(&key)));
     if let Some(s) = std::fs::read(&path)
         .ok()
-        .filter(|_| !setup.rescore)
         .and_then(|b| serde_json::from_slice::<Score>(&b).ok())
+        .filter(|s| !setup.rescore || s.is_complete())
     {
         return Ok(s);
     }

@@ -170,6 +170,11 @@ impl Score {
     pub fn strict(&self) -> f64 {
         mean(self.per_object.iter().map(|o| o.strict)).unwrap_or(0.0)
     }
+    /// Whether every object has every figure (scores cached by earlier versions lack the clean
+    /// success rates).
+    pub fn is_complete(&self) -> bool {
+        self.isaac_clean().is_some() && self.strict_clean().is_some()
+    }
     /// Mean over objects of the clean `isaac` success rate (`None` if any object lacks it).
     pub fn isaac_clean(&self) -> Option<f64> {
         clean_mean(self.per_object.iter().map(|o| o.isaac_clean))
