@@ -7,24 +7,13 @@
 use crate::error::{BaselineError, Result};
 use crate::generator::GraspGenerator;
 use model::data::RawObject;
+use model::normalise::centroid;
 use rand::{Rng, SeedableRng};
 
 /// Training grasps, each relative to its own object's cloud centroid.
 pub struct TrainingGrasps {
     grasps: Vec<Vec<f64>>,
     cloud_points: usize,
-}
-
-/// The centroid of a non-empty cloud.
-fn centroid(cloud: &[[f64; 3]]) -> [f64; 3] {
-    let n = cloud.len() as f64;
-    let mut c = [0.0; 3];
-    for p in cloud {
-        for k in 0..3 {
-            c[k] += p[k] / n;
-        }
-    }
-    c
 }
 
 impl TrainingGrasps {

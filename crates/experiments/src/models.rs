@@ -7,7 +7,7 @@ use baselines::{Baseline, GagraspGenerator, GraspGenerator, Preset, TrainingGras
 use hand::HandModel;
 use model::cli::ModelSize;
 use model::cli::{run_train_with, TrainArgs};
-use model::data::{load_selection, DataSelection, SplitPart};
+use model::data::{load_selection, DataSelection, RawObject, SplitPart};
 use model::progress::ProgressBar;
 use model::{GraspDataset, TrainConfig};
 use std::path::{Path, PathBuf};
@@ -123,19 +123,7 @@ impl ModelStore {
             }
             ModelKind::TrainingGrasps => {
                 let points = model::ModelConfig::default().cloud_points;
-                let selection = DataSelection {
-                    part: SplitPart::Train,
-                    fraction,
-                    max_grasps: None,
-                };
-                let raw = load_selection(
-                    &self.data,
-                    Some(&self.meshes),
-                    hand,
-                    points,
-                    self.seed,
-                    &selection,
-                )?;
+                let raw = self.training_objects(hand, fraction, points)?;
                 Ok(Box::new(TrainingGrasps::new(&raw, points)?))
             }
             ModelKind::Baseline(preset) => {
@@ -145,19 +133,7 @@ impl ModelStore {
                     return Ok(Box::new(b));
                 }
                 let config = preset.config();
-                let selection = DataSelection {
-                    part: SplitPart::Train,
-                    fraction,
-                    max_grasps: None,
-                };
-                let raw = load_selection(
-                    &self.data,
-                    Some(&self.meshes),
-                    hand,
-                    config.cloud_points(),
-                    self.seed,
-                    &selection,
-                )?;
+                let raw = self.training_objects(hand, fraction, config.cloud_points())?;
                 let normaliser = GraspDataset::fit_normaliser(&raw, hand.limits())?;
                 let dataset = GraspDataset::new(&raw, normaliser)?;
                 let mut tc = TrainConfig::new(self.seed, self.steps);
@@ -174,6 +150,28 @@ impl ModelStore {
                 Ok(Box::new(trained))
             }
         }
+    }
+
+    /// `fraction` of each training object's grasps, with clouds of `points` points.
+    pub fn training_objects(
+        &self,
+        hand: &HandModel,
+        fraction: f64,
+        points: usize,
+    ) -> Result<Vec<RawObject>> {
+        let selection = DataSelection {
+            part: SplitPart::Train,
+            fraction,
+            max_grasps: None,
+        };
+        Ok(load_selection(
+            &self.data,
+            Some(&self.meshes),
+            hand,
+            points,
+            self.seed,
+            &selection,
+        )?)
     }
 
     /// The runs directory of `kind` at `fraction` (for reports).

@@ -75,8 +75,7 @@ pub fn split_diagonal_range(data: &Path, meshes: &Path, part: &str) -> Result<(f
 }
 
 fn diagonal(mesh: &geom::Mesh) -> f64 {
-    let extent = mesh.bounds().extent();
-    (extent[0].powi(2) + extent[1].powi(2) + extent[2].powi(2)).sqrt()
+    geom::vec3::norm(mesh.bounds().extent())
 }
 
 impl TestObject {

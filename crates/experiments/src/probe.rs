@@ -8,7 +8,6 @@ use crate::models::{ModelKind, ModelStore};
 use crate::run::Setup;
 use baselines::BaselineTrainer;
 use hand::HandModel;
-use model::data::{load_selection, DataSelection};
 use model::{GraspDataset, TrainConfig, Trainer};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -97,14 +96,7 @@ pub fn run_probe(kind: ModelKind, store: &ModelStore, hand: &Arc<HandModel>) -> 
 }
 
 fn dataset(store: &ModelStore, hand: &Arc<HandModel>, points: usize) -> Result<GraspDataset> {
-    let raw = load_selection(
-        &store.data,
-        Some(&store.meshes),
-        hand,
-        points,
-        store.seed,
-        &DataSelection::default(),
-    )?;
+    let raw = store.training_objects(hand, 1.0, points)?;
     let normaliser = GraspDataset::fit_normaliser(&raw, hand.limits())?;
     Ok(GraspDataset::new(&raw, normaliser)?)
 }

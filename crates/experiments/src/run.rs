@@ -83,17 +83,22 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     x.map_or("-".into(), |v| format!("{v:.digits$}"))
 }
 
+/// A rate in percent with one decimal, `-` when absent.
+fn opt_pct(x: Option<f64>) -> String {
+    opt(x.map(|v| 100.0 * v), 1)
+}
+
 fn score_row(label: &str, s: &Score) -> Vec<String> {
     vec![
         label.to_string(),
         pct(s.isaac()),
         pct(s.strict()),
-        opt(s.isaac_clean().map(|v| 100.0 * v), 1),
-        opt(s.strict_clean().map(|v| 100.0 * v), 1),
+        opt_pct(s.isaac_clean()),
+        opt_pct(s.strict_clean()),
         opt(s.diversity(), 3),
         opt(s.penetration(), 2),
         opt(s.contacts(), 2),
-        opt(s.fingertip_share().map(|v| 100.0 * v), 1),
+        opt_pct(s.fingertip_share()),
     ]
 }
 
@@ -111,7 +116,7 @@ const SCORE_HEADER: [&str; 9] = [
 
 /// The identity of a trained model's weights: its location plus the size and modification time of
 /// its weights file, or of the location itself when that is a file (the control's grasp file), so
-/// a retrained model gets a new identity.
+/// a retrained model gets a new identity. It ends in `#` when there are no weights yet.
 fn weights_identity(location: &Path) -> String {
     let file = ["model.safetensors", "checkpoint/model.safetensors"]
         .iter()
@@ -148,15 +153,17 @@ fn cached_score_on(
     fraction: f64,
     scoring: &Scoring,
 ) -> Result<Score> {
-    let generator = setup.store.generator(kind, fraction, &setup.hand)?;
+    // an untrained model is trained (by building its generator) before its identity is known;
+    // a trained one is only loaded on a cache miss
+    let location = setup.store.location(kind, fraction);
+    let mut identity = weights_identity(&location);
+    let mut generator = None;
+    if identity.ends_with('#') {
+        generator = Some(setup.store.generator(kind, fraction, &setup.hand)?);
+        identity = weights_identity(&location);
+    }
     let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
-    let key = format!(
-        "{}|{}|{:?}|{}",
-        kind.name(),
-        weights_identity(&setup.store.location(kind, fraction)),
-        names,
-        scoring.key()
-    );
+    let key = format!("{}|{}|{:?}|{}", kind.name(), identity, names, scoring.key());
     let path = setup
         .store
         .runs
@@ -169,6 +176,10 @@ fn cached_score_on(
     {
         return Ok(s);
     }
+    let generator = match generator {
+        Some(g) => g,
+        None => setup.store.generator(kind, fraction, &setup.hand)?,
+    };
     let s = score(generator.as_ref(), &setup.hand, objects, scoring)?;
     std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
         .map_err(|e| ExperimentError::Input(format!("cannot create {}: {e}", path.display())))?;
@@ -553,8 +564,8 @@ fn object_size(
                 format!("{:.1} - {:.1}", 100.0 * dmin, 100.0 * dmax),
                 pct(s.isaac()),
                 pct(s.strict()),
-                opt(s.isaac_clean().map(|v| 100.0 * v), 1),
-                opt(s.strict_clean().map(|v| 100.0 * v), 1),
+                opt_pct(s.isaac_clean()),
+                opt_pct(s.strict_clean()),
                 opt(s.penetration(), 1),
                 opt(s.diversity(), 3),
             ]);

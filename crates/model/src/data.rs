@@ -45,20 +45,12 @@ pub struct GraspDataset {
 
 /// The bounding-box diagonal (m) of a point cloud (0 for an empty one).
 pub fn cloud_diagonal(points: impl IntoIterator<Item = [f64; 3]>) -> f64 {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    let mut any = false;
-    for p in points {
-        any = true;
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    if !any {
+    let mut bounds = geom::Aabb::empty();
+    points.into_iter().for_each(|p| bounds.grow(p));
+    if bounds.min[0] > bounds.max[0] {
         return 0.0;
     }
-    (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt()
+    geom::vec3::norm(bounds.extent())
 }
 
 impl GraspDataset {

@@ -73,8 +73,7 @@ fn train_resume_and_sample_through_the_cli_functions() {
 
     // the checkpoint records the training object's size, and sampling warns outside it
     let box_mesh = geom::load_mesh(data.join("meshes/box.stl")).unwrap();
-    let e = box_mesh.bounds().extent();
-    let diagonal = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+    let diagonal = geom::vec3::norm(box_mesh.bounds().extent());
     let [lo, hi] = model::Checkpoint::open(&out)
         .unwrap()
         .meta
@@ -110,23 +109,7 @@ fn train_resume_and_sample_through_the_cli_functions() {
             None => assert!(warnings.is_empty(), "{warnings:?}"),
         }
     }
-    let s = run_sample(&SampleArgs {
-        checkpoint: out.clone(),
-        object: Some(data.join("meshes/box.stl")),
-        cloud: None,
-        scale: 1.0,
-        n: 3,
-        guidance: 0.0,
-        guidance_last: None,
-        guidance_clip: 0.0,
-        ddim: None,
-        guide_at: model::GuidePoint::Mean,
-        eta: 0.0,
-        seed: 0,
-        out: samples.clone(),
-        batch: 2,
-    })
-    .unwrap();
+    let s = run_sample(&sample_args(1.0)).unwrap();
     let file = hand::io::GraspFile::read(&s.json).unwrap();
     assert_eq!(file.grasps.len(), 3);
     assert_eq!(file.objects, vec!["box"; 3]);
