@@ -9,7 +9,13 @@
 //!   widths agree), LeakyReLU slope 0.2;
 //! * loss per grasp: `sum_i w_i (x_hat_i - x_i)^2 + beta KL(N(mu, sigma^2) || N(0, I))`, with the
 //!   weights of FFHNet's loss in physical units (translation 100 / m^2, rotation 1, joints
-//!   10 / rad^2) pulled into the normalised frame by the normaliser's Jacobian `w_i = w_g(i) J_ii^2`;
+//!   10 / rad^2) pulled into the normalised frame by the normaliser's Jacobian and divided by the
+//!   size `n_g` of the group (3, 6, 24), `w_i = w_g(i) J_ii^2 / n_g(i)`: FFHNet's terms are
+//!   `MSELoss`es, means over a group's coordinates, while its KL is summed over the latent. Summed
+//!   groups (the first version here) weighed the reconstruction 10-20 times more against the KL;
+//!   the encoder then spread its means to |mu| ~ 3 with sigma ~ 0.1, far outside the prior, and
+//!   decoding prior samples gave near-mean grasps (spread 0.6 against the data's 2.4, in the
+//!   normalised frame; joint diversity 0.005 rad);
 //! * optional random-pose augmentation: each batch object is rotated about its centroid by a
 //!   uniform random rotation, cloud and grasps together, and its BPS recomputed;
 //! * sampling: `z ~ N(0, I)`, `x = decoder(f, z)`, rotation re-orthonormalised.
@@ -61,11 +67,11 @@ pub struct FfhnetConfig {
     pub augment: bool,
     /// `beta` (FFHNet: 5e-3).
     pub kl_weight: f64,
-    /// Translation loss weight, per square metre (FFHNet: 100).
+    /// Translation loss weight on the mean over its 3 coordinates, per square metre (FFHNet: 100).
     pub translation_weight: f64,
-    /// Rotation (6-D) loss weight (FFHNet: 1 on the matrix).
+    /// Rotation loss weight on the mean over the 6-D columns (FFHNet: 1 on the matrix).
     pub rotation_weight: f64,
-    /// Joint loss weight, per square radian (FFHNet: 10).
+    /// Joint loss weight on the mean over the joints, per square radian (FFHNet: 10).
     pub joint_weight: f64,
 }
 
@@ -239,12 +245,12 @@ impl FfhnetNet {
             .iter()
             .enumerate()
             .map(|(i, j)| {
-                let w = match i {
-                    0..3 => cfg.translation_weight,
-                    3..9 => cfg.rotation_weight,
-                    _ => cfg.joint_weight,
+                let (w, n) = match i {
+                    0..3 => (cfg.translation_weight, 3.0),
+                    3..9 => (cfg.rotation_weight, 6.0),
+                    _ => (cfg.joint_weight, cfg.joints as f64),
                 };
-                (w * j * j) as f32
+                (w * j * j / n) as f32
             })
             .collect();
         Ok(Self {

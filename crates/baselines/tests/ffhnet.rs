@@ -67,10 +67,11 @@ fn loss_is_the_weighted_reconstruction_plus_beta_kl() {
     let mut rec = 0.0;
     for (row, g) in xh.iter().zip(&obj.grasps) {
         for i in 0..33 {
+            // each group's mean, as FFHNet's MSELoss terms
             let w = match i {
-                0..3 => 100.0,
-                3..9 => 1.0,
-                _ => 10.0,
+                0..3 => 100.0 / 3.0,
+                3..9 => 1.0 / 6.0,
+                _ => 10.0 / 24.0,
             } * jac[i]
                 * jac[i];
             rec += w * f64::from(row[i] - g[i]).powi(2);

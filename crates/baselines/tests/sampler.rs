@@ -62,9 +62,15 @@ fn gagrasp_generator_samples_what_model_sampler_samples() {
 
 #[test]
 fn guidance_pulls_scene_diffuser_samples_towards_lower_loss() {
-    let data = common::dataset(4, 1, 4, 256);
-    let m =
-        SceneDiffuserLike::new("sd", &SceneDiffuserConfig::tiny(256), &data.normaliser, 5).unwrap();
+    // a fixed normaliser: one fitted to four grasps has an arbitrary scale, and a step of lambda
+    // in x moves the translation by lambda s^2 dL/dt
+    let m = SceneDiffuserLike::new(
+        "sd",
+        &SceneDiffuserConfig::tiny(256),
+        &common::normaliser(0.1),
+        5,
+    )
+    .unwrap();
     let cloud = common::cloud(&mut common::rng(2), 256, [0.0; 3]);
     let pull = Pull {
         target: [0.3, -0.3, 0.3],

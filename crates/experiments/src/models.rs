@@ -1,6 +1,9 @@
 //! The models an experiment compares, trained on demand and cached: a model trained by an
 //! experiment lives in `RUNS/<model>-f<fraction>-s<steps>-seed<seed>/`, so re-running an
 //! experiment (or another one that needs the same model) loads it instead of training again.
+//! GAGrasp models checkpoint every [`RESUME_EVERY`] updates while they train, and an experiment
+//! that finds an unfinished one resumes it (exactly: `gagrasp train --resume`), so a long
+//! experiment can be stopped and continued.
 
 use crate::error::{ExperimentError, Result};
 use baselines::{Baseline, GagraspGenerator, GraspGenerator, Preset, TrainingGrasps};
@@ -12,6 +15,19 @@ use model::progress::ProgressBar;
 use model::{GraspDataset, TrainConfig};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+/// Updates between the checkpoints of a GAGrasp model an experiment trains.
+pub const RESUME_EVERY: usize = 100;
+
+/// What training the GAGrasp run in `dir` still needs: none (`None`, finished), a resume
+/// (`Some(true)`) or all of it (`Some(false)`, no checkpoint).
+fn training_left(dir: &Path) -> Option<bool> {
+    match model::Checkpoint::open(dir) {
+        Ok(c) if c.meta.step >= c.meta.train.steps => None,
+        Ok(_) => Some(true),
+        Err(_) => Some(false),
+    }
+}
 
 /// Where the training data and trained models are.
 #[derive(Debug, Clone)]
@@ -89,29 +105,10 @@ impl ModelStore {
             )?)),
             ModelKind::Gagrasp => {
                 let dir = self.run_dir(kind, fraction);
-                if model::Checkpoint::open(&dir).is_err() {
-                    // the data-efficiency models share the main checkpoint's choices
-                    let main = model::Checkpoint::open(&self.gagrasp_checkpoint)
-                        .ok()
-                        .map(|c| c.meta.model);
+                if let Some(resume) = training_left(&dir) {
                     let args = TrainArgs {
-                        data: self.data.clone(),
-                        out: dir.clone(),
-                        seed: self.seed,
-                        resume: false,
-                        max_grasps: None,
-                        fraction,
-                        meshes: Some(self.meshes.clone()),
-                        steps: self.steps,
-                        size: self.gagrasp_size,
-                        keypoints: main.as_ref().is_some_and(|m| m.keypoints),
-                        schedule: main.map_or(model::cli::ScheduleKind::Linear, |m| {
-                            model::cli::ScheduleKind::of(m.diffusion.betas)
-                        }),
-                        objects_per_batch: 4,
-                        grasps_per_object: 16,
-                        lr: 3e-4,
-                        checkpoint_every: 0,
+                        resume,
+                        ..self.gagrasp_train_args(fraction)
                     };
                     run_train_with(&args, &mut ProgressBar::default())?;
                 }
@@ -150,6 +147,44 @@ impl ModelStore {
                 Ok(Box::new(trained))
             }
         }
+    }
+
+    /// How this store trains the GAGrasp model on `fraction` of the data (from scratch; set
+    /// `resume` to continue): the main checkpoint's choices (keypoints, surface features, noise
+    /// schedule) at the store's size, seed and update count, checkpointing every
+    /// [`RESUME_EVERY`] updates.
+    pub fn gagrasp_train_args(&self, fraction: f64) -> TrainArgs {
+        let main = model::Checkpoint::open(&self.gagrasp_checkpoint)
+            .ok()
+            .map(|c| c.meta.model);
+        TrainArgs {
+            data: self.data.clone(),
+            out: self.run_dir(ModelKind::Gagrasp, fraction),
+            seed: self.seed,
+            resume: false,
+            max_grasps: None,
+            fraction,
+            meshes: Some(self.meshes.clone()),
+            steps: self.steps,
+            size: self.gagrasp_size,
+            keypoints: main.as_ref().is_some_and(|m| m.keypoints),
+            surface: main.as_ref().is_some_and(|m| m.surface),
+            schedule: main.map_or(model::cli::ScheduleKind::Linear, |m| {
+                model::cli::ScheduleKind::of(m.diffusion.betas)
+            }),
+            objects_per_batch: 4,
+            grasps_per_object: 16,
+            lr: 3e-4,
+            checkpoint_every: RESUME_EVERY,
+        }
+    }
+
+    /// Whether `kind` at `fraction` has a checkpoint that stopped before its last update (an
+    /// interrupted experiment): it resumes when its generator is built.
+    pub fn is_unfinished(&self, kind: ModelKind, fraction: f64) -> bool {
+        kind == ModelKind::Gagrasp
+            && fraction < 1.0
+            && training_left(&self.run_dir(kind, fraction)) == Some(true)
     }
 
     /// `fraction` of each training object's grasps, with clouds of `points` points.

@@ -153,12 +153,12 @@ fn cached_score_on(
     fraction: f64,
     scoring: &Scoring,
 ) -> Result<Score> {
-    // an untrained model is trained (by building its generator) before its identity is known;
-    // a trained one is only loaded on a cache miss
+    // an untrained (or half-trained) model is trained (by building its generator) before its
+    // identity is known; a trained one is only loaded on a cache miss
     let location = setup.store.location(kind, fraction);
     let mut identity = weights_identity(&location);
     let mut generator = None;
-    if identity.ends_with('#') {
+    if identity.ends_with('#') || setup.store.is_unfinished(kind, fraction) {
         generator = Some(setup.store.generator(kind, fraction, &setup.hand)?);
         identity = weights_identity(&location);
     }

@@ -94,6 +94,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         steps: args.steps,
         size: args.size,
         keypoints: args.keypoints,
+        surface: false,
         schedule: model::cli::ScheduleKind::Linear,
         objects_per_batch: 1,
         grasps_per_object: args.grasps_per_object,

@@ -100,6 +100,9 @@ pub struct TrainArgs {
     /// Add hand keypoints from forward kinematics as grasp tokens.
     #[arg(long)]
     pub keypoints: bool,
+    /// Give each keypoint token its nearest object point, offset and distance (needs --keypoints).
+    #[arg(long)]
+    pub surface: bool,
     /// Noise schedule over T = 100 steps: SceneDiffuser's linear betas 1e-4 to 1e-2 (which
     /// leave alpha_bar_T = 0.60: x_T still holds 77% of the grasp, while sampling starts from pure
     /// noise), or Nichol & Dhariwal's cosine (alpha_bar_T = 0). Cosine is experimental: its
@@ -204,6 +207,21 @@ pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome> {
 
 /// `gagrasp train` reporting to `observer`.
 pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
+    let mut trainer = trainer(args)?;
+    let parameters = trainer.parameter_count();
+    let summary = trainer.run(&args.out, observer)?;
+    let (grasps, objects) = trainer_data_size(&trainer);
+    Ok(TrainOutcome {
+        summary,
+        parameters,
+        grasps,
+        objects,
+    })
+}
+
+/// The trainer `gagrasp train` runs: resumed from the checkpoint in `args.out` with `--resume`,
+/// new otherwise (refusing a directory that already holds a checkpoint).
+pub fn trainer(args: &TrainArgs) -> Result<Trainer> {
     gatr::threads::single_candle_pool();
     let hand = shadowhand()?;
     let selection = DataSelection {
@@ -221,7 +239,7 @@ pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Res
             &selection,
         )
     };
-    let mut trainer = if args.resume {
+    if args.resume {
         let ckpt = Checkpoint::open(&args.out)?;
         if ckpt.meta.train.seed != args.seed {
             return Err(ModelError::config(
@@ -234,7 +252,7 @@ pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Res
         }
         let raw = load(ckpt.meta.model.cloud_points, args.seed)?;
         let dataset = GraspDataset::new(&raw, ckpt.meta.normaliser.clone())?;
-        Trainer::resume(&ckpt, dataset, hand.clone(), Some(args.steps))?
+        Trainer::resume(&ckpt, dataset, hand.clone(), Some(args.steps))
     } else {
         if Checkpoint::open(&args.out).is_ok() {
             return Err(ModelError::config(
@@ -247,6 +265,7 @@ pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Res
         }
         let mut cfg = args.size.config();
         cfg.keypoints = args.keypoints;
+        cfg.surface = args.surface;
         cfg.diffusion.betas = args.schedule.betas();
         let raw = load(cfg.cloud_points, args.seed)?;
         let norm = GraspDataset::fit_normaliser(&raw, hand.limits())?;
@@ -256,17 +275,8 @@ pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Res
         tc.grasps_per_object = args.grasps_per_object;
         tc.lr.peak = args.lr;
         tc.checkpoint_every = args.checkpoint_every;
-        Trainer::new(&cfg, tc, dataset, hand.clone())?
-    };
-    let parameters = trainer.parameter_count();
-    let summary = trainer.run(&args.out, observer)?;
-    let (grasps, objects) = trainer_data_size(&trainer);
-    Ok(TrainOutcome {
-        summary,
-        parameters,
-        grasps,
-        objects,
-    })
+        Trainer::new(&cfg, tc, dataset, hand.clone())
+    }
 }
 
 fn trainer_data_size(t: &Trainer) -> (usize, usize) {

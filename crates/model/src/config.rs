@@ -65,6 +65,10 @@ pub struct ModelConfig {
     pub time_dim: usize,
     /// Hand keypoints from forward kinematics of `x_t` as extra grasp tokens.
     pub keypoints: bool,
+    /// With keypoints: each keypoint token also carries its nearest object cloud point, the
+    /// offset to it and its distance ([`crate::embedding`]). Absent in older checkpoints (off).
+    #[serde(default)]
+    pub surface: bool,
     /// The pseudoscalar input channel that breaks mirror symmetry.
     pub symmetry_breaking: bool,
     pub diffusion: DiffusionConfig,
@@ -85,6 +89,7 @@ impl Default for ModelConfig {
             decoder_blocks: 6,
             time_dim: 32,
             keypoints: false,
+            surface: false,
             symmetry_breaking: true,
             diffusion: DiffusionConfig::default(),
         }
@@ -144,6 +149,9 @@ impl ModelConfig {
                 ));
             }
             prev = m;
+        }
+        if self.surface && !self.keypoints {
+            return bad("surface features ride on the keypoint tokens: they need keypoints".into());
         }
         if self.encoder_neighbours == 0 || self.decoder_blocks == 0 {
             return bad("encoder_neighbours and decoder_blocks must be positive".into());

@@ -103,8 +103,8 @@ impl GraspDataset {
         })
     }
 
-    /// The normaliser fitted to `raw`: the hand's joint limits and
-    /// [`GraspNormaliser::fit_length_scale`] of the translations about each cloud's centroid.
+    /// The normaliser fitted to `raw` ([`GraspNormaliser::fit`]: the reference point and the
+    /// length scale of the grasps about each cloud's centroid) with the hand's joint limits.
     pub fn fit_normaliser(
         raw: &[RawObject],
         limits: &hand::JointLimits,
@@ -113,17 +113,18 @@ impl GraspDataset {
         for o in raw {
             let c = centroid(&o.cloud);
             for g in &o.grasps {
-                if g.len() < 3 {
+                if g.len() < 9 {
                     return Err(ModelError::shape(
                         "grasp",
-                        "at least 3 floats",
+                        "at least 9 floats ([t 3, r6 6, ...])",
                         g.len().to_string(),
                     ));
                 }
-                centred.push([g[0] - c[0], g[1] - c[1], g[2] - c[2]]);
+                let r6: [f64; 6] = core::array::from_fn(|i| g[3 + i]);
+                centred.push(([g[0] - c[0], g[1] - c[1], g[2] - c[2]], r6));
             }
         }
-        GraspNormaliser::new(GraspNormaliser::fit_length_scale(&centred)?, limits)
+        GraspNormaliser::fit(&centred, limits)
     }
 
     /// Total number of grasps.

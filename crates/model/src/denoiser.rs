@@ -74,8 +74,13 @@ impl GraspDenoiser {
         } else {
             None
         };
-        let embedding =
-            GraspEmbedding::new(cfg.joints, cfg.time_dim, cfg.diffusion.steps, keypoints)?;
+        let embedding = GraspEmbedding::new(
+            cfg.joints,
+            cfg.time_dim,
+            cfg.diffusion.steps,
+            keypoints,
+            cfg.surface,
+        )?;
         let g = GatrConfig::new(cfg.mv_channels, cfg.s_channels, cfg.heads);
         let encoder = ObjectEncoder::new(vb.pp("encoder"), cfg)?;
         let dec = vb.pp("decoder");
@@ -148,7 +153,9 @@ impl GraspDenoiser {
     /// `eps_theta [B, 9 + n]` for the flat normalised noisy grasps `x [B * (9 + n)]` at steps
     /// `t [B]`, all of the object `object`.
     pub fn predict_noise(&self, object: &ObjectTokens, x: &[f32], t: &[usize]) -> Result<Tensor> {
-        let tokens = self.embedding.embed(x, t, self.dtype, &self.device)?;
+        let tokens = self
+            .embedding
+            .embed(x, t, Some(&object.cloud), self.dtype, &self.device)?;
         let b = t.len();
         let reference = data_reference(&tokens.mv)?;
         let input = if self.cfg.symmetry_breaking {

@@ -22,6 +22,8 @@ use pga::embed;
 pub struct ObjectTokens {
     pub mv: Tensor,
     pub s: Tensor,
+    /// The normalised cloud the tokens were computed from (for the surface features).
+    pub cloud: Vec<[f32; 3]>,
 }
 
 /// One down-sampling stage and its blocks.
@@ -141,6 +143,10 @@ impl ObjectEncoder {
                 (x, s) = block.forward(&x, &s, &reference)?;
             }
         }
-        Ok(ObjectTokens { mv: x, s })
+        Ok(ObjectTokens {
+            mv: x,
+            s,
+            cloud: cloud.to_vec(),
+        })
     }
 }

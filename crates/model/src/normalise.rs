@@ -1,11 +1,21 @@
 //! `GraspNormaliser`: the map between a grasp `g = [t, r6, q]` in the object frame (metres,
 //! radians) and the diffusion variable `x` the network sees.
 //!
-//! `x = [(t - c) / s, r6, 2 (q - lo) / (hi - lo) - 1]`, with `c` the object cloud's centroid and
-//! `s` one rotation-invariant length (a scalar, not per-axis bounds: per-axis bounds would break
-//! rotation equivariance). The cloud is mapped the same way, `p -> (p - c) / s`. Subtracting `c` is
-//! exactly translation-equivariant, dividing by a scalar commutes with rotations, and the joint
-//! map acts on invariant scalars only: the normalised problem has the same SE(3) symmetry.
+//! `x = [(t + R o - c) / s, r6, 2 (q - lo) / (hi - lo) - 1]`, with `c` the object cloud's
+//! centroid, `s` one rotation-invariant length (a scalar, not per-axis bounds: per-axis bounds
+//! would break rotation equivariance) and `o` a fixed reference point in the hand's root frame,
+//! so that the diffusion moves the point `t + R o` of the hand instead of its root. The cloud is
+//! mapped the same way, `p -> (p - c) / s`. Subtracting `c` is exactly translation-equivariant,
+//! `R o` rotates with the hand, dividing by a scalar commutes with rotations, and the joint map acts
+//! on invariant scalars only: the normalised problem has the same SE(3) symmetry.
+//!
+//! `R o` is written in the raw 6D columns `a`, `b` as `o_1 a + o_2 b + o_3 (a x b)`, which equals
+//! `R o` for a rotation and stays a polynomial (with an exact Jacobian) for the noisy columns
+//! of `x_t`. The fitted `o` ([`GraspNormaliser::fit`]) is the point of the hand nearest to the
+//! objects' centroids on average: for the ShadowHand data it lies 0.37 m from the root, between
+//! the fingers, and it shrinks `s` from 0.216 m (root) to 0.026 m. At the root's scale an object
+//! spans +-0.3 normalised units and 1 unit of translation error is 21.6 cm; at the reference
+//! point's, +-2.7 units and 2.6 cm. Checkpoints written before `o` existed have `o = 0`.
 
 use crate::error::{ModelError, Result};
 use serde::{Deserialize, Serialize};
@@ -24,6 +34,18 @@ pub struct GraspNormaliser {
     pub joint_lower: Vec<f64>,
     /// Joint upper limits `hi`.
     pub joint_upper: Vec<f64>,
+    /// `o`, the reference point in the hand's root frame (metres).
+    #[serde(default)]
+    pub reference_offset: [f64; 3],
+}
+
+/// `a x b`.
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 impl GraspNormaliser {
@@ -47,7 +69,61 @@ impl GraspNormaliser {
             length_scale,
             joint_lower: limits.lower.clone(),
             joint_upper: limits.upper.clone(),
+            reference_offset: [0.0; 3],
         })
+    }
+
+    /// The normaliser with reference point `o` (metres, hand root frame).
+    pub fn with_reference_offset(mut self, offset: [f64; 3]) -> Result<Self> {
+        if offset.iter().any(|v| !v.is_finite()) {
+            return Err(ModelError::config(
+                "reference offset",
+                format!("must be finite, got {offset:?}"),
+            ));
+        }
+        self.reference_offset = offset;
+        Ok(self)
+    }
+
+    /// Fits `o` and `s` to grasps given as `(t - c, r6)` pairs (translation about the object's
+    /// centroid, 6D rotation), with the hand's `limits`: `o = -mean R^T (t - c)` minimises
+    /// `mean |t + R o - c|^2`, and `s = sqrt(mean |t + R o - c|^2 / 3)`.
+    pub fn fit(grasps: &[([f64; 3], [f64; 6])], limits: &hand::JointLimits) -> Result<Self> {
+        if grasps.is_empty() {
+            return Err(ModelError::config("normaliser", "no grasps to fit it from"));
+        }
+        let rotations: Vec<[[f64; 3]; 3]> = grasps
+            .iter()
+            .map(|(_, r6)| {
+                let a = [r6[0], r6[1], r6[2]];
+                let b = [r6[3], r6[4], r6[5]];
+                [a, b, cross(a, b)]
+            })
+            .collect();
+        let mut sum = [0.0; 3];
+        for ((d, _), cols) in grasps.iter().zip(&rotations) {
+            for (k, col) in cols.iter().enumerate() {
+                sum[k] -= (0..3).map(|i| col[i] * d[i]).sum::<f64>();
+            }
+        }
+        let offset = sum.map(|v| v / grasps.len() as f64);
+        let shifted: Vec<[f64; 3]> = grasps
+            .iter()
+            .zip(&rotations)
+            .map(|((d, _), cols)| {
+                core::array::from_fn(|i| d[i] + (0..3).map(|k| offset[k] * cols[k][i]).sum::<f64>())
+            })
+            .collect();
+        Self::new(Self::fit_length_scale(&shifted)?, limits)?.with_reference_offset(offset)
+    }
+
+    /// `o_1 a + o_2 b + o_3 (a x b)` for the 6D columns `r6 = [a, b]`: `R o` for a rotation.
+    pub fn reference_shift(&self, r6: &[f64]) -> [f64; 3] {
+        let o = self.reference_offset;
+        let a = [r6[0], r6[1], r6[2]];
+        let b = [r6[3], r6[4], r6[5]];
+        let c = cross(a, b);
+        core::array::from_fn(|i| o[0] * a[i] + o[1] * b[i] + o[2] * c[i])
     }
 
     /// The rotation-invariant scale of a set of grasps about their objects' centroids:
@@ -84,8 +160,9 @@ impl GraspNormaliser {
     pub fn normalise(&self, g: &[f64], centroid: [f64; 3]) -> Result<Vec<f32>> {
         self.check(g, "grasp")?;
         let s = self.length_scale;
+        let shift = self.reference_shift(&g[3..9]);
         let mut x = Vec::with_capacity(g.len());
-        x.extend((0..3).map(|a| ((g[a] - centroid[a]) / s) as f32));
+        x.extend((0..3).map(|a| ((g[a] + shift[a] - centroid[a]) / s) as f32));
         x.extend(g[3..9].iter().map(|&v| v as f32));
         x.extend(
             g[9..]
@@ -96,12 +173,15 @@ impl GraspNormaliser {
         Ok(x)
     }
 
-    /// `x` to `g` in the centroid frame (translation relative to `c`, metres).
+    /// `x` to `g` in the centroid frame (translation relative to `c`, metres), with `R o` from the
+    /// raw columns of `x`.
     pub fn denormalise_centred(&self, x: &[f32]) -> Vec<f64> {
         let s = self.length_scale;
+        let r6: Vec<f64> = x[3..9].iter().map(|&v| f64::from(v)).collect();
+        let shift = self.reference_shift(&r6);
         let mut g = Vec::with_capacity(x.len());
-        g.extend(x[..3].iter().map(|&v| v as f64 * s));
-        g.extend(x[3..9].iter().map(|&v| v as f64));
+        g.extend((0..3).map(|a| f64::from(x[a]) * s - shift[a]));
+        g.extend(r6);
         g.extend(
             x[9..]
                 .iter()
@@ -120,14 +200,19 @@ impl GraspNormaliser {
         g
     }
 
-    /// A sampled `x_0` to a grasp in the object frame: denormalised, the rotation columns
-    /// re-orthonormalised with MultiDex's symmetric decoding, and the joints clamped to their
-    /// limits.
+    /// A sampled `x_0` to a grasp in the object frame: the rotation columns re-orthonormalised
+    /// with MultiDex's symmetric decoding, the root placed so that the reference point
+    /// `t + R o` is where `x_0` puts it, and the joints clamped to their limits.
     pub fn decode_sample(&self, x: &[f32], centroid: [f64; 3]) -> Vec<f64> {
         let mut g = self.denormalise(x, centroid);
         let r6: [f64; 6] = core::array::from_fn(|i| g[3 + i]);
         let r = hand::rot6d_to_matrix(&r6, hand::Rot6dDecoding::Symmetric);
-        g[3..9].copy_from_slice(&hand::matrix_to_rot6d(&r));
+        let (raw, orth) = (self.reference_shift(&r6), hand::matrix_to_rot6d(&r));
+        let exact = self.reference_shift(&orth);
+        for a in 0..3 {
+            g[a] += raw[a] - exact[a];
+        }
+        g[3..9].copy_from_slice(&orth);
         for (q, (lo, hi)) in g[9..]
             .iter_mut()
             .zip(self.joint_lower.iter().zip(&self.joint_upper))
@@ -137,8 +222,27 @@ impl GraspNormaliser {
         g
     }
 
-    /// `dg/dx`, the diagonal of the Jacobian: `[s; 3, 1; 6, (hi - lo) / 2; n]`. A gradient in `g`
-    /// pulls back to `x` as `dL/dx = (dg/dx) dL/dg`.
+    /// A gradient `dL/dg` at the normalised grasp `x` pulled back to `dL/dx = (dg/dx)^T dL/dg`.
+    /// With `t = s x_t - o_1 a - o_2 b - o_3 (a x b)` (centroid frame):
+    /// `dL/dx_t = s dL/dt`, `dL/da = dL/da|_g - o_1 dL/dt - o_3 b x dL/dt`,
+    /// `dL/db = dL/db|_g - o_2 dL/dt - o_3 dL/dt x a`, joints scaled by `(hi - lo) / 2`.
+    pub fn pullback(&self, x: &[f32], grad: &[f64]) -> Vec<f64> {
+        let jac = self.jacobian_diagonal();
+        let mut out: Vec<f64> = grad.iter().zip(&jac).map(|(g, j)| g * j).collect();
+        let o = self.reference_offset;
+        let gt = [grad[0], grad[1], grad[2]];
+        let a = [x[3], x[4], x[5]].map(f64::from);
+        let b = [x[6], x[7], x[8]].map(f64::from);
+        let (bg, ga) = (cross(b, gt), cross(gt, a));
+        for i in 0..3 {
+            out[3 + i] -= o[0] * gt[i] + o[2] * bg[i];
+            out[6 + i] -= o[1] * gt[i] + o[2] * ga[i];
+        }
+        out
+    }
+
+    /// `dg/dx` on its diagonal: `[s; 3, 1; 6, (hi - lo) / 2; n]` (the translation's dependence on
+    /// the rotation columns through `R o` is off the diagonal: [`Self::pullback`] has it).
     pub fn jacobian_diagonal(&self) -> Vec<f64> {
         let mut d = vec![self.length_scale; 3];
         d.extend([1.0; 6]);
@@ -181,4 +285,129 @@ pub fn centroid(points: &[[f64; 3]]) -> [f64; 3] {
     points.iter().fold([0.0; 3], |a, p| {
         [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn limits(n: usize) -> hand::JointLimits {
+        hand::JointLimits {
+            lower: vec![-0.5; n],
+            upper: vec![1.5; n],
+        }
+    }
+
+    /// A random rotation's 6D columns (Gram-Schmidt of two random vectors).
+    fn random_r6(r: &mut ChaCha8Rng) -> [f64; 6] {
+        let v: [f64; 6] = core::array::from_fn(|_| r.random_range(-1.0..1.0));
+        let m = hand::rot6d_to_matrix(&v, hand::Rot6dDecoding::GramSchmidt);
+        hand::matrix_to_rot6d(&m)
+    }
+
+    fn grasp(r: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
+        let mut g: Vec<f64> = (0..3).map(|_| r.random_range(-0.3..0.3)).collect();
+        g.extend(random_r6(r));
+        g.extend((0..n).map(|_| r.random_range(-0.4..1.4)));
+        g
+    }
+
+    #[test]
+    fn the_reference_point_moves_and_comes_back() {
+        let mut r = ChaCha8Rng::seed_from_u64(3);
+        let norm = GraspNormaliser::new(0.05, &limits(4))
+            .unwrap()
+            .with_reference_offset([0.01, -0.02, 0.3])
+            .unwrap();
+        let c = [0.1, 0.2, -0.3];
+        for _ in 0..20 {
+            let g = grasp(&mut r, 4);
+            let x = norm.normalise(&g, c).unwrap();
+            // x_t is the reference point t + R o about c, over s
+            let m = hand::rot6d_to_matrix(
+                &g[3..9].try_into().unwrap(),
+                hand::Rot6dDecoding::GramSchmidt,
+            );
+            for a in 0..3 {
+                let ro: f64 = (0..3).map(|k| m[a][k] * norm.reference_offset[k]).sum();
+                let want = (g[a] + ro - c[a]) / 0.05;
+                assert!((f64::from(x[a]) - want).abs() < 1e-4, "{} vs {want}", x[a]);
+            }
+            for back in [norm.denormalise(&x, c), norm.decode_sample(&x, c)] {
+                for (u, v) in back.iter().zip(&g) {
+                    assert!((u - v).abs() < 1e-5, "{u} vs {v}");
+                }
+            }
+        }
+    }
+
+    /// `pullback` against central differences of `w . g(x)` (`g` is quadratic in `x`, so central
+    /// differences are exact up to rounding).
+    #[test]
+    fn pullback_is_the_transposed_jacobian() {
+        let mut r = ChaCha8Rng::seed_from_u64(4);
+        let norm = GraspNormaliser::new(0.05, &limits(3))
+            .unwrap()
+            .with_reference_offset([0.04, -0.02, 0.3])
+            .unwrap();
+        let c = [0.0, 0.1, 0.2];
+        for _ in 0..5 {
+            let x: Vec<f32> = (0..12).map(|_| r.random_range(-1.0..1.0)).collect();
+            let w: Vec<f64> = (0..12).map(|_| r.random_range(-1.0..1.0)).collect();
+            let f = |x: &[f32]| -> f64 {
+                norm.denormalise(x, c)
+                    .iter()
+                    .zip(&w)
+                    .map(|(g, w)| g * w)
+                    .sum()
+            };
+            let got = norm.pullback(&x, &w);
+            for i in 0..12 {
+                let h = 1.0 / 64.0;
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[i] += h;
+                xm[i] -= h;
+                let fd = (f(&xp) - f(&xm)) / f64::from(xp[i] - xm[i]);
+                assert!(
+                    (fd - got[i]).abs() < 1e-6,
+                    "component {i}: {fd} vs {}",
+                    got[i]
+                );
+            }
+        }
+    }
+
+    /// Grasps built around a known reference point: `t = c + d - R o` with small random `d`.
+    #[test]
+    fn fit_recovers_the_reference_point() {
+        let mut r = ChaCha8Rng::seed_from_u64(5);
+        let o = [0.03, -0.01, 0.35];
+        let norm0 = GraspNormaliser::new(1.0, &limits(2))
+            .unwrap()
+            .with_reference_offset(o)
+            .unwrap();
+        let grasps: Vec<([f64; 3], [f64; 6])> = (0..2000)
+            .map(|_| {
+                let r6 = random_r6(&mut r);
+                let ro = norm0.reference_shift(&r6);
+                let d: [f64; 3] = core::array::from_fn(|_| r.random_range(-0.02..0.02));
+                (core::array::from_fn(|a| d[a] - ro[a]), r6)
+            })
+            .collect();
+        let fit = GraspNormaliser::fit(&grasps, &limits(2)).unwrap();
+        for (u, v) in fit.reference_offset.iter().zip(&o) {
+            assert!((u - v).abs() < 2e-3, "{:?} vs {o:?}", fit.reference_offset);
+        }
+        // d is uniform on [-0.02, 0.02]: rms 0.02 / sqrt(3)
+        let rms = 0.02 / 3f64.sqrt();
+        assert!(
+            (fit.length_scale - rms).abs() < 0.1 * rms,
+            "{}",
+            fit.length_scale
+        );
+        assert!(GraspNormaliser::fit(&[], &limits(2)).is_err());
+        assert!(norm0.with_reference_offset([f64::NAN, 0.0, 0.0]).is_err());
+    }
 }

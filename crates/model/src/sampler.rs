@@ -145,7 +145,6 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
         return Err(ModelError::config("sampler", "guidance needs 33-D grasps").into());
     }
     let timesteps = ddpm.timesteps(opts.method)?;
-    let jac = norm.jacobian_diagonal();
     let mut out = Vec::with_capacity(opts.n);
     let mut left = opts.n;
     while left > 0 {
@@ -167,10 +166,10 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
             let mut step = ddpm.reverse_step(opts.method, &x, t, next, &eps);
             if let Some(g) = guide.filter(|_| opts.guidance_last.is_none_or(|last| t < last)) {
                 let steps = match opts.guide_at {
-                    GuidePoint::Mean => guidance_steps(&step.mean, g, norm, centroid, &jac, opts)?,
+                    GuidePoint::Mean => guidance_steps(&step.mean, g, norm, centroid, opts)?,
                     GuidePoint::PredictedX0 => {
                         let x0 = ddpm.predict_x0(&x, t, &eps);
-                        guidance_steps(&x0, g, norm, centroid, &jac, opts)?
+                        guidance_steps(&x0, g, norm, centroid, opts)?
                     }
                 };
                 for (m, s) in step.mean.chunks_exact_mut(33).zip(steps) {
@@ -218,7 +217,6 @@ fn guidance_steps(
     guidance: &dyn Guidance,
     norm: &GraspNormaliser,
     c: [f64; 3],
-    jac: &[f64],
     opts: &SamplerOptions,
 ) -> Result<Vec<Option<[f64; 33]>>> {
     let grasps: Vec<[f32; 33]> = at
@@ -238,10 +236,11 @@ fn guidance_steps(
     }
     Ok(grads
         .iter()
-        .map(|g| {
+        .zip(at.chunks_exact(33))
+        .map(|(g, x)| {
             g.iter().all(|v| v.is_finite()).then(|| {
-                let mut step: [f64; 33] =
-                    core::array::from_fn(|i| opts.guidance * jac[i] * f64::from(g[i]));
+                let pulled = norm.pullback(x, &g.map(f64::from));
+                let mut step: [f64; 33] = core::array::from_fn(|i| opts.guidance * pulled[i]);
                 if let Some(clip) = opts.guidance_clip {
                     clip_step(&mut step, clip);
                 }

@@ -27,6 +27,7 @@ fn args(data: &Path, out: &Path, steps: usize, resume: bool) -> TrainArgs {
         steps,
         size: ModelSize::Tiny,
         keypoints: false,
+        surface: false,
         schedule: model::cli::ScheduleKind::Linear,
         objects_per_batch: 1,
         grasps_per_object: 4,

@@ -1,8 +1,16 @@
 //! The epsilon network is SE(3)-equivariant (DESIGN.md "Equivariance contract"): for a random
 //! screw motion applied to the object cloud and the noisy grasp, eps_t, eps_a, eps_b rotate by its
 //! rotation and eps_q stays, to relative error <= 1e-4 in f32 (untrained, randomly initialised
-//! network). The same test fails for a reflection (symmetry breaking is on), and the outputs do
-//! change under the motion (so the check is not vacuous).
+//! network), with and without keypoint tokens and their surface features. The same test fails for
+//! a reflection (symmetry breaking is on), and the outputs do change under the motion (so the
+//! check is not vacuous).
+//!
+//! The error is f32 rounding, and it grows with the size of the normalised coordinates: GATr's
+//! distance logits `-|p_q - p_k|^2` are computed as `|p_q|^2 + |p_k|^2 - 2 p_q . p_k`, which
+//! cancels. For this scene with keypoints, scales s = 1, 0.3 and 0.1 m gave errors 1.1e-6,
+//! 1.1e-5 and 1.3e-4, while jittering the inputs by 1e-7 moved the output by only 1.4e-7, so the
+//! network is not ill-conditioned. The test runs at s = 0.3, where the scene spans about +-1
+//! normalised unit.
 
 mod common;
 
@@ -15,7 +23,7 @@ use pga::Versor;
 
 /// eps for the object-frame cloud and grasps (normalised about the cloud's centroid), flat f64.
 fn eps(model: &GraspDenoiser, cloud: &[[f64; 3]], grasps: &[Vec<f64>], t: &[usize]) -> Vec<f64> {
-    let norm = normaliser(0.1);
+    let norm = normaliser(0.3);
     let c = centroid(cloud);
     let pts: Vec<[f32; 3]> = cloud.iter().map(|&p| norm.normalise_point(p, c)).collect();
     let x: Vec<f32> = grasps
@@ -51,23 +59,34 @@ fn move_eps(u: &Versor<f64>, e: &[f64]) -> Vec<f64> {
 /// The worst equivariance error over `trials` versors drawn by `draw`, and the smallest relative
 /// change of the output.
 fn check(
-    keypoints: bool,
+    (keypoints, surface): (bool, bool),
     draw: &dyn Fn(&mut rand_chacha::ChaCha8Rng) -> Versor<f64>,
 ) -> (f64, f64) {
     let mut cfg = ModelConfig::tiny(64);
     cfg.keypoints = keypoints;
+    cfg.surface = surface;
     let store = ParamStore::new(5);
     let model = GraspDenoiser::new(
         store.var_builder(DType::F32, &Device::Cpu),
         &cfg,
-        &normaliser(0.1),
+        &normaliser(0.3),
         Some(hand()),
     )
     .unwrap();
     let mut r = rng(7);
     let centre = [0.3, -0.2, 0.1];
     let cl = cloud(&mut r, 64, centre);
-    let grasps: Vec<Vec<f64>> = (0..3).map(|_| grasp(&mut r, centre)).collect();
+    // root placed so that the hand's reference point (not its root) lies near the object, as in
+    // the data: the keypoints then sit at the object's scale
+    let norm = normaliser(0.3);
+    let grasps: Vec<Vec<f64>> = (0..3)
+        .map(|_| {
+            let mut g = grasp(&mut r, centre);
+            let shift = norm.reference_shift(&g[3..9]);
+            (0..3).for_each(|a| g[a] -= shift[a]);
+            g
+        })
+        .collect();
     let t = [0, 37, 99];
     let base = eps(&model, &cl, &grasps, &t);
     let (mut worst, mut change) = (0f64, f64::INFINITY);
@@ -84,23 +103,25 @@ fn check(
 
 #[test]
 fn denoiser_is_se3_equivariant_f32() {
-    for keypoints in [false, true] {
-        let (err, change) = check(keypoints, &|r| Versor::random_motion(r));
-        eprintln!("keypoints {keypoints}: SE(3) error {err:.2e}, output change {change:.2e}");
+    for variant in [(false, false), (true, false), (true, true)] {
+        let (err, change) = check(variant, &|r| Versor::random_motion(r));
+        eprintln!(
+            "keypoints, surface {variant:?}: SE(3) error {err:.2e}, output change {change:.2e}"
+        );
         assert!(
             err <= 1e-4,
-            "keypoints {keypoints}: equivariance error {err}"
+            "keypoints, surface {variant:?}: equivariance error {err}"
         );
         assert!(
             change > 1e-2,
-            "keypoints {keypoints}: output barely changed ({change})"
+            "keypoints, surface {variant:?}: output barely changed ({change})"
         );
     }
 }
 
 #[test]
 fn denoiser_is_not_mirror_equivariant() {
-    let (err, _) = check(false, &|r| Versor::random_reflections(r, 1));
+    let (err, _) = check((false, false), &|r| Versor::random_reflections(r, 1));
     eprintln!("reflection error {err:.2e}");
     assert!(
         err > 1e-2,

@@ -50,8 +50,12 @@ pub fn grasp(r: &mut ChaCha8Rng, centre: [f64; 3]) -> Vec<f64> {
     g
 }
 
+/// A normaliser with scale `scale` and a reference point 0.3 m from the root (as fitted ones
+/// have), so that tests run through the rotation-dependent translation map.
 pub fn normaliser(scale: f64) -> GraspNormaliser {
-    GraspNormaliser::new(scale, hand().limits()).expect("normaliser")
+    GraspNormaliser::new(scale, hand().limits())
+        .and_then(|n| n.with_reference_offset([0.02, -0.01, 0.3]))
+        .expect("normaliser")
 }
 
 /// A rotation matrix from a random quaternion.
