@@ -13,7 +13,7 @@
 static A: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use anyhow::{bail, Context};
-use candle_core::{DType, Device};
+use candle_core::DType;
 use clap::Parser;
 use model::data::{load_selection, DataSelection, SplitPart};
 use model::{Checkpoint, GraspDataset, GraspDenoiser, ObjectTokens};
@@ -53,29 +53,22 @@ struct Args {
     steps: String,
 }
 
+/// The checkpoint's network with its EMA weights, or with the raw ones of the training state.
 fn load_network(
     args: &Args,
     ckpt: &Checkpoint,
     hand: Arc<hand::HandModel>,
 ) -> anyhow::Result<GraspDenoiser> {
-    if !args.raw {
-        return Ok(model::cli::load_denoiser(ckpt, hand)?);
-    }
-    let store = gatr::ParamStore::new(0);
-    let net = GraspDenoiser::new(
-        store.var_builder(DType::F32, &Device::Cpu),
-        &ckpt.meta.model,
-        &ckpt.meta.normaliser,
-        Some(hand),
-    )?;
-    let file = ckpt.dir.join(model::checkpoint::STATE_FILE);
-    let state = candle_core::safetensors::load(&file, &Device::Cpu)
-        .with_context(|| format!("reading {}", file.display()))?;
-    for (name, var) in model::checkpoint::sorted_params(store.var_map())? {
-        let t = state
-            .get(&format!("param.{name}"))
-            .with_context(|| format!("{} lacks param.{name}", file.display()))?;
-        var.set(&t.to_dtype(DType::F32)?)?;
+    let (net, params) = model::cli::checkpoint_network(ckpt, hand)?;
+    if args.raw {
+        let file = model::checkpoint::STATE_FILE;
+        let mut state = ckpt.tensors(file)?;
+        let values = ckpt.take(file, &mut state, "param.", &params, DType::F32)?;
+        for ((_, p), v) in params.iter().zip(values) {
+            p.set(&v)?;
+        }
+    } else {
+        ckpt.load_model(&params, DType::F32)?;
     }
     Ok(net)
 }

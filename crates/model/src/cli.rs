@@ -14,7 +14,7 @@ use crate::progress::{ProgressBar, TrainObserver};
 use crate::sampler::{GuidePoint, Sampler, SamplerOptions, DEFAULT_GUIDANCE_CLIP};
 use crate::schedule::BetaSchedule;
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
-use candle_core::{DType, Device};
+use candle_core::{DType, Device, Var};
 use gatr::ParamStore;
 use hand::io::{GraspFile, MultiDexFile, MultiDexItem};
 use hand::HandModel;
@@ -286,6 +286,17 @@ fn trainer_data_size(t: &Trainer) -> (usize, usize) {
 
 /// Loads a checkpoint's EMA network for sampling.
 pub fn load_denoiser(ckpt: &Checkpoint, hand: Arc<HandModel>) -> Result<GraspDenoiser> {
+    let (model, params) = checkpoint_network(ckpt, hand)?;
+    ckpt.load_model(&params, DType::F32)?;
+    Ok(model)
+}
+
+/// The network of a checkpoint's config for `hand` (checked against the checkpoint's joints) and
+/// its parameters, sorted by name, still at their initial values.
+pub fn checkpoint_network(
+    ckpt: &Checkpoint,
+    hand: Arc<HandModel>,
+) -> Result<(GraspDenoiser, Vec<(String, Var)>)> {
     let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
     if names != ckpt.meta.joint_names {
         return Err(ModelError::checkpoint(
@@ -303,8 +314,7 @@ pub fn load_denoiser(ckpt: &Checkpoint, hand: Arc<HandModel>) -> Result<GraspDen
         &ckpt.meta.normaliser,
         Some(hand),
     )?;
-    ckpt.load_model(&sorted_params(store.var_map())?, DType::F32)?;
-    Ok(model)
+    Ok((model, sorted_params(store.var_map())?))
 }
 
 /// `gagrasp sample`.

@@ -46,15 +46,6 @@ pub struct GraspTokens {
     pub s: Tensor,
 }
 
-/// `a x b`.
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
 /// Builds [`GraspTokens`] from normalised noisy grasps.
 #[derive(Clone, Debug)]
 pub struct GraspEmbedding {
@@ -154,11 +145,6 @@ impl GraspEmbedding {
         self.joints + self.time_dim + self.tokens() + usize::from(self.surface)
     }
 
-    /// Whether keypoint tokens carry surface features (and [`Self::embed`] needs the cloud).
-    pub fn has_surface(&self) -> bool {
-        self.surface
-    }
-
     /// `[sin(t w_i), cos(t w_i)]`, `w_i = 1000^(-i / (d / 2))` with `t` scaled to `[0, 1000)`.
     pub fn time_features(&self, t: usize) -> Vec<f32> {
         let half = self.time_dim / 2;
@@ -225,7 +211,7 @@ impl GraspEmbedding {
             let p = [g[0], g[1], g[2]].map(f64::from);
             let a = [g[3], g[4], g[5]].map(f64::from);
             let c = [g[6], g[7], g[8]].map(f64::from);
-            let axb = cross(a, c);
+            let axb = geom::vec3::cross(a, c);
             let root: [Multivector<f64>; GRASP_MV_CHANNELS] = [
                 embed::point(p),
                 embed::plane(a, p),

@@ -39,15 +39,6 @@ pub struct GraspNormaliser {
     pub reference_offset: [f64; 3],
 }
 
-/// `a x b`.
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
 impl GraspNormaliser {
     /// A normaliser with scale `length_scale` and the hand's joint limits.
     pub fn new(length_scale: f64, limits: &hand::JointLimits) -> Result<Self> {
@@ -92,27 +83,19 @@ impl GraspNormaliser {
         if grasps.is_empty() {
             return Err(ModelError::config("normaliser", "no grasps to fit it from"));
         }
-        let rotations: Vec<[[f64; 3]; 3]> = grasps
-            .iter()
-            .map(|(_, r6)| {
-                let a = [r6[0], r6[1], r6[2]];
-                let b = [r6[3], r6[4], r6[5]];
-                [a, b, cross(a, b)]
-            })
-            .collect();
         let mut sum = [0.0; 3];
-        for ((d, _), cols) in grasps.iter().zip(&rotations) {
-            for (k, col) in cols.iter().enumerate() {
-                sum[k] -= (0..3).map(|i| col[i] * d[i]).sum::<f64>();
+        for (d, r6) in grasps {
+            let (a, b) = ([r6[0], r6[1], r6[2]], [r6[3], r6[4], r6[5]]);
+            // R^T d: the dots of d with the columns a, b, a x b
+            for (k, col) in [a, b, geom::vec3::cross(a, b)].into_iter().enumerate() {
+                sum[k] -= geom::vec3::dot(col, *d);
             }
         }
         let offset = sum.map(|v| v / grasps.len() as f64);
+        let unit = Self::new(1.0, limits)?.with_reference_offset(offset)?;
         let shifted: Vec<[f64; 3]> = grasps
             .iter()
-            .zip(&rotations)
-            .map(|((d, _), cols)| {
-                core::array::from_fn(|i| d[i] + (0..3).map(|k| offset[k] * cols[k][i]).sum::<f64>())
-            })
+            .map(|(d, r6)| geom::vec3::add(*d, unit.reference_shift(r6)))
             .collect();
         Self::new(Self::fit_length_scale(&shifted)?, limits)?.with_reference_offset(offset)
     }
@@ -122,7 +105,7 @@ impl GraspNormaliser {
         let o = self.reference_offset;
         let a = [r6[0], r6[1], r6[2]];
         let b = [r6[3], r6[4], r6[5]];
-        let c = cross(a, b);
+        let c = geom::vec3::cross(a, b);
         core::array::from_fn(|i| o[0] * a[i] + o[1] * b[i] + o[2] * c[i])
     }
 
@@ -233,7 +216,7 @@ impl GraspNormaliser {
         let gt = [grad[0], grad[1], grad[2]];
         let a = [x[3], x[4], x[5]].map(f64::from);
         let b = [x[6], x[7], x[8]].map(f64::from);
-        let (bg, ga) = (cross(b, gt), cross(gt, a));
+        let (bg, ga) = (geom::vec3::cross(b, gt), geom::vec3::cross(gt, a));
         for i in 0..3 {
             out[3 + i] -= o[0] * gt[i] + o[2] * bg[i];
             out[6 + i] -= o[1] * gt[i] + o[2] * ga[i];
@@ -300,6 +283,13 @@ mod tests {
         }
     }
 
+    /// A normaliser of scale `s` for `n` joints with reference point `o`.
+    fn offset_normaliser(s: f64, n: usize, o: [f64; 3]) -> GraspNormaliser {
+        GraspNormaliser::new(s, &limits(n))
+            .and_then(|g| g.with_reference_offset(o))
+            .unwrap()
+    }
+
     /// A random rotation's 6D columns (Gram-Schmidt of two random vectors).
     fn random_r6(r: &mut ChaCha8Rng) -> [f64; 6] {
         let v: [f64; 6] = core::array::from_fn(|_| r.random_range(-1.0..1.0));
@@ -317,10 +307,7 @@ mod tests {
     #[test]
     fn the_reference_point_moves_and_comes_back() {
         let mut r = ChaCha8Rng::seed_from_u64(3);
-        let norm = GraspNormaliser::new(0.05, &limits(4))
-            .unwrap()
-            .with_reference_offset([0.01, -0.02, 0.3])
-            .unwrap();
+        let norm = offset_normaliser(0.05, 4, [0.01, -0.02, 0.3]);
         let c = [0.1, 0.2, -0.3];
         for _ in 0..20 {
             let g = grasp(&mut r, 4);
@@ -348,10 +335,7 @@ mod tests {
     #[test]
     fn pullback_is_the_transposed_jacobian() {
         let mut r = ChaCha8Rng::seed_from_u64(4);
-        let norm = GraspNormaliser::new(0.05, &limits(3))
-            .unwrap()
-            .with_reference_offset([0.04, -0.02, 0.3])
-            .unwrap();
+        let norm = offset_normaliser(0.05, 3, [0.04, -0.02, 0.3]);
         let c = [0.0, 0.1, 0.2];
         for _ in 0..5 {
             let x: Vec<f32> = (0..12).map(|_| r.random_range(-1.0..1.0)).collect();
@@ -384,10 +368,7 @@ mod tests {
     fn fit_recovers_the_reference_point() {
         let mut r = ChaCha8Rng::seed_from_u64(5);
         let o = [0.03, -0.01, 0.35];
-        let norm0 = GraspNormaliser::new(1.0, &limits(2))
-            .unwrap()
-            .with_reference_offset(o)
-            .unwrap();
+        let norm0 = offset_normaliser(1.0, 2, o);
         let grasps: Vec<([f64; 3], [f64; 6])> = (0..2000)
             .map(|_| {
                 let r6 = random_r6(&mut r);
