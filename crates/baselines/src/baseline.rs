@@ -4,6 +4,7 @@
 use crate::error::{BaselineError, Result};
 use crate::ffhnet::{FfhnetConfig, FfhnetLike};
 use crate::generator::{GraspGenerator, IterativeGenerator};
+use crate::latent_prior::LatentPrior;
 use crate::scenediffuser::{SceneDiffuserConfig, SceneDiffuserLike};
 use candle_core::{Tensor, Var};
 use model::data::ObjectGrasps;
@@ -220,6 +221,26 @@ impl Baseline {
                 m.noise_loss(&object.cloud, &x0, &ts, &eps)
             }
             Baseline::Ffhnet(m) => m.object_loss(&object.cloud, &x0, rng),
+        }
+    }
+
+    /// The FFHNet-like model's fitted latent prior (`None` for it unfitted and for the DDPM).
+    pub fn latent_prior(&self) -> Option<&LatentPrior> {
+        match self {
+            Baseline::SceneDiffuser(_) => None,
+            Baseline::Ffhnet(m) => m.latent_prior(),
+        }
+    }
+
+    /// Sets the latent prior read from a checkpoint; one given to the DDPM is an error.
+    pub fn set_latent_prior(&mut self, prior: Option<LatentPrior>) -> Result<()> {
+        match (self, prior) {
+            (Baseline::Ffhnet(m), p) => m.set_latent_prior(p),
+            (Baseline::SceneDiffuser(_), None) => Ok(()),
+            (Baseline::SceneDiffuser(_), Some(_)) => Err(BaselineError::config(
+                "latent prior",
+                "the SceneDiffuser-like DDPM has no latent space",
+            )),
         }
     }
 

@@ -12,6 +12,7 @@
 
 use crate::baseline::{Baseline, BaselineConfig};
 use crate::error::{BaselineError, Result};
+use crate::latent_prior::LatentPrior;
 use candle_core::{DType, Device, Tensor};
 use model::{GraspNormaliser, TrainConfig};
 use serde::{Deserialize, Serialize};
@@ -48,6 +49,9 @@ pub struct BaselineMeta {
     pub hand: String,
     /// The hand's joint order.
     pub joint_names: Vec<String>,
+    /// The FFHNet-like model's fitted latent prior (absent: `N(0, I)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latent_prior: Option<LatentPrior>,
 }
 
 fn io<'a>(
@@ -137,7 +141,10 @@ pub fn load(path: &Path, joint_names: &[String]) -> Result<Baseline> {
             ),
         ));
     }
-    let model = Baseline::new(&meta.name, &meta.baseline, &meta.normaliser, 0)?;
+    let mut model = Baseline::new(&meta.name, &meta.baseline, &meta.normaliser, 0)?;
+    model
+        .set_latent_prior(meta.latent_prior.clone())
+        .map_err(|e| BaselineError::checkpoint(&dir.join(CONFIG_FILE), e.to_string()))?;
     let file = dir.join(MODEL_FILE);
     if !file.is_file() {
         return Err(BaselineError::checkpoint(&file, "file missing"));

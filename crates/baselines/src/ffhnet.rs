@@ -18,7 +18,9 @@
 //!   normalised frame; joint diversity 0.005 rad);
 //! * optional random-pose augmentation: each batch object is rotated about its centroid by a
 //!   uniform random rotation, cloud and grasps together, and its BPS recomputed;
-//! * sampling: `z ~ N(0, I)`, `x = decoder(f, z)`, rotation re-orthonormalised.
+//! * sampling: `z ~ N(0, I)` as FFHNet does, or `z ~ N(m, C)` when the checkpoint carries a
+//!   [`LatentPrior`] fitted to the aggregate posterior (`examples/ffhnet_latent.rs --write`;
+//!   training does not fit one), `x = decoder(f, z)`, rotation re-orthonormalised.
 //!
 //! Deviations from FFHNet: BatchNorm -> LayerNorm (batch-independent: a grasp's sample does not
 //! depend on what is sampled beside it) and no input BatchNorm (BPS distances are in the
@@ -30,9 +32,11 @@ use crate::bps::BasisPointSet;
 use crate::error::{BaselineError, Result};
 use crate::frame::{normalise_cloud, random_rotation, rotate_cloud, rotate_grasp};
 use crate::generator::{check_cloud, GraspGenerator};
+use crate::latent_prior::LatentPrior;
 use crate::layers::Norm;
 use candle_core::{DType, Device, Module, Tensor, Var, D};
 use candle_nn::{linear, Linear, VarBuilder};
+use model::data::ObjectGrasps;
 use model::normalise::grasp_len;
 use model::GraspNormaliser;
 use rand::Rng;
@@ -43,6 +47,8 @@ use serde::{Deserialize, Serialize};
 const LEAKY_SLOPE: f64 = 0.2;
 /// Grasps decoded together when sampling.
 const SAMPLE_BATCH: usize = 256;
+/// Random rotations per training object when fitting the latent prior of an augmented model.
+const PRIOR_ROTATIONS: usize = 4;
 
 /// Sizes and loss weights of the FFHNet-like cVAE.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -342,6 +348,7 @@ pub struct FfhnetLike {
     net: FfhnetNet,
     normaliser: GraspNormaliser,
     params: Vec<(String, Var)>,
+    prior: Option<LatentPrior>,
 }
 
 impl FfhnetLike {
@@ -359,7 +366,63 @@ impl FfhnetLike {
             net,
             normaliser: normaliser.clone(),
             params: model::checkpoint::sorted_params(store.var_map())?,
+            prior: None,
         })
+    }
+
+    /// The latent prior sampling draws from (`None`: `N(0, I)`).
+    pub fn latent_prior(&self) -> Option<&LatentPrior> {
+        self.prior.as_ref()
+    }
+
+    /// Sets the latent prior after checking its dimension.
+    pub fn set_latent_prior(&mut self, prior: Option<LatentPrior>) -> Result<()> {
+        if let Some(p) = &prior {
+            p.validate(self.net.cfg.latent)?;
+        }
+        self.prior = prior;
+        Ok(())
+    }
+
+    /// Fits the latent prior to the aggregate posterior of every grasp of `objects` (with
+    /// augmentation on: each object under [`PRIOR_ROTATIONS`] random rotations drawn from
+    /// `seed`, as training saw them) and sets it.
+    pub fn fit_latent_prior(&mut self, objects: &[ObjectGrasps], seed: u64) -> Result<()> {
+        let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+        let (mut means, mut variances) = (Vec::new(), Vec::new());
+        let d = grasp_len(self.net.cfg.joints);
+        let views = if self.net.cfg.augment {
+            PRIOR_ROTATIONS
+        } else {
+            1
+        };
+        for object in objects.iter().filter(|o| !o.grasps.is_empty()) {
+            for _ in 0..views {
+                let (cloud, grasps): (Vec<[f32; 3]>, Vec<f32>) = if self.net.cfg.augment {
+                    let r = random_rotation(&mut rng);
+                    (
+                        rotate_cloud(&r, &object.cloud),
+                        object
+                            .grasps
+                            .iter()
+                            .flat_map(|g| rotate_grasp(&r, g))
+                            .collect(),
+                    )
+                } else {
+                    (object.cloud.clone(), object.grasps.concat())
+                };
+                let bps = self.net.encode(&cloud)?;
+                let x = Tensor::from_vec(grasps, (object.grasps.len(), d), &Device::Cpu)?;
+                let (mu, logvar) = self.net.encode_grasps(&bps, &x)?;
+                let rows = |t: Tensor| -> Result<Vec<Vec<f64>>> {
+                    Ok(t.to_dtype(DType::F64)?.to_vec2::<f64>()?)
+                };
+                means.extend(rows(mu)?);
+                variances.extend(rows(logvar.exp()?)?);
+            }
+        }
+        self.prior = Some(LatentPrior::fit(&means, &variances)?);
+        Ok(())
     }
 
     /// The network.
@@ -436,9 +499,15 @@ impl GraspGenerator for FfhnetLike {
         while left > 0 {
             let b = left.min(SAMPLE_BATCH);
             left -= b;
-            let z: Vec<f32> = (0..b * latent)
-                .map(|_| rng.sample(rand_distr::StandardNormal))
-                .collect();
+            let z: Vec<f32> = match &self.prior {
+                Some(p) => (0..b)
+                    .flat_map(|_| p.sample(&mut rng))
+                    .map(|v| v as f32)
+                    .collect(),
+                None => (0..b * latent)
+                    .map(|_| rng.sample(rand_distr::StandardNormal))
+                    .collect(),
+            };
             let z = Tensor::from_vec(z, (b, latent), &Device::Cpu)?;
             let x = self.net.decode(&bps, &z)?.flatten_all()?.to_vec1::<f32>()?;
             if let Some(i) = x.iter().position(|v| !v.is_finite()) {

@@ -212,6 +212,7 @@ impl BaselineTrainer {
             step: self.step(),
             hand: self.hand.clone(),
             joint_names: self.joint_names.clone(),
+            latent_prior: self.model.latent_prior().cloned(),
         }
     }
 
