@@ -2,7 +2,8 @@
 //!
 //! * `config.json`: [`BaselineMeta`], the architecture tagged by kind, the normaliser, the
 //!   training config and step, the hand and its joint order;
-//! * `model.safetensors`: the (EMA) weights under the network's parameter names.
+//! * `model.safetensors`: the (EMA) weights under the network's parameter names;
+//! * `train_state.safetensors` (written by training): what an exact resume needs besides.
 //!
 //! Writing is atomic: both files go to `OUT/.checkpoint.tmp/`, the old directory is renamed to
 //! `OUT/.checkpoint.old/`, the new one into place, and the old one removed; a reader that finds
@@ -13,7 +14,7 @@
 use crate::baseline::{Baseline, BaselineConfig};
 use crate::error::{BaselineError, Result};
 use crate::latent_prior::LatentPrior;
-use candle_core::{DType, Device, Tensor};
+use candle_core::{DType, Device, Tensor, Var};
 use model::{GraspNormaliser, TrainConfig};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -29,6 +30,9 @@ const OLD: &str = ".checkpoint.old";
 pub const CONFIG_FILE: &str = "config.json";
 /// The weights' file name.
 pub const MODEL_FILE: &str = "model.safetensors";
+/// The training state's file name: raw parameters (`param.NAME`), AdamW moments (`adam_m.NAME`,
+/// `adam_v.NAME`) and `meta.step`, for an exact resume.
+pub const STATE_FILE: &str = "train_state.safetensors";
 
 /// What `config.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,6 +68,17 @@ fn io<'a>(
 /// Writes `meta` and `weights` (parameter name, tensor) into `out/checkpoint` atomically;
 /// returns the checkpoint directory.
 pub fn save(out: &Path, meta: &BaselineMeta, weights: &[(String, Tensor)]) -> Result<PathBuf> {
+    save_with_state(out, meta, weights, &[])
+}
+
+/// [`save`], plus the training state `state` (name, tensor) as [`STATE_FILE`] when it is not
+/// empty, in the same atomic move.
+pub fn save_with_state(
+    out: &Path,
+    meta: &BaselineMeta,
+    weights: &[(String, Tensor)],
+    state: &[(String, Tensor)],
+) -> Result<PathBuf> {
     std::fs::create_dir_all(out).map_err(io(out, "cannot create"))?;
     let tmp = out.join(TMP);
     if tmp.exists() {
@@ -74,6 +89,12 @@ pub fn save(out: &Path, meta: &BaselineMeta, weights: &[(String, Tensor)]) -> Re
     let model = tmp.join(MODEL_FILE);
     candle_core::safetensors::save(&map, &model)
         .map_err(|e| BaselineError::checkpoint(&model, format!("cannot write: {e}")))?;
+    if !state.is_empty() {
+        let map: HashMap<String, Tensor> = state.iter().cloned().collect();
+        let file = tmp.join(STATE_FILE);
+        candle_core::safetensors::save(&map, &file)
+            .map_err(|e| BaselineError::checkpoint(&file, format!("cannot write: {e}")))?;
+    }
     let json = serde_json::to_string_pretty(meta)
         .map_err(|e| BaselineError::config("checkpoint config", e.to_string()))?;
     geom::write_atomic(&tmp.join(CONFIG_FILE), json.as_bytes())?;
@@ -127,6 +148,60 @@ pub fn read_meta(path: &Path) -> Result<(PathBuf, BaselineMeta)> {
     Ok((dir, meta))
 }
 
+/// The tensors of `file` (a safetensors file of a checkpoint directory).
+pub fn read_tensors(file: &Path) -> Result<HashMap<String, Tensor>> {
+    if !file.is_file() {
+        return Err(BaselineError::checkpoint(file, "file missing"));
+    }
+    candle_core::safetensors::load(file, &Device::Cpu)
+        .map_err(|e| BaselineError::checkpoint(file, format!("corrupt safetensors: {e}")))
+}
+
+/// Takes `prefix + name` for each of `targets` from `tensors` (read from `file`), each checked for
+/// presence, shape and finiteness, as f32; `kind` names the model in the errors.
+pub fn take(
+    file: &Path,
+    tensors: &mut HashMap<String, Tensor>,
+    prefix: &str,
+    targets: &[(String, Var)],
+    kind: &str,
+) -> Result<Vec<Tensor>> {
+    targets
+        .iter()
+        .map(|(name, var)| {
+            let key = format!("{prefix}{name}");
+            let t = tensors.remove(&key).ok_or_else(|| {
+                BaselineError::checkpoint(
+                    file,
+                    format!("tensor {key} of the {kind} model is missing"),
+                )
+            })?;
+            if t.dims() != var.dims() {
+                return Err(BaselineError::checkpoint(
+                    file,
+                    format!(
+                        "tensor {key} has shape {:?}, the {kind} config expects {:?}",
+                        t.dims(),
+                        var.dims()
+                    ),
+                ));
+            }
+            let t = t.to_dtype(DType::F32)?;
+            if t.flatten_all()?
+                .to_vec1::<f32>()?
+                .iter()
+                .any(|v| !v.is_finite())
+            {
+                return Err(BaselineError::checkpoint(
+                    file,
+                    format!("tensor {key} holds NaN or infinite values"),
+                ));
+            }
+            Ok(t)
+        })
+        .collect()
+}
+
 /// Loads the baseline checkpointed at `path` for a hand with joints `joint_names`: the
 /// architecture from `config.json`, then every weight, each checked for presence, shape and
 /// finiteness; a tensor the model does not have is an error too.
@@ -144,52 +219,19 @@ pub fn load(path: &Path, joint_names: &[String]) -> Result<Baseline> {
     let mut model = Baseline::new(&meta.name, &meta.baseline, &meta.normaliser, 0)?;
     model
         .set_latent_prior(meta.latent_prior.clone())
-        .map_err(|e| BaselineError::checkpoint(&dir.join(CONFIG_FILE), e.to_string()))?;
+        .map_err(|e| BaselineError::checkpoint(dir.join(CONFIG_FILE), e.to_string()))?;
     let file = dir.join(MODEL_FILE);
-    if !file.is_file() {
-        return Err(BaselineError::checkpoint(&file, "file missing"));
-    }
-    let mut tensors = candle_core::safetensors::load(&file, &Device::Cpu)
-        .map_err(|e| BaselineError::checkpoint(&file, format!("corrupt safetensors: {e}")))?;
-    for (name, var) in model.params() {
-        let t = tensors.remove(name).ok_or_else(|| {
-            BaselineError::checkpoint(
-                &file,
-                format!(
-                    "tensor {name} of the {} model is missing",
-                    meta.baseline.kind()
-                ),
-            )
-        })?;
-        if t.dims() != var.dims() {
-            return Err(BaselineError::checkpoint(
-                &file,
-                format!(
-                    "tensor {name} has shape {:?}, the {} config expects {:?}",
-                    t.dims(),
-                    meta.baseline.kind(),
-                    var.dims()
-                ),
-            ));
-        }
-        let t = t.to_dtype(DType::F32)?;
-        let values = t.flatten_all()?.to_vec1::<f32>()?;
-        if values.iter().any(|v| !v.is_finite()) {
-            return Err(BaselineError::checkpoint(
-                &file,
-                format!("tensor {name} holds NaN or infinite values"),
-            ));
-        }
-        var.set(&t)?;
-    }
+    let mut tensors = read_tensors(&file)?;
+    let kind = meta.baseline.kind();
+    let weights = take(&file, &mut tensors, "", model.params(), kind)?;
     if let Some(extra) = tensors.keys().min() {
         return Err(BaselineError::checkpoint(
             &file,
-            format!(
-                "tensor {extra} is not a parameter of the {} model",
-                meta.baseline.kind()
-            ),
+            format!("tensor {extra} is not a parameter of the {kind} model"),
         ));
+    }
+    for ((_, var), t) in model.params().iter().zip(weights) {
+        var.set(&t)?;
     }
     Ok(model)
 }

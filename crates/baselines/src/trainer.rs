@@ -112,6 +112,78 @@ impl BaselineTrainer {
         })
     }
 
+    /// Continues the run checkpointed in `out` (by [`Self::save`]) on `dataset`, which must be
+    /// normalised as the checkpoint's was: parameters, AdamW moments, EMA weights, step and the
+    /// metrics rows up to that step come back, so the run goes on exactly as an uninterrupted one.
+    pub fn resume(out: &Path, dataset: GraspDataset, hand: &HandModel) -> Result<Self> {
+        let (dir, meta) = checkpoint::read_meta(out)?;
+        let cfg_file = dir.join(checkpoint::CONFIG_FILE);
+        let cfg = meta.train.clone().ok_or_else(|| {
+            BaselineError::checkpoint(&cfg_file, "no training config: not a training checkpoint")
+        })?;
+        let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
+        if meta.joint_names != names {
+            return Err(BaselineError::checkpoint(
+                &cfg_file,
+                format!(
+                    "trained for joints {:?}, the hand has {names:?}",
+                    meta.joint_names
+                ),
+            ));
+        }
+        if meta.normaliser != dataset.normaliser {
+            return Err(BaselineError::checkpoint(
+                &cfg_file,
+                "the dataset's normaliser differs from the checkpoint's",
+            ));
+        }
+        let mut t = Self::new(&meta.name, &meta.baseline, cfg, dataset, hand)?;
+        let kind = meta.baseline.kind();
+        let params = t.opt.params().to_vec();
+        let state_file = dir.join(checkpoint::STATE_FILE);
+        let mut state = checkpoint::read_tensors(&state_file)?;
+        let raw = checkpoint::take(&state_file, &mut state, "param.", &params, kind)?;
+        let m = checkpoint::take(&state_file, &mut state, "adam_m.", &params, kind)?;
+        let v = checkpoint::take(&state_file, &mut state, "adam_v.", &params, kind)?;
+        let step = state
+            .get("meta.step")
+            .map(|s| s.to_dtype(DType::F64).and_then(|s| s.to_vec1::<f64>()))
+            .transpose()?
+            .and_then(|s| s.first().copied());
+        if step != Some(meta.step as f64) {
+            return Err(BaselineError::checkpoint(
+                &state_file,
+                format!(
+                    "meta.step {step:?} disagrees with the config's step {}",
+                    meta.step
+                ),
+            ));
+        }
+        let model_file = dir.join(checkpoint::MODEL_FILE);
+        let mut weights = checkpoint::read_tensors(&model_file)?;
+        let ema = checkpoint::take(&model_file, &mut weights, "", &params, kind)?;
+        for ((_, p), r) in params.iter().zip(raw) {
+            p.set(&r)?;
+        }
+        t.ema.restore(ema)?;
+        t.opt.restore(m, v, meta.step)?;
+        let metrics = out.join(METRICS_FILE);
+        if let Ok(text) = std::fs::read_to_string(&metrics) {
+            t.rows = text
+                .lines()
+                .skip(1)
+                .filter(|l| {
+                    l.split(',')
+                        .next()
+                        .and_then(|k| k.parse::<usize>().ok())
+                        .is_some_and(|k| k <= meta.step)
+                })
+                .map(str::to_string)
+                .collect();
+        }
+        Ok(t)
+    }
+
     /// Updates done.
     pub fn step(&self) -> usize {
         self.opt.steps()
@@ -216,16 +288,27 @@ impl BaselineTrainer {
         }
     }
 
-    /// Writes a checkpoint of the EMA weights and the metrics so far into `out`.
+    /// Writes a checkpoint of the EMA weights, the training state and the metrics so far into
+    /// `out`.
     pub fn save(&self, out: &Path) -> Result<PathBuf> {
-        let weights: Vec<(String, Tensor)> = self
-            .opt
-            .params()
+        let params = self.opt.params();
+        let weights: Vec<(String, Tensor)> = params
             .iter()
             .zip(self.ema.weights())
             .map(|((n, _), e)| (n.clone(), e.clone()))
             .collect();
-        let dir = checkpoint::save(out, &self.meta(), &weights)?;
+        let (m, v) = self.opt.moments();
+        let mut state: Vec<(String, Tensor)> = Vec::with_capacity(3 * params.len() + 1);
+        for (i, (n, p)) in params.iter().enumerate() {
+            state.push((format!("param.{n}"), p.as_tensor().clone()));
+            state.push((format!("adam_m.{n}"), m[i].clone()));
+            state.push((format!("adam_v.{n}"), v[i].clone()));
+        }
+        state.push((
+            "meta.step".into(),
+            Tensor::new(&[self.step() as f64], &candle_core::Device::Cpu)?,
+        ));
+        let dir = checkpoint::save_with_state(out, &self.meta(), &weights, &state)?;
         let mut csv = format!("{METRICS_HEADER}\n");
         for r in &self.rows {
             csv.push_str(r);

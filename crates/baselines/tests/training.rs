@@ -107,3 +107,62 @@ fn bad_training_settings_are_refused() {
     .unwrap();
     assert_eq!(t.parameter_count(), t.model().parameter_count());
 }
+
+/// A run checkpointed after 3 of 6 updates and resumed in a fresh trainer ends with the same
+/// metrics, weights and samples as the uninterrupted run, for both baselines; a resume on
+/// differently normalised data is refused.
+#[test]
+fn resumed_runs_match_uninterrupted_ones() {
+    let data = common::dataset(8, 2, 6, 128);
+    let hand = common::hand();
+    let cloud = common::cloud(&mut common::rng(9), 128, [0.0, 0.0, 0.0]);
+    for arch in [
+        BaselineConfig::SceneDiffuser(SceneDiffuserConfig::tiny(128)),
+        BaselineConfig::Ffhnet(FfhnetConfig::tiny(128)),
+    ] {
+        let mut cfg = config(7, 6, 1e-3);
+        cfg.objects_per_batch = 2;
+        cfg.grasps_per_object = 3;
+        let whole = common::tmp(&format!("whole-{}", arch.kind()));
+        let mut t = BaselineTrainer::new("t", &arch, cfg.clone(), data.clone(), &hand).unwrap();
+        t.run(&whole, &mut model::progress::Silent).unwrap();
+        let expected = t.into_generator().unwrap();
+
+        let split = common::tmp(&format!("split-{}", arch.kind()));
+        let mut t = BaselineTrainer::new("t", &arch, cfg.clone(), data.clone(), &hand).unwrap();
+        for _ in 0..3 {
+            t.train_step().unwrap();
+        }
+        t.save(&split).unwrap();
+        drop(t);
+        let mut t = BaselineTrainer::resume(&split, data.clone(), &hand).unwrap();
+        assert_eq!(t.step(), 3);
+        t.run(&split, &mut model::progress::Silent).unwrap();
+        let resumed = t.into_generator().unwrap();
+
+        let csv = |d: &std::path::Path| std::fs::read_to_string(d.join("metrics.csv")).unwrap();
+        let losses = |d: &std::path::Path| -> Vec<String> {
+            csv(d)
+                .lines()
+                .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+                .collect()
+        };
+        assert_eq!(losses(&whole), losses(&split), "{}", arch.kind());
+        assert_eq!(
+            expected.sample(&cloud, 3, 1).unwrap(),
+            resumed.sample(&cloud, 3, 1).unwrap(),
+            "{}",
+            arch.kind()
+        );
+
+        let other = common::dataset(8, 2, 6, 128);
+        let mut shifted = other.clone();
+        shifted.normaliser.length_scale *= 2.0;
+        let err = BaselineTrainer::resume(&split, shifted, &hand)
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains("normaliser"), "{err}");
+        let _ = std::fs::remove_dir_all(whole);
+        let _ = std::fs::remove_dir_all(split);
+    }
+}

@@ -1,12 +1,15 @@
 //! The models an experiment compares, trained on demand and cached: a model trained by an
 //! experiment lives in `RUNS/<model>-f<fraction>-s<steps>-seed<seed>/`, so re-running an
 //! experiment (or another one that needs the same model) loads it instead of training again.
-//! GAGrasp models checkpoint every [`RESUME_EVERY`] updates while they train, and an experiment
-//! that finds an unfinished one resumes it (exactly: `gagrasp train --resume`), so a long
+//! Every model an experiment trains checkpoints every [`RESUME_EVERY`] updates, and an
+//! experiment that finds an unfinished one resumes it exactly (GAGrasp through
+//! `gagrasp train --resume`, the baselines through `BaselineTrainer::resume`), so a long
 //! experiment can be stopped and continued.
 
 use crate::error::{ExperimentError, Result};
-use baselines::{Baseline, GagraspGenerator, GraspGenerator, Preset, TrainingGrasps};
+use baselines::{
+    Baseline, BaselineTrainer, GagraspGenerator, GraspGenerator, Preset, TrainingGrasps,
+};
 use hand::HandModel;
 use model::cli::ModelSize;
 use model::cli::{run_train_with, TrainArgs};
@@ -16,7 +19,7 @@ use model::{GraspDataset, TrainConfig};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Updates between the checkpoints of a GAGrasp model an experiment trains.
+/// Updates between the checkpoints of a model an experiment trains.
 pub const RESUME_EVERY: usize = 100;
 
 /// What training the GAGrasp run in `dir` still needs: none (`None`, finished), a resume
@@ -25,6 +28,17 @@ fn training_left(dir: &Path) -> Option<bool> {
     match model::Checkpoint::open(dir) {
         Ok(c) if c.meta.step >= c.meta.train.steps => None,
         Ok(_) => Some(true),
+        Err(_) => Some(false),
+    }
+}
+
+/// What training the baseline run in `dir` still needs, as [`training_left`]: a checkpoint
+/// without a training state (written before baselines could resume) counts as finished only at
+/// its last update.
+fn baseline_training_left(dir: &Path) -> Option<bool> {
+    match baselines::checkpoint::read_meta(dir) {
+        Ok((_, meta)) if meta.train.as_ref().is_none_or(|t| meta.step >= t.steps) => None,
+        Ok((ckpt, _)) => Some(ckpt.join(baselines::checkpoint::STATE_FILE).is_file()),
         Err(_) => Some(false),
     }
 }
@@ -125,28 +139,60 @@ impl ModelStore {
             }
             ModelKind::Baseline(preset) => {
                 let dir = self.run_dir(kind, fraction);
-                let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
-                if let Ok(b) = baselines::checkpoint::load(&dir, &names) {
-                    return Ok(Box::new(b));
-                }
-                let config = preset.config();
-                let raw = self.training_objects(hand, fraction, config.cloud_points())?;
-                let normaliser = GraspDataset::fit_normaliser(&raw, hand.limits())?;
-                let dataset = GraspDataset::new(&raw, normaliser)?;
-                let mut tc = TrainConfig::new(self.seed, self.steps);
-                tc.checkpoint_every = 0;
-                let (_, trained): (_, Baseline) = baselines::train(
-                    dataset,
-                    preset.name(),
-                    &config,
-                    tc,
-                    hand,
-                    &dir,
-                    &mut ProgressBar::default(),
-                )?;
+                let resume = match baseline_training_left(&dir) {
+                    None => {
+                        let names: Vec<String> =
+                            hand.joint_names().iter().map(|s| s.to_string()).collect();
+                        return Ok(Box::new(baselines::checkpoint::load(&dir, &names)?));
+                    }
+                    Some(resume) => resume,
+                };
+                let mut trainer = if resume {
+                    BaselineTrainer::resume(
+                        &dir,
+                        self.baseline_dataset(preset, fraction, hand)?,
+                        hand,
+                    )?
+                } else {
+                    self.baseline_trainer(preset, fraction, hand)?
+                };
+                trainer.run(&dir, &mut ProgressBar::default())?;
+                let trained: Baseline = trainer.into_generator()?;
                 Ok(Box::new(trained))
             }
         }
+    }
+
+    /// The training set of baseline `preset` on `fraction` of the data, in its own fitted frame.
+    fn baseline_dataset(
+        &self,
+        preset: Preset,
+        fraction: f64,
+        hand: &HandModel,
+    ) -> Result<GraspDataset> {
+        let raw = self.training_objects(hand, fraction, preset.config().cloud_points())?;
+        let normaliser = GraspDataset::fit_normaliser(&raw, hand.limits())?;
+        Ok(GraspDataset::new(&raw, normaliser)?)
+    }
+
+    /// A fresh run of baseline `preset` on `fraction` of the data as this store trains it: its
+    /// seed and update count, checkpointing every [`RESUME_EVERY`] updates.
+    pub fn baseline_trainer(
+        &self,
+        preset: Preset,
+        fraction: f64,
+        hand: &HandModel,
+    ) -> Result<BaselineTrainer> {
+        let mut tc = TrainConfig::new(self.seed, self.steps);
+        tc.checkpoint_every = RESUME_EVERY;
+        let dataset = self.baseline_dataset(preset, fraction, hand)?;
+        Ok(BaselineTrainer::new(
+            preset.name(),
+            &preset.config(),
+            tc,
+            dataset,
+            hand,
+        )?)
     }
 
     /// How this store trains the GAGrasp model on `fraction` of the data (from scratch; set
@@ -182,9 +228,12 @@ impl ModelStore {
     /// Whether `kind` at `fraction` has a checkpoint that stopped before its last update (an
     /// interrupted experiment): it resumes when its generator is built.
     pub fn is_unfinished(&self, kind: ModelKind, fraction: f64) -> bool {
-        kind == ModelKind::Gagrasp
-            && fraction < 1.0
-            && training_left(&self.run_dir(kind, fraction)) == Some(true)
+        let dir = self.run_dir(kind, fraction);
+        match kind {
+            ModelKind::Gagrasp => fraction < 1.0 && training_left(&dir) == Some(true),
+            ModelKind::Baseline(_) => baseline_training_left(&dir) == Some(true),
+            ModelKind::TrainingGrasps => false,
+        }
     }
 
     /// `fraction` of each training object's grasps, with clouds of `points` points.

@@ -1,7 +1,7 @@
-//! An experiment interrupted while it trains a model resumes it: a GAGrasp data-efficiency model
-//! stopped after 2 of 4 updates and finished by the store has the weights of an uninterrupted
-//! run, bit for bit. Needs the dataset in `data/synth` and the meshes in `../shared`; skips
-//! without them.
+//! An experiment interrupted while it trains a model resumes it: a GAGrasp data-efficiency model,
+//! or a baseline, stopped after 2 of 4 updates and finished by the store has the weights of an
+//! uninterrupted run, bit for bit. Needs the dataset in `data/synth` and the meshes in
+//! `../shared`; skips without them.
 
 use experiments::models::{ModelKind, ModelStore};
 use model::cli::ModelSize;
@@ -31,8 +31,8 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-fn weights(store: &ModelStore, fraction: f64) -> Vec<u8> {
-    let dir = store.location(ModelKind::Gagrasp, fraction);
+fn weights(store: &ModelStore, kind: ModelKind, fraction: f64) -> Vec<u8> {
+    let dir = store.location(kind, fraction);
     std::fs::read(dir.join("checkpoint/model.safetensors")).expect("weights")
 }
 
@@ -62,7 +62,34 @@ fn an_interrupted_experiment_model_resumes_to_the_uninterrupted_weights() {
         .generator(ModelKind::Gagrasp, fraction, &hand)
         .unwrap();
     assert!(!halves.is_unfinished(ModelKind::Gagrasp, fraction));
-    assert!(weights(&whole, fraction) == weights(&halves, fraction));
+    let kind = ModelKind::Gagrasp;
+    assert!(weights(&whole, kind, fraction) == weights(&halves, kind, fraction));
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}
+
+#[test]
+fn an_interrupted_baseline_resumes_to_the_uninterrupted_weights() {
+    let (a, b) = (tmp("baseline-whole"), tmp("baseline-halves"));
+    let (Some(whole), Some(halves)) = (store(&a), store(&b)) else {
+        eprintln!("skipped: data/synth or ../shared not found");
+        return;
+    };
+    let hand = Arc::new(hand::HandModel::shadowhand().unwrap());
+    let (fraction, preset) = (0.05, baselines::Preset::FfhnetTiny);
+    let kind = ModelKind::Baseline(preset);
+    whole.generator(kind, fraction, &hand).unwrap();
+    assert!(!whole.is_unfinished(kind, fraction));
+
+    let mut t = halves.baseline_trainer(preset, fraction, &hand).unwrap();
+    t.train_step().unwrap();
+    t.train_step().unwrap();
+    t.save(&halves.location(kind, fraction)).unwrap();
+    assert!(halves.is_unfinished(kind, fraction));
+
+    halves.generator(kind, fraction, &hand).unwrap();
+    assert!(!halves.is_unfinished(kind, fraction));
+    assert!(weights(&whole, kind, fraction) == weights(&halves, kind, fraction));
     let _ = std::fs::remove_dir_all(&a);
     let _ = std::fs::remove_dir_all(&b);
 }

@@ -24,7 +24,7 @@ use std::sync::Arc;
 /// Network size presets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ModelSize {
-    /// About 3.5 M parameters ([`ModelConfig::default`]).
+    /// About 5.0 M parameters ([`ModelConfig::default`]).
     Default,
     /// A small network ([`ModelConfig::small`]).
     Small,
@@ -151,7 +151,7 @@ pub struct SampleArgs {
     /// Clip each guidance step (normalised units; 0: no clip): the translation and each rotation
     /// column to norm <= CLIP, each joint to +-CLIP. The raw gradient of L_phys reaches 1e3 and
     /// more where fingers sink into the object; unclipped steps throw samples out of the
-    /// network's range, and large clipped ones pull the hand off the object (see
+    /// network's range, and larger clips trade `isaac` success for `strict` (see
     /// `model::DEFAULT_GUIDANCE_CLIP` for the measurement).
     #[arg(long, default_value_t = DEFAULT_GUIDANCE_CLIP)]
     pub guidance_clip: f64,

@@ -75,7 +75,7 @@ pub struct ModelConfig {
 }
 
 impl Default for ModelConfig {
-    /// The default size (about 3.5 M parameters).
+    /// The default size: 5.0 M parameters with keypoint tokens and surface features (5,011,099).
     fn default() -> Self {
         Self {
             joints: 24,

@@ -22,12 +22,16 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
 
 /// The guidance clip used by default (`gagrasp sample`, `demo`, `bench`, `experiment`), in
-/// normalised units: 0.002 moves the root at most 0.4 mm per guided step (the shipped model's length
-/// scale is 0.215 m). Measured with the previous checkpoint, lambda = 1 on the last 20 steps, 3 test
-/// objects x 32 grasps (unguided 27.1% isaac / 13.5% strict): clip 0.05 gives 7.3 / 5.2, 0.01
-/// 24.0 / 13.5, 0.005 24.0 / 14.6, 0.002 25.0 / 19.8, 0.001 25.0 / 17.7. Larger steps (a 0.05 clip
-/// moves the root 1 cm per step) pull the hand off the object.
-pub const DEFAULT_GUIDANCE_CLIP: f64 = 0.002;
+/// normalised units: 0.016 moves the root at most 0.42 mm per guided step at the shipped model's
+/// length scale (0.026 m), each rotation column by 0.016 and each normalised joint by 0.016 (about
+/// 0.01 rad). The raw gradient is clipped on nearly every guided step, so the clip, not lambda,
+/// sets the step. Measured with the shipped model (session 6), lambda = 1 on the last 20 of 100
+/// steps, 10 test objects x 64 grasps, `isaac` / `strict` success: unguided 68.8 / 42.5, clip 0.002
+/// 70.8 / 44.5, 0.006 72.5 / 47.7, 0.016 75.2 / 51.1, 0.04 71.9 / 55.8 (penetration 13.9, 13.8,
+/// 14.7, 15.4 mm). Until session 5 the default was 0.002, chosen for the model of sessions 1-4,
+/// whose length scale (0.216 m) made that 0.43 mm per step; with session 5's reference-point
+/// normalisation the same clip allowed only 0.05 mm.
+pub const DEFAULT_GUIDANCE_CLIP: f64 = 0.016;
 
 /// Sampling settings.
 #[derive(Clone, Debug, PartialEq)]
