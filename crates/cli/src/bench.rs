@@ -83,21 +83,22 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         ..plain.clone()
     };
     let ddim = SamplingMethod::Ddim {
-        steps: 10,
+        steps: model::DEFAULT_DDIM_STEPS,
         eta: 1.0,
     };
+    let steps = model::DEFAULT_DDIM_STEPS;
     let samplers = [
-        ("no guidance", plain.clone()),
-        ("guidance on last 20 steps", guided.clone()),
+        ("no guidance".to_string(), plain.clone()),
+        ("guidance on last 20 steps".to_string(), guided.clone()),
         (
-            "DDIM 10 steps, no guidance",
+            format!("DDIM {steps} steps, no guidance"),
             SamplerOptions {
                 method: ddim,
                 ..plain
             },
         ),
         (
-            "DDIM 10 steps, guided at t < 20",
+            format!("DDIM {steps} steps, guided at t < 20"),
             SamplerOptions {
                 method: ddim,
                 ..guided

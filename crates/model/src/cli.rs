@@ -11,7 +11,9 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
 use crate::progress::{ProgressBar, TrainObserver};
-use crate::sampler::{GuidePoint, Sampler, SamplerOptions, DEFAULT_GUIDANCE_CLIP};
+use crate::sampler::{
+    GuidePoint, Sampler, SamplerOptions, DEFAULT_DDIM_STEPS, DEFAULT_GUIDANCE_CLIP,
+};
 use crate::schedule::BetaSchedule;
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device, Var};
@@ -155,18 +157,19 @@ pub struct SampleArgs {
     /// `model::DEFAULT_GUIDANCE_CLIP` for the measurement).
     #[arg(long, default_value_t = DEFAULT_GUIDANCE_CLIP)]
     pub guidance_clip: f64,
-    /// Sample with DDIM on N evenly spaced steps of the trained T (e.g. 10: about T / N times
-    /// faster) instead of the ancestral sampler on all T.
-    #[arg(long, value_name = "N")]
-    pub ddim: Option<usize>,
+    /// Sample with DDIM on N quadratically spaced steps of the trained T (8: about 12 times
+    /// faster than all T = 100, and as good with the shipped model); 0: the paper's ancestral
+    /// sampler on all T.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_DDIM_STEPS)]
+    pub ddim: usize,
     /// Where the physics gradient is taken: at the step's mean (the paper) or at the clean
     /// estimate x0_hat.
     #[arg(long, value_enum, default_value_t = GuidePoint::Mean)]
     pub guide_at: GuidePoint,
-    /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T); only with --ddim. With
-    /// the shipped model, 10 steps give 39.7% isaac success at eta 1 and 11.7% at eta 0
-    /// (ancestral: 59.8%; docs/results/ddim*).
-    #[arg(long, default_value_t = 1.0, requires = "ddim")]
+    /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T; ignored with --ddim 0).
+    /// With the shipped model and eta 1, 10 steps give 75.0% isaac success, 8 steps 76.2%, 6
+    /// steps 72.5% (ancestral on all 100: 68.8%; docs/results/ddim*).
+    #[arg(long, default_value_t = 1.0)]
     pub eta: f64,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -369,11 +372,11 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
         guidance_clip: (args.guidance_clip > 0.0).then_some(args.guidance_clip),
         batch: args.batch,
         method: match args.ddim {
-            Some(steps) => SamplingMethod::Ddim {
+            0 => SamplingMethod::Ancestral,
+            steps => SamplingMethod::Ddim {
                 steps,
                 eta: args.eta,
             },
-            None => SamplingMethod::Ancestral,
         },
         guide_at: args.guide_at,
     };

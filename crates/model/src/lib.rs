@@ -39,7 +39,7 @@ pub use guidance::{Guidance, PhysGuidance};
 pub use normalise::GraspNormaliser;
 pub use sampler::{
     sample_grasps, sample_grasps_with_noise, seeded_noise, GuidePoint, NoisePredictor, NoiseSource,
-    Sampler, SamplerOptions, DEFAULT_GUIDANCE_CLIP,
+    Sampler, SamplerOptions, DEFAULT_DDIM_STEPS, DEFAULT_GUIDANCE_CLIP,
 };
 pub use schedule::{BetaSchedule, NoiseSchedule};
 pub use trainer::{TrainConfig, Trainer};

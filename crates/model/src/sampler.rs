@@ -33,6 +33,12 @@ use rand_distr::Distribution;
 /// normalisation the same clip allowed only 0.05 mm.
 pub const DEFAULT_GUIDANCE_CLIP: f64 = 0.016;
 
+/// DDIM steps of `gagrasp sample` and `gagrasp bench` by default (eta 1, quadratic spacing):
+/// the shipped model scores 76.2% / 47.2% (`isaac` / `strict`) with 8 steps, 75.0 / 45.6 with
+/// 10, 72.5 / 48.6 with 6, against 68.8 / 42.5 for the ancestral sampler on all 100 (session 6,
+/// 10 test objects x 64 grasps, unguided).
+pub const DEFAULT_DDIM_STEPS: usize = 8;
+
 /// Sampling settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SamplerOptions {

@@ -93,7 +93,7 @@ fn train_resume_and_sample_through_the_cli_functions() {
         guidance: 0.0,
         guidance_last: None,
         guidance_clip: 0.0,
-        ddim: None,
+        ddim: 0,
         guide_at: model::GuidePoint::Mean,
         eta: 0.0,
         seed: 0,
