@@ -58,6 +58,22 @@ pub struct BaselineMeta {
     pub latent_prior: Option<LatentPrior>,
 }
 
+impl BaselineMeta {
+    /// Refuses a hand whose joints are not `joint_names` (in order); `path` names the checkpoint.
+    pub fn check_joints(&self, path: &Path, joint_names: &[String]) -> Result<()> {
+        if self.joint_names == joint_names {
+            return Ok(());
+        }
+        Err(BaselineError::checkpoint(
+            path,
+            format!(
+                "trained for joints {:?}, the hand has {joint_names:?}",
+                self.joint_names
+            ),
+        ))
+    }
+}
+
 fn io<'a>(
     path: &'a Path,
     action: &'static str,
@@ -207,15 +223,7 @@ pub fn take(
 /// finiteness; a tensor the model does not have is an error too.
 pub fn load(path: &Path, joint_names: &[String]) -> Result<Baseline> {
     let (dir, meta) = read_meta(path)?;
-    if meta.joint_names != joint_names {
-        return Err(BaselineError::checkpoint(
-            &dir,
-            format!(
-                "trained for joints {:?}, the hand has {joint_names:?}",
-                meta.joint_names
-            ),
-        ));
-    }
+    meta.check_joints(&dir, joint_names)?;
     let mut model = Baseline::new(&meta.name, &meta.baseline, &meta.normaliser, 0)?;
     model
         .set_latent_prior(meta.latent_prior.clone())

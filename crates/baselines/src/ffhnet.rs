@@ -398,19 +398,8 @@ impl FfhnetLike {
         };
         for object in objects.iter().filter(|o| !o.grasps.is_empty()) {
             for _ in 0..views {
-                let (cloud, grasps): (Vec<[f32; 3]>, Vec<f32>) = if self.net.cfg.augment {
-                    let r = random_rotation(&mut rng);
-                    (
-                        rotate_cloud(&r, &object.cloud),
-                        object
-                            .grasps
-                            .iter()
-                            .flat_map(|g| rotate_grasp(&r, g))
-                            .collect(),
-                    )
-                } else {
-                    (object.cloud.clone(), object.grasps.concat())
-                };
+                let grasps: Vec<&[f32]> = object.grasps.iter().map(Vec::as_slice).collect();
+                let (cloud, grasps) = self.training_view(&object.cloud, &grasps, &mut rng);
                 let bps = self.net.encode(&cloud)?;
                 let x = Tensor::from_vec(grasps, (object.grasps.len(), d), &Device::Cpu)?;
                 let (mu, logvar) = self.net.encode_grasps(&bps, &x)?;
@@ -440,6 +429,25 @@ impl FfhnetLike {
         &self.params
     }
 
+    /// One object as training sees it: with augmentation on, the cloud and the (flattened) grasps
+    /// rotated by a uniform random rotation drawn from `rng`; otherwise as they are.
+    fn training_view(
+        &self,
+        cloud: &[[f32; 3]],
+        grasps: &[&[f32]],
+        rng: &mut ChaCha8Rng,
+    ) -> (Vec<[f32; 3]>, Vec<f32>) {
+        if self.net.cfg.augment {
+            let r = random_rotation(rng);
+            (
+                rotate_cloud(&r, cloud),
+                grasps.iter().flat_map(|g| rotate_grasp(&r, g)).collect(),
+            )
+        } else {
+            (cloud.to_vec(), grasps.concat())
+        }
+    }
+
     /// The summed loss of grasps `x0` of one object (normalised cloud `cloud`); with
     /// augmentation on, object and grasps are first rotated by a uniform random rotation drawn
     /// from `rng`, which also draws the reparameterisation noise. Returns the sum and the number
@@ -451,18 +459,7 @@ impl FfhnetLike {
         rng: &mut ChaCha8Rng,
     ) -> Result<(Tensor, usize)> {
         let d = grasp_len(self.net.cfg.joints);
-        let (cloud, grasps): (Vec<[f32; 3]>, Vec<f32>) = if self.net.cfg.augment {
-            let r = random_rotation(rng);
-            (
-                rotate_cloud(&r, cloud),
-                x0.iter().flat_map(|g| rotate_grasp(&r, g)).collect(),
-            )
-        } else {
-            (
-                cloud.to_vec(),
-                x0.iter().flat_map(|g| g.iter().copied()).collect(),
-            )
-        };
+        let (cloud, grasps) = self.training_view(cloud, x0, rng);
         let b = x0.len();
         let noise: Vec<f32> = (0..b * self.net.cfg.latent)
             .map(|_| rng.sample(rand_distr::StandardNormal))

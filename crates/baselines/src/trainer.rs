@@ -122,15 +122,7 @@ impl BaselineTrainer {
             BaselineError::checkpoint(&cfg_file, "no training config: not a training checkpoint")
         })?;
         let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
-        if meta.joint_names != names {
-            return Err(BaselineError::checkpoint(
-                &cfg_file,
-                format!(
-                    "trained for joints {:?}, the hand has {names:?}",
-                    meta.joint_names
-                ),
-            ));
-        }
+        meta.check_joints(&cfg_file, &names)?;
         if meta.normaliser != dataset.normaliser {
             return Err(BaselineError::checkpoint(
                 &cfg_file,
@@ -145,11 +137,7 @@ impl BaselineTrainer {
         let raw = checkpoint::take(&state_file, &mut state, "param.", &params, kind)?;
         let m = checkpoint::take(&state_file, &mut state, "adam_m.", &params, kind)?;
         let v = checkpoint::take(&state_file, &mut state, "adam_v.", &params, kind)?;
-        let step = state
-            .get("meta.step")
-            .map(|s| s.to_dtype(DType::F64).and_then(|s| s.to_vec1::<f64>()))
-            .transpose()?
-            .and_then(|s| s.first().copied());
+        let step = model::checkpoint::saved_step(&state)?;
         if step != Some(meta.step as f64) {
             return Err(BaselineError::checkpoint(
                 &state_file,
@@ -305,8 +293,8 @@ impl BaselineTrainer {
             state.push((format!("adam_v.{n}"), v[i].clone()));
         }
         state.push((
-            "meta.step".into(),
-            Tensor::new(&[self.step() as f64], &candle_core::Device::Cpu)?,
+            model::checkpoint::STEP_KEY.into(),
+            model::checkpoint::step_tensor(self.step())?,
         ));
         let dir = checkpoint::save_with_state(out, &self.meta(), &weights, &state)?;
         let mut csv = format!("{METRICS_HEADER}\n");

@@ -120,10 +120,7 @@ impl Checkpoint {
             train.insert(format!("adam_m.{n}"), state.adam_m[i].clone());
             train.insert(format!("adam_v.{n}"), state.adam_v[i].clone());
         }
-        train.insert(
-            "meta.step".into(),
-            Tensor::new(&[meta.step as f64], &Device::Cpu)?,
-        );
+        train.insert(STEP_KEY.into(), step_tensor(meta.step)?);
         let save = |map: &HashMap<String, Tensor>, name: &str| -> Result<()> {
             let path = tmp.join(name);
             candle_core::safetensors::save(map, &path)
@@ -243,6 +240,23 @@ impl Checkpoint {
         }
         Ok(())
     }
+}
+
+/// The key of the update count in a training-state file.
+pub const STEP_KEY: &str = "meta.step";
+
+/// The update count as a training-state tensor (under [`STEP_KEY`]).
+pub fn step_tensor(step: usize) -> Result<Tensor> {
+    Ok(Tensor::new(&[step as f64], &Device::Cpu)?)
+}
+
+/// The update count stored in a training state (`None` when absent or empty).
+pub fn saved_step(state: &HashMap<String, Tensor>) -> Result<Option<f64>> {
+    Ok(state
+        .get(STEP_KEY)
+        .map(|s| s.to_dtype(DType::F64).and_then(|s| s.to_vec1::<f64>()))
+        .transpose()?
+        .and_then(|s| s.first().copied()))
 }
 
 /// The model's parameters from a `VarMap`, sorted by name (a fixed order for the optimiser and

@@ -205,11 +205,7 @@ impl Trainer {
         let raw = ckpt.take(f, &mut state, "param.", &params, DType::F32)?;
         let m = ckpt.take(f, &mut state, "adam_m.", &params, DType::F32)?;
         let v = ckpt.take(f, &mut state, "adam_v.", &params, DType::F32)?;
-        let step = state
-            .get("meta.step")
-            .map(|s| s.to_dtype(DType::F64).and_then(|s| s.to_vec1::<f64>()))
-            .transpose()?
-            .and_then(|s| s.first().copied());
+        let step = checkpoint::saved_step(&state)?;
         if step != Some(meta.step as f64) {
             return Err(ModelError::checkpoint(
                 ckpt.dir.join(f),
