@@ -426,11 +426,13 @@ impl IterativeGenerator for SceneDiffuserLike {
         let object = self.net.encode(&points)?;
         let ddpm = self.net.cfg.diffusion.ddpm()?;
         let predict = |x: &[f32], t: &[usize]| -> Result<Vec<f32>> {
-            Ok(self
-                .net
-                .predict_noise(&object, x, t)?
-                .flatten_all()?
-                .to_vec1::<f32>()?)
+            model::predict_in_chunks(x, t, |x, t| {
+                Ok(self
+                    .net
+                    .predict_noise(&object, x, t)?
+                    .flatten_all()?
+                    .to_vec1::<f32>()?)
+            })
         };
         model::sample_grasps(&ddpm, &self.normaliser, c, opts, guidance, &predict)
     }

@@ -36,6 +36,32 @@ fn samples_have_the_grasp_shape_and_follow_the_seed() {
     assert!(m.iterative().is_some());
 }
 
+/// Batches larger than `model::INFERENCE_CHUNK` run in chunks on rayon's workers: the grasps are
+/// the same bits on one thread as on three.
+#[test]
+fn samples_do_not_depend_on_the_thread_count() {
+    let data = common::dataset(1, 1, 4, 256);
+    let m = SceneDiffuserLike::new(
+        "sd-tiny",
+        &SceneDiffuserConfig::tiny(256),
+        &data.normaliser,
+        2,
+    )
+    .unwrap();
+    let cloud = common::cloud(&mut common::rng(5), 256, [0.0, 0.0, 0.02]);
+    let n = 2 * model::INFERENCE_CHUNK + 3;
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| m.sample(&cloud, n, 9).unwrap())
+    };
+    let one = on(1);
+    assert_eq!(one.len(), n);
+    assert_eq!(one, on(3));
+}
+
 /// Parameter counts by building the networks. PEERS.md 1.2: SceneDiffuser's denoiser about
 /// 22.62 M and PointNet++ about 0.35 M (23.0 M); the matched model within 10 % of GAGrasp's
 /// default network.

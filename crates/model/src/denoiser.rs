@@ -14,6 +14,7 @@ use crate::embedding::{GraspEmbedding, GRASP_MV_CHANNELS};
 use crate::encoder::{ObjectEncoder, ObjectTokens};
 use crate::error::{ModelError, Result};
 use crate::normalise::GraspNormaliser;
+use crate::parallel::predict_in_chunks;
 use candle_core::{DType, Device, Tensor, D};
 use candle_nn::VarBuilder;
 use gatr::chirality::append_pseudoscalar;
@@ -181,5 +182,22 @@ impl GraspDenoiser {
             .reshape((b, OUT_MV * 3))?;
         let joints = out_s.narrow(1, 0, 1)?.reshape((b, self.cfg.joints))?;
         Ok(Tensor::cat(&[vectors, joints], 1)?)
+    }
+
+    /// [`GraspDenoiser::predict_noise`] for inference, as flat `f32` rows `[B * (9 + n)]`
+    /// computed by [`crate::predict_in_chunks`]: the rows equal those of one whole-batch call.
+    pub fn predict_noise_parallel(
+        &self,
+        object: &ObjectTokens,
+        x: &[f32],
+        t: &[usize],
+    ) -> Result<Vec<f32>> {
+        predict_in_chunks(x, t, |x, t| {
+            Ok(self
+                .predict_noise(object, x, t)?
+                .to_dtype(DType::F32)?
+                .flatten_all()?
+                .to_vec1::<f32>()?)
+        })
     }
 }

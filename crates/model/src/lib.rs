@@ -22,6 +22,7 @@ pub mod error;
 pub mod guidance;
 pub mod normalise;
 pub mod optim;
+pub mod parallel;
 pub mod progress;
 pub mod sampler;
 pub mod schedule;
@@ -37,6 +38,7 @@ pub use encoder::{ObjectEncoder, ObjectTokens};
 pub use error::{ModelError, Result};
 pub use guidance::{Guidance, PhysGuidance};
 pub use normalise::GraspNormaliser;
+pub use parallel::{predict_in_chunks, sum_gradients, INFERENCE_CHUNK};
 pub use sampler::{
     sample_grasps, sample_grasps_with_noise, seeded_noise, GuidePoint, NoisePredictor, NoiseSource,
     Sampler, SamplerOptions, DEFAULT_DDIM_STEPS, DEFAULT_GUIDANCE_CLIP,

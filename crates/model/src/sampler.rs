@@ -16,7 +16,6 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::Guidance;
 use crate::normalise::{centroid, grasp_len, GraspNormaliser};
-use candle_core::DType;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
@@ -320,14 +319,7 @@ impl<'a> Sampler<'a> {
             .map(|&p| self.normaliser.normalise_point(p, c))
             .collect();
         let tokens = self.model.encode(&points)?;
-        let predict = |x: &[f32], t: &[usize]| -> Result<Vec<f32>> {
-            Ok(self
-                .model
-                .predict_noise(&tokens, x, t)?
-                .to_dtype(DType::F32)?
-                .flatten_all()?
-                .to_vec1::<f32>()?)
-        };
+        let predict = |x: &[f32], t: &[usize]| self.model.predict_noise_parallel(&tokens, x, t);
         sample_grasps_with_noise(
             &self.ddpm,
             self.normaliser,

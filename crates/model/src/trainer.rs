@@ -4,7 +4,8 @@
 //! a step `t ~ U{0..T-1}` and `eps ~ N(0, I)` per grasp, runs the object encoder once per object
 //! and the decoder on that object's grasps, and minimises
 //! `L = mean |eps_theta(sqrt(alpha_bar_t) x_0 + sqrt(1 - alpha_bar_t) eps, O, t) - eps|^2`
-//! with AdamW, warm-up + cosine learning rate, global-norm clipping and EMA weights.
+//! with AdamW, warm-up + cosine learning rate, global-norm clipping and EMA weights. The objects
+//! of a batch are forward- and back-propagated side by side ([`crate::sum_gradients`]).
 //!
 //! Determinism: the parameters come from `seed`; update `k` draws its batch from ChaCha8 seeded
 //! with `seed` on stream `k + 1`, so the batches depend only on `(seed, k)` and a resumed run
@@ -18,6 +19,7 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::normalise::grasp_len;
 use crate::optim::{AdamW, AdamWConfig, Ema, LrSchedule};
+use crate::parallel::sum_gradients;
 use crate::progress::TrainObserver;
 use candle_core::{DType, Device, Tensor};
 use gatr::ParamStore;
@@ -93,6 +95,18 @@ impl TrainConfig {
         }
         Ok(())
     }
+}
+
+/// One object's part of an update's batch.
+struct ObjectDraw {
+    /// Index into the dataset's objects.
+    object: usize,
+    /// Noisy normalised grasps `x_t`, flat `[B * d]`.
+    xt: Vec<f32>,
+    /// Their noise `eps`, flat `[B * d]`.
+    eps: Vec<f32>,
+    /// Their steps.
+    t: Vec<usize>,
 }
 
 /// One update's figures.
@@ -261,8 +275,8 @@ impl Trainer {
         self.opt.params().iter().map(|(_, p)| p.elem_count()).sum()
     }
 
-    /// The loss of update `k`'s batch at the current weights (and its graph).
-    fn batch_loss(&self, k: usize) -> Result<Tensor> {
+    /// Update `k`'s batch: its objects, and per object the noisy grasps, their steps and noise.
+    fn batch(&self, k: usize) -> Vec<ObjectDraw> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
         rng.set_stream(k as u64 + 1);
         let n_obj = self.dataset.objects.len();
@@ -274,51 +288,59 @@ impl Trainer {
         }
         let d = grasp_len(self.dataset.normaliser.joints());
         let steps = self.ddpm.steps();
-        let mut total: Option<Tensor> = None;
-        let mut count = 0usize;
-        for &oi in &order[..take] {
-            let obj = &self.dataset.objects[oi];
-            let b = self.cfg.grasps_per_object;
-            let mut xt = Vec::with_capacity(b * d);
-            let mut eps_all = Vec::with_capacity(b * d);
-            let mut ts = Vec::with_capacity(b);
-            for _ in 0..b {
-                let g = &obj.grasps[rng.random_range(0..obj.grasps.len())];
-                let t = rng.random_range(0..steps);
-                let eps: Vec<f32> = (0..d)
-                    .map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal))
-                    .collect();
-                xt.extend(self.ddpm.q_sample(g, t, &eps));
-                eps_all.extend(eps);
-                ts.push(t);
-            }
-            let tokens = self.model.encode(&obj.cloud)?;
-            let pred = self.model.predict_noise(&tokens, &xt, &ts)?;
-            let target = Tensor::from_vec(eps_all, (b, d), &Device::Cpu)?;
-            let sq = (pred - target)?.sqr()?.sum_all()?;
-            total = Some(match total {
-                None => sq,
-                Some(t) => (t + sq)?,
-            });
-            count += b * d;
-        }
-        let total = total.ok_or_else(|| ModelError::config("training", "empty batch"))?;
-        Ok((total / count as f64)?)
+        order[..take]
+            .iter()
+            .map(|&object| {
+                let obj = &self.dataset.objects[object];
+                let b = self.cfg.grasps_per_object;
+                let mut draw = ObjectDraw {
+                    object,
+                    xt: Vec::with_capacity(b * d),
+                    eps: Vec::with_capacity(b * d),
+                    t: Vec::with_capacity(b),
+                };
+                for _ in 0..b {
+                    let g = &obj.grasps[rng.random_range(0..obj.grasps.len())];
+                    let t = rng.random_range(0..steps);
+                    let eps: Vec<f32> = (0..d)
+                        .map(|_| rng.sample::<f32, _>(rand_distr::StandardNormal))
+                        .collect();
+                    draw.xt.extend(self.ddpm.q_sample(g, t, &eps));
+                    draw.eps.extend(eps);
+                    draw.t.push(t);
+                }
+                draw
+            })
+            .collect()
+    }
+
+    /// One object's share of the batch loss, `sum |eps_theta - eps|^2 / count` (and its graph),
+    /// `count` being the batch's number of noise components.
+    fn object_loss(&self, draw: &ObjectDraw, count: usize) -> Result<Tensor> {
+        let obj = &self.dataset.objects[draw.object];
+        let tokens = self.model.encode(&obj.cloud)?;
+        let pred = self.model.predict_noise(&tokens, &draw.xt, &draw.t)?;
+        let target = Tensor::from_vec(draw.eps.clone(), pred.shape(), &Device::Cpu)?;
+        Ok(((pred - target)?.sqr()?.sum_all()? / count as f64)?)
     }
 
     /// One optimiser update.
     pub fn train_step(&mut self) -> Result<StepReport> {
         let start = Instant::now();
         let k = self.opt.steps();
-        let loss = self.batch_loss(k)?;
-        let value = loss.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+        let batch = self.batch(k);
+        let count = batch.iter().map(|d| d.eps.len()).sum();
+        if count == 0 {
+            return Err(ModelError::config("training", "empty batch"));
+        }
+        let (value, grads) =
+            sum_gradients(&batch, self.opt.params(), |d| self.object_loss(d, count))?;
         if !value.is_finite() {
             return Err(ModelError::NonFinite {
                 what: "training loss".into(),
                 detail: format!("update {} gave {value}", k + 1),
             });
         }
-        let grads = loss.backward()?;
         let norm = self.opt.grad_norm(&grads)?;
         if !norm.is_finite() {
             return Err(ModelError::NonFinite {
