@@ -6,15 +6,17 @@
 //! (with replacement), and minimises the mean over the batch of the model's loss: the epsilon MSE
 //! (paper eq. 6) for the SceneDiffuser-like DDPM, `rec + beta KL` per grasp for the cVAE.
 //!
-//! Determinism: the parameters come from `seed`; update `k` draws its batch (and the model's
-//! random draws) from ChaCha8 seeded with `seed` on stream `k + 1`, so a run depends only on the
-//! seed and the data.
+//! The objects of a batch are forward- and back-propagated side by side (`model::sum_gradients`).
+//!
+//! Determinism: the parameters come from `seed`; update `k` draws its batch from ChaCha8 seeded
+//! with `seed` on stream `k + 1`, including one seed per object for the model's own random draws,
+//! so a run depends only on the seed and the data, not on the thread count.
 
 use crate::baseline::{Baseline, BaselineConfig};
 use crate::checkpoint::{self, BaselineMeta};
 use crate::error::{BaselineError, Result};
 use crate::generator::GraspGenerator;
-use candle_core::{DType, Tensor};
+use candle_core::Tensor;
 use hand::HandModel;
 use model::optim::{AdamW, Ema};
 use model::progress::TrainObserver;
@@ -28,6 +30,17 @@ use std::time::Instant;
 /// The metrics CSV's name in the output directory.
 pub const METRICS_FILE: &str = "metrics.csv";
 const METRICS_HEADER: &str = "step,loss,lr,grad_norm,seconds";
+
+/// One object's part of an update's batch.
+struct ObjectDraw {
+    /// Index into the dataset's objects.
+    object: usize,
+    /// Indices into its grasps (with replacement).
+    picks: Vec<usize>,
+    /// Seed of the model's own draws for this object (diffusion steps and noises, or the
+    /// augmentation and the latent noise).
+    seed: u64,
+}
 
 /// The training loop's state.
 pub struct BaselineTrainer {
@@ -191,8 +204,8 @@ impl BaselineTrainer {
             .sum()
     }
 
-    /// The mean loss of update `k`'s batch at the current weights (and its graph).
-    fn batch_loss(&self, k: usize) -> Result<Tensor> {
+    /// Update `k`'s batch: per object its grasp picks and the seed of its model's own draws.
+    fn batch(&self, k: usize) -> Vec<ObjectDraw> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
         rng.set_stream(k as u64 + 1);
         let n_obj = self.dataset.objects.len();
@@ -202,38 +215,44 @@ impl BaselineTrainer {
             let j = rng.random_range(i..n_obj);
             order.swap(i, j);
         }
-        let mut total: Option<Tensor> = None;
-        let mut count = 0;
-        for &oi in &order[..take] {
-            let obj = &self.dataset.objects[oi];
-            let picks: Vec<usize> = (0..self.cfg.grasps_per_object)
-                .map(|_| rng.random_range(0..obj.grasps.len()))
-                .collect();
-            let (sum, n) = self.model.object_loss(obj, &picks, &mut rng)?;
-            total = Some(match total {
-                None => sum,
-                Some(t) => (t + sum)?,
-            });
-            count += n;
-        }
-        let total = total.ok_or_else(|| BaselineError::config("training", "empty batch"))?;
-        Ok((total / count as f64)?)
+        order[..take]
+            .iter()
+            .map(|&object| {
+                let n = self.dataset.objects[object].grasps.len();
+                ObjectDraw {
+                    object,
+                    picks: (0..self.cfg.grasps_per_object)
+                        .map(|_| rng.random_range(0..n))
+                        .collect(),
+                    seed: rng.random(),
+                }
+            })
+            .collect()
     }
 
     /// One optimiser update.
     pub fn train_step(&mut self) -> Result<StepReport> {
         let start = Instant::now();
         let k = self.opt.steps();
-        let loss = self.batch_loss(k)?;
-        let value = loss.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+        let batch = self.batch(k);
+        let (sum, grads, terms) = model::sum_gradients(&batch, self.opt.params(), |d| {
+            let obj = &self.dataset.objects[d.object];
+            let mut rng = ChaCha8Rng::seed_from_u64(d.seed);
+            self.model.object_loss(obj, &d.picks, &mut rng)
+        })?;
+        let count = terms.iter().sum::<usize>();
+        if count == 0 {
+            return Err(BaselineError::config("training", "empty batch"));
+        }
+        // the loss is the batch mean: the summed gradients are scaled by 1 / count below
+        let value = sum / count as f64;
         if !value.is_finite() {
             return Err(BaselineError::non_finite(
                 "training loss",
                 format!("update {} gave {value}", k + 1),
             ));
         }
-        let grads = loss.backward()?;
-        let norm = self.opt.grad_norm(&grads)?;
+        let norm = self.opt.grad_norm(&grads)? / count as f64;
         if !norm.is_finite() {
             return Err(BaselineError::non_finite(
                 "gradient norm",
@@ -246,7 +265,7 @@ impl BaselineTrainer {
             1.0
         };
         let lr = self.cfg.lr.at(k);
-        self.opt.step(&grads, lr, scale)?;
+        self.opt.step(&grads, lr, scale / count as f64)?;
         self.ema.update(self.opt.params(), k)?;
         let report = StepReport {
             step: k + 1,

@@ -1,4 +1,5 @@
-//! Training: both baselines overfit a tiny dataset, and runs are deterministic by seed.
+//! Training: both baselines overfit a tiny dataset, and runs are deterministic by seed, whatever
+//! the thread count (the batch's objects are back-propagated side by side).
 
 mod common;
 
@@ -66,15 +67,17 @@ fn runs_are_deterministic_by_seed() {
         BaselineConfig::Ffhnet(FfhnetConfig::tiny(128)),
     ] {
         let mut cfg = config(5, 3, 1e-3);
-        cfg.objects_per_batch = 2;
+        cfg.objects_per_batch = 3;
         cfg.grasps_per_object = 3;
-        let a = losses(&arch, cfg.clone(), data.clone());
-        assert_eq!(
-            a,
-            losses(&arch, cfg.clone(), data.clone()),
-            "{}",
-            arch.kind()
-        );
+        let on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| losses(&arch, cfg.clone(), data.clone()))
+        };
+        let a = on(1);
+        assert_eq!(a, on(3), "{}", arch.kind());
         cfg.seed = 6;
         assert_ne!(a, losses(&arch, cfg, data.clone()), "{}", arch.kind());
     }

@@ -7,7 +7,7 @@
 
 use anyhow::{bail, Context};
 use hand::HandModel;
-use model::cli::{load_denoiser, sample_for_mesh};
+use model::cli::{guidance_loss, load_denoiser, sample_for_mesh};
 use model::data::{object_cloud, RawObject};
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
@@ -109,7 +109,14 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let mut grasps = Vec::new();
     for (k, (label, opts)) in samplers.iter().enumerate() {
         let t = median_s(args.repeats, || {
-            let sampled = sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, opts)?;
+            let sampled = sample_for_mesh(
+                &net,
+                &ckpt,
+                &hand,
+                (&mesh, &name),
+                opts,
+                &guidance_loss(0.0),
+            )?;
             if k == 0 {
                 grasps = sampled;
             }

@@ -5,7 +5,7 @@
 
 use anyhow::{bail, Context};
 use hand::io::GraspFile;
-use model::cli::{load_denoiser, sample_for_mesh, write_grasps};
+use model::cli::{guidance_loss, load_denoiser, sample_for_mesh, write_grasps};
 use model::{Checkpoint, SamplerOptions};
 use serde_json::json;
 use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
@@ -138,7 +138,14 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         guidance_clip: Some(model::DEFAULT_GUIDANCE_CLIP),
         ..SamplerOptions::new(args.n, args.seed)
     };
-    let grasps = sample_for_mesh(&net, &ckpt, &hand, &mesh, &name, &opts)?;
+    let grasps = sample_for_mesh(
+        &net,
+        &ckpt,
+        &hand,
+        (&mesh, &name),
+        &opts,
+        &guidance_loss(0.0),
+    )?;
     bar.finish_and_clear();
     timer.lap("sample");
 

@@ -73,6 +73,10 @@ pub struct ExperimentArgs {
     /// Clip of each guidance step (normalised units; see `gagrasp sample --guidance-clip`).
     #[arg(long, default_value_t = model::DEFAULT_GUIDANCE_CLIP)]
     pub guidance_clip: f64,
+    /// Weight of a penetration term added to the guidance loss (see `gagrasp sample
+    /// --guidance-penetration`; 0: the paper's L_phys).
+    #[arg(long, default_value_t = 0.0)]
+    pub guidance_penetration: f64,
     /// Sample the diffusion models with DDIM on N steps instead of ancestral sampling.
     #[arg(long, value_name = "N")]
     pub ddim: Option<usize>,
@@ -107,7 +111,7 @@ fn list<T>(text: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Result<
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentArgs) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}{}{}",
+        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}{}{}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -134,6 +138,11 @@ fn command_line(a: &ExperimentArgs) -> String {
             ""
         } else {
             " --guide-at x0"
+        },
+        if a.guidance_penetration > 0.0 {
+            format!(" --guidance-penetration {}", a.guidance_penetration)
+        } else {
+            String::new()
         }
     )
     .to_lowercase()
@@ -160,6 +169,12 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         return Err(ExperimentError::Input(
             "--n and --steps must be at least 1".into(),
         ));
+    }
+    if !(args.guidance_penetration >= 0.0 && args.guidance_penetration.is_finite()) {
+        return Err(ExperimentError::Input(format!(
+            "--guidance-penetration {} must be a weight >= 0",
+            args.guidance_penetration
+        )));
     }
     if !(args.guidance_clip > 0.0 && args.guidance_clip.is_finite()) {
         return Err(ExperimentError::Input(format!(
@@ -216,6 +231,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         scoring: Scoring {
             guidance_last: args.guidance_last,
             guidance_clip: args.guidance_clip,
+            guidance_penetration: args.guidance_penetration,
             method: args.ddim.map_or(model::SamplingMethod::Ancestral, |steps| {
                 model::SamplingMethod::Ddim {
                     steps,

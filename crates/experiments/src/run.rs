@@ -212,8 +212,18 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
         },
         if guides {
             format!(
-                "; guidance on the steps t < {}, clip {} ({:?})",
-                setup.scoring.guidance_last, setup.scoring.guidance_clip, setup.scoring.guide_at
+                "; guidance on the steps t < {}, clip {} ({:?}){}",
+                setup.scoring.guidance_last,
+                setup.scoring.guidance_clip,
+                setup.scoring.guide_at,
+                if setup.scoring.guidance_penetration > 0.0 {
+                    format!(
+                        ", penetration term weight {}",
+                        setup.scoring.guidance_penetration
+                    )
+                } else {
+                    String::new()
+                }
             )
         } else {
             String::new()

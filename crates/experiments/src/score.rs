@@ -27,6 +27,9 @@ pub struct Scoring {
     pub lambda: f64,
     pub guidance_last: usize,
     pub guidance_clip: f64,
+    /// Weight of the penetration term added to the guidance loss (0: the paper's L_phys;
+    /// [`model::cli::guidance_loss`]).
+    pub guidance_penetration: f64,
     /// Present the object in a random pose (seeded per object by this value), translations
     /// uniform in +-`reach` m; grasps are mapped back to the canonical frame to be evaluated.
     pub random_pose: Option<u64>,
@@ -53,6 +56,7 @@ impl Scoring {
             lambda: 0.0,
             guidance_last: 20,
             guidance_clip: model::DEFAULT_GUIDANCE_CLIP,
+            guidance_penetration: 0.0,
             random_pose: None,
             reach: 0.2,
             partial_view: false,
@@ -66,14 +70,14 @@ impl Scoring {
 impl Scoring {
     /// A stable text key of the scoring (for caches): every field that changes the grasps.
     /// Partial views, refinement, DDIM (with its timestep spacing, [`model::ddpm::quadratic_timesteps`])
-    /// and the guidance point are marked only when on. Unguided
+    /// the guidance point and a guidance penetration term are marked only when on. Unguided
     /// scorings share one key whatever the guidance settings, which do not touch them; it writes
     /// those settings as 20 and 0.05, the values of the first cached runs, so their caches stay
     /// valid.
     pub fn key(&self) -> String {
         let guided = self.lambda > 0.0;
         format!(
-            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}{}{}",
+            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}{}{}{}",
             self.n,
             self.seed,
             self.lambda,
@@ -94,6 +98,11 @@ impl Scoring {
             },
             if guided && self.guide_at != GuidePoint::Mean {
                 format!(" at {:?}", self.guide_at)
+            } else {
+                String::new()
+            },
+            if guided && self.guidance_penetration > 0.0 {
+                format!(" penetration {:?}", self.guidance_penetration)
             } else {
                 String::new()
             }
@@ -322,8 +331,8 @@ pub fn score(
         let mut grasps = match generator.iterative() {
             Some(iterative) if scoring.lambda > 0.0 => {
                 let field = object_field(object)?;
-                let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
-                    .map_err(phys_error)?;
+                let phys = model::cli::guidance_loss(scoring.guidance_penetration);
+                let loss = diffphys::PhysLoss::new(&field, hand, phys).map_err(phys_error)?;
                 let guidance = PhysGuidance::new(loss)?;
                 iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?
             }
@@ -463,6 +472,7 @@ mod tests {
             Scoring {
                 guidance_clip: 0.3,
                 guidance_last: 7,
+                guidance_penetration: 0.1,
                 ..base
             }
             .key()
@@ -480,6 +490,10 @@ mod tests {
             guided,
             Scoring {
                 guide_at: GuidePoint::PredictedX0,
+                ..guided
+            },
+            Scoring {
+                guidance_penetration: 0.1,
                 ..guided
             },
             Scoring {

@@ -125,6 +125,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             guidance: args.guidance,
             guidance_last: args.guidance_last,
             guidance_clip: 0.1,
+            guidance_penetration: 0.0,
             ddim: 0,
             guide_at: model::GuidePoint::Mean,
             eta: 0.0,

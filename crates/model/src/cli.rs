@@ -157,6 +157,11 @@ pub struct SampleArgs {
     /// `model::DEFAULT_GUIDANCE_CLIP` for the measurement).
     #[arg(long, default_value_t = DEFAULT_GUIDANCE_CLIP)]
     pub guidance_clip: f64,
+    /// Weight a3 of a penetration term added to the guidance loss (0: the paper's L_phys;
+    /// `gagrasp refine` uses 0.1). The success test ignores penetration, and the paper's loss
+    /// leaves guided samples about 15 mm inside the object.
+    #[arg(long, default_value_t = 0.0)]
+    pub guidance_penetration: f64,
     /// Sample with DDIM on N quadratically spaced steps of the trained T (8: about 12 times
     /// faster than all T = 100, and as good with the shipped model); 0: the paper's ancestral
     /// sampler on all T.
@@ -364,6 +369,13 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
             "physics guidance needs the object's surface: pass --object MESH as well",
         ));
     }
+    if !(args.guidance_penetration.is_finite() && args.guidance_penetration >= 0.0) {
+        return Err(ModelError::config(
+            "--guidance-penetration",
+            format!("{} is not a weight >= 0", args.guidance_penetration),
+        ));
+    }
+    let phys = guidance_loss(args.guidance_penetration);
     let opts = SamplerOptions {
         n: args.n,
         seed: args.seed,
@@ -385,7 +397,7 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
         .size_warning(cloud_diagonal(cloud.iter().copied()))
         .into_iter()
         .collect();
-    let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), &opts)?;
+    let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), &opts, &phys)?;
     Ok(SampleOutcome {
         warnings,
         ..write_grasps(&args.out, &hand, &name, &grasps)?
@@ -414,23 +426,33 @@ pub fn load_scaled_mesh(path: &Path, scale: f64) -> Result<geom::Mesh> {
     )?)
 }
 
+/// The physics loss that guides sampling: the paper's L_phys (`diffphys::PhysConfig::default`)
+/// plus `penetration_weight` times this project's penetration term.
+pub fn guidance_loss(penetration_weight: f64) -> diffphys::PhysConfig {
+    diffphys::PhysConfig {
+        penetration_weight,
+        ..diffphys::PhysConfig::default()
+    }
+}
+
 /// Grasps for `mesh` (object frame, metres): the model sees 2048 surface samples (seeded by
-/// `opts.seed`), and with `opts.guidance > 0` the mesh's physics loss guides sampling.
+/// `opts.seed`), and with `opts.guidance > 0` the mesh's physics loss `phys` guides sampling.
 pub fn sample_for_mesh(
     model: &GraspDenoiser,
     ckpt: &Checkpoint,
     hand: &Arc<HandModel>,
-    mesh: &geom::Mesh,
-    name: &str,
+    (mesh, name): (&geom::Mesh, &str),
     opts: &SamplerOptions,
+    phys: &diffphys::PhysConfig,
 ) -> Result<Vec<Vec<f64>>> {
     let cloud = object_cloud(mesh, name, ckpt.meta.model.cloud_points, opts.seed);
-    sample_for_cloud(model, ckpt, hand, &cloud, Some(mesh), opts)
+    sample_for_cloud(model, ckpt, hand, &cloud, Some(mesh), opts, phys)
 }
 
 /// Grasps for an object the model sees as `cloud` (object frame, metres, the checkpoint's point
-/// count). With `opts.guidance > 0`, L_phys of `mesh` guides the last steps: mu_hat = mu - lambda
-/// grad L_phys (`diffphys::PhysLoss`, paper section 4.3; descent, where the paper prints +).
+/// count). With `opts.guidance > 0`, the loss `phys` of `mesh` guides the last steps:
+/// mu_hat = mu - lambda grad L_phys (`diffphys::PhysLoss`, paper section 4.3; descent, where the
+/// paper prints +).
 pub fn sample_for_cloud(
     model: &GraspDenoiser,
     ckpt: &Checkpoint,
@@ -438,13 +460,14 @@ pub fn sample_for_cloud(
     cloud: &[[f64; 3]],
     mesh: Option<&geom::Mesh>,
     opts: &SamplerOptions,
+    phys: &diffphys::PhysConfig,
 ) -> Result<Vec<Vec<f64>>> {
     let sampler = Sampler::new(model, &ckpt.meta.normaliser)?;
     match mesh {
         Some(mesh) if opts.guidance > 0.0 => {
             let field = diffphys::ObjectField::from_mesh(mesh, &diffphys::FieldOptions::default())
                 .map_err(|e| ModelError::Guidance(e.to_string()))?;
-            let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::default())
+            let loss = diffphys::PhysLoss::new(&field, hand, *phys)
                 .map_err(|e| ModelError::Guidance(e.to_string()))?;
             let guidance = PhysGuidance::new(loss)?;
             sampler.sample(cloud, opts, Some(&guidance as &dyn Guidance))

@@ -7,7 +7,6 @@
 //! backward pass ([`sum_gradients`]). Both combine their parts in a fixed order, so results do
 //! not depend on the thread count.
 
-use crate::error::Result;
 use candle_core::backprop::GradStore;
 use candle_core::{DType, Tensor, Var};
 use rayon::prelude::*;
@@ -28,8 +27,8 @@ pub const INFERENCE_CHUNK: usize = 16;
 pub fn predict_in_chunks<E: Send>(
     x: &[f32],
     t: &[usize],
-    predict: impl Fn(&[f32], &[usize]) -> std::result::Result<Vec<f32>, E> + Sync,
-) -> std::result::Result<Vec<f32>, E> {
+    predict: impl Fn(&[f32], &[usize]) -> Result<Vec<f32>, E> + Sync,
+) -> Result<Vec<f32>, E> {
     if t.len() <= INFERENCE_CHUNK || !x.len().is_multiple_of(t.len()) {
         return predict(x, t);
     }
@@ -38,38 +37,46 @@ pub fn predict_in_chunks<E: Send>(
         .par_chunks(INFERENCE_CHUNK * d)
         .zip(t.par_chunks(INFERENCE_CHUNK))
         .map(|(x, t)| predict(x, t))
-        .collect::<std::result::Result<Vec<_>, E>>()?;
+        .collect::<Result<Vec<_>, E>>()?;
     Ok(rows.concat())
 }
 
-/// The value and the parameter gradients of `L = sum_i loss(parts[i])`.
+/// The value and the parameter gradients of `L = sum_i loss(parts[i])`, with each part's extra
+/// output `A` (in part order).
 ///
 /// Each part's loss is built and back-propagated on its own (on rayon's workers), its gradients
 /// with respect to `params` kept and the rest of its graph dropped; then the gradients are summed
 /// in part order, `((g_0 + g_1) + g_2) + ...`, and so is the value (in f64). The parts must share
 /// nothing but the parameters (in training: one object each, its encoder pass included).
-pub fn sum_gradients<T: Sync>(
+pub fn sum_gradients<T, A, E>(
     parts: &[T],
     params: &[(String, Var)],
-    loss: impl Fn(&T) -> Result<Tensor> + Sync,
-) -> Result<(f64, GradStore)> {
+    loss: impl Fn(&T) -> Result<(Tensor, A), E> + Sync,
+) -> Result<(f64, GradStore, Vec<A>), E>
+where
+    T: Sync,
+    A: Send,
+    E: From<candle_core::Error> + Send,
+{
     let per_part = parts
         .par_iter()
         .map(|part| {
-            let l = loss(part)?;
+            let (l, extra) = loss(part)?;
             let value = l.to_dtype(DType::F64)?.to_scalar::<f64>()?;
             let grads = l.backward()?;
             let kept: Vec<Option<Tensor>> = params
                 .iter()
                 .map(|(_, p)| grads.get(p.as_tensor()).cloned())
                 .collect();
-            Ok((value, kept))
+            Ok((value, kept, extra))
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect::<Result<Vec<_>, E>>()?;
     let mut total = 0.0;
+    let mut extras = Vec::with_capacity(per_part.len());
     let mut sums: Vec<Option<Tensor>> = vec![None; params.len()];
-    for (value, kept) in per_part {
+    for (value, kept, extra) in per_part {
         total += value;
+        extras.push(extra);
         for (sum, g) in sums.iter_mut().zip(kept) {
             *sum = match (sum.take(), g) {
                 (Some(a), Some(g)) => Some((a + g)?),
@@ -83,5 +90,5 @@ pub fn sum_gradients<T: Sync>(
             store.insert(p.as_tensor(), g);
         }
     }
-    Ok((total, store))
+    Ok((total, store, extras))
 }

@@ -333,8 +333,9 @@ impl Trainer {
         if count == 0 {
             return Err(ModelError::config("training", "empty batch"));
         }
-        let (value, grads) =
-            sum_gradients(&batch, self.opt.params(), |d| self.object_loss(d, count))?;
+        let (value, grads, _) = sum_gradients(&batch, self.opt.params(), |d| {
+            Ok::<_, ModelError>((self.object_loss(d, count)?, ()))
+        })?;
         if !value.is_finite() {
             return Err(ModelError::NonFinite {
                 what: "training loss".into(),

@@ -93,6 +93,7 @@ fn train_resume_and_sample_through_the_cli_functions() {
         guidance: 0.0,
         guidance_last: None,
         guidance_clip: 0.0,
+        guidance_penetration: 0.0,
         ddim: 0,
         guide_at: model::GuidePoint::Mean,
         eta: 0.0,
@@ -110,6 +111,12 @@ fn train_resume_and_sample_through_the_cli_functions() {
             None => assert!(warnings.is_empty(), "{warnings:?}"),
         }
     }
+    let err = run_sample(&SampleArgs {
+        guidance_penetration: -1.0,
+        ..sample_args(1.0)
+    })
+    .unwrap_err();
+    assert!(err.to_string().contains("--guidance-penetration"), "{err}");
     let s = run_sample(&sample_args(1.0)).unwrap();
     let file = hand::io::GraspFile::read(&s.json).unwrap();
     assert_eq!(file.grasps.len(), 3);

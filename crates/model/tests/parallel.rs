@@ -99,9 +99,14 @@ fn summed_part_gradients_equal_the_gradient_of_the_summed_loss() {
         .into_iter()
         .enumerate()
         .collect();
-    let (value, grads) = pool(3)
-        .install(|| sum_gradients(&parts, &params, |p| part_loss(&w, &v, p)))
+    let (value, grads, extras) = pool(3)
+        .install(|| {
+            sum_gradients(&parts, &params, |p| {
+                Ok::<_, model::ModelError>((part_loss(&w, &v, p)?, p.0))
+            })
+        })
         .unwrap();
+    assert_eq!(extras, [0, 1, 2], "extras out of part order");
 
     let mut whole = part_loss(&w, &v, &parts[0]).unwrap();
     for p in &parts[1..] {
