@@ -20,7 +20,7 @@ use candle_core::Tensor;
 use hand::HandModel;
 use model::optim::{AdamW, Ema};
 use model::progress::TrainObserver;
-use model::trainer::{StepReport, TrainSummary};
+use model::trainer::{batch_objects, StepReport, TrainSummary};
 use model::{GraspDataset, TrainConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -206,18 +206,10 @@ impl BaselineTrainer {
 
     /// Update `k`'s batch: per object its grasp picks and the seed of its model's own draws.
     fn batch(&self, k: usize) -> Vec<ObjectDraw> {
-        let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
-        rng.set_stream(k as u64 + 1);
-        let n_obj = self.dataset.objects.len();
-        let mut order: Vec<usize> = (0..n_obj).collect();
-        let take = self.cfg.objects_per_batch.min(n_obj);
-        for i in 0..take {
-            let j = rng.random_range(i..n_obj);
-            order.swap(i, j);
-        }
-        order[..take]
-            .iter()
-            .map(|&object| {
+        let (mut rng, objects) = batch_objects(&self.cfg, k, self.dataset.objects.len());
+        objects
+            .into_iter()
+            .map(|object| {
                 let n = self.dataset.objects[object].grasps.len();
                 ObjectDraw {
                     object,

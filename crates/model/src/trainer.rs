@@ -97,6 +97,22 @@ impl TrainConfig {
     }
 }
 
+/// The random generator of update `k` (ChaCha8 seeded with `cfg.seed`, stream `k + 1`) and the
+/// batch's `min(objects_per_batch, n_objects)` distinct objects, drawn from it by a partial
+/// Fisher-Yates shuffle; the generator is left to draw the rest of the batch.
+pub fn batch_objects(cfg: &TrainConfig, k: usize, n_objects: usize) -> (ChaCha8Rng, Vec<usize>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    rng.set_stream(k as u64 + 1);
+    let mut order: Vec<usize> = (0..n_objects).collect();
+    let take = cfg.objects_per_batch.min(n_objects);
+    for i in 0..take {
+        let j = rng.random_range(i..n_objects);
+        order.swap(i, j);
+    }
+    order.truncate(take);
+    (rng, order)
+}
+
 /// One object's part of an update's batch.
 struct ObjectDraw {
     /// Index into the dataset's objects.
@@ -277,20 +293,12 @@ impl Trainer {
 
     /// Update `k`'s batch: its objects, and per object the noisy grasps, their steps and noise.
     fn batch(&self, k: usize) -> Vec<ObjectDraw> {
-        let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
-        rng.set_stream(k as u64 + 1);
-        let n_obj = self.dataset.objects.len();
-        let mut order: Vec<usize> = (0..n_obj).collect();
-        let take = self.cfg.objects_per_batch.min(n_obj);
-        for i in 0..take {
-            let j = rng.random_range(i..n_obj);
-            order.swap(i, j);
-        }
+        let (mut rng, objects) = batch_objects(&self.cfg, k, self.dataset.objects.len());
         let d = grasp_len(self.dataset.normaliser.joints());
         let steps = self.ddpm.steps();
-        order[..take]
-            .iter()
-            .map(|&object| {
+        objects
+            .into_iter()
+            .map(|object| {
                 let obj = &self.dataset.objects[object];
                 let b = self.cfg.grasps_per_object;
                 let mut draw = ObjectDraw {
