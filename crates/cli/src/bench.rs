@@ -7,7 +7,7 @@
 
 use anyhow::{bail, Context};
 use hand::HandModel;
-use model::cli::{guidance_loss, load_denoiser, sample_for_mesh};
+use model::cli::{load_denoiser, sample_for_mesh};
 use model::data::{object_cloud, RawObject};
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
@@ -115,7 +115,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
                 &hand,
                 (&mesh, &name),
                 opts,
-                &guidance_loss(0.0),
+                &diffphys::PhysConfig::default(),
             )?;
             if k == 0 {
                 grasps = sampled;

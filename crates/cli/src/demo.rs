@@ -5,7 +5,7 @@
 
 use anyhow::{bail, Context};
 use hand::io::GraspFile;
-use model::cli::{guidance_loss, load_denoiser, sample_for_mesh, write_grasps};
+use model::cli::{load_denoiser, sample_for_mesh, write_grasps};
 use model::{Checkpoint, SamplerOptions};
 use serde_json::json;
 use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
@@ -144,7 +144,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         &hand,
         (&mesh, &name),
         &opts,
-        &guidance_loss(0.0),
+        &diffphys::PhysConfig::default(),
     )?;
     bar.finish_and_clear();
     timer.lap("sample");

@@ -170,12 +170,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
             "--n and --steps must be at least 1".into(),
         ));
     }
-    if !(args.guidance_penetration >= 0.0 && args.guidance_penetration.is_finite()) {
-        return Err(ExperimentError::Input(format!(
-            "--guidance-penetration {} must be a weight >= 0",
-            args.guidance_penetration
-        )));
-    }
+    model::cli::guidance_loss(args.guidance_penetration)?;
     if !(args.guidance_clip > 0.0 && args.guidance_clip.is_finite()) {
         return Err(ExperimentError::Input(format!(
             "--guidance-clip {} must be a positive number",

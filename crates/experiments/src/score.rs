@@ -331,7 +331,7 @@ pub fn score(
         let mut grasps = match generator.iterative() {
             Some(iterative) if scoring.lambda > 0.0 => {
                 let field = object_field(object)?;
-                let phys = model::cli::guidance_loss(scoring.guidance_penetration);
+                let phys = model::cli::guidance_loss(scoring.guidance_penetration)?;
                 let loss = diffphys::PhysLoss::new(&field, hand, phys).map_err(phys_error)?;
                 let guidance = PhysGuidance::new(loss)?;
                 iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?

@@ -369,13 +369,7 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
             "physics guidance needs the object's surface: pass --object MESH as well",
         ));
     }
-    if !(args.guidance_penetration.is_finite() && args.guidance_penetration >= 0.0) {
-        return Err(ModelError::config(
-            "--guidance-penetration",
-            format!("{} is not a weight >= 0", args.guidance_penetration),
-        ));
-    }
-    let phys = guidance_loss(args.guidance_penetration);
+    let phys = guidance_loss(args.guidance_penetration)?;
     let opts = SamplerOptions {
         n: args.n,
         seed: args.seed,
@@ -427,12 +421,19 @@ pub fn load_scaled_mesh(path: &Path, scale: f64) -> Result<geom::Mesh> {
 }
 
 /// The physics loss that guides sampling: the paper's L_phys (`diffphys::PhysConfig::default`)
-/// plus `penetration_weight` times this project's penetration term.
-pub fn guidance_loss(penetration_weight: f64) -> diffphys::PhysConfig {
-    diffphys::PhysConfig {
+/// plus `penetration_weight` times this project's penetration term (`--guidance-penetration`,
+/// refused unless finite and >= 0).
+pub fn guidance_loss(penetration_weight: f64) -> Result<diffphys::PhysConfig> {
+    if !(penetration_weight.is_finite() && penetration_weight >= 0.0) {
+        return Err(ModelError::config(
+            "--guidance-penetration",
+            format!("{penetration_weight} is not a weight >= 0"),
+        ));
+    }
+    Ok(diffphys::PhysConfig {
         penetration_weight,
         ..diffphys::PhysConfig::default()
-    }
+    })
 }
 
 /// Grasps for `mesh` (object frame, metres): the model sees 2048 surface samples (seeded by
