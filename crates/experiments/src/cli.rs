@@ -27,6 +27,10 @@ pub struct ExperimentArgs {
     /// Where models trained by experiments are kept (re-used by later runs).
     #[arg(long, default_value = "runs/experiments")]
     pub runs: PathBuf,
+    /// The score ledger: every score computed, kept for later runs (committed with the reports,
+    /// so a fresh clone rebuilds them without training again).
+    #[arg(long, default_value = "docs/results/scores")]
+    pub scores: PathBuf,
     /// The GAGrasp checkpoint trained on all the data (default: the shipped one).
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
@@ -89,8 +93,8 @@ pub struct ExperimentArgs {
     /// Steps of standalone `refine` after sampling, in `refinement`.
     #[arg(long, default_value_t = 100)]
     pub refine_iters: usize,
-    /// Score again (and replace) each score cached under RUNS/scores that lacks a figure added
-    /// after it was cached (the success rates with at most 5 mm of penetration).
+    /// Score again (and replace) each score in the ledger that lacks a figure added after it was
+    /// kept (the success rates with at most 5 mm of penetration).
     #[arg(long)]
     pub rescore: bool,
     /// Internal: measure one model for `params` and print JSON.
@@ -239,6 +243,9 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         fractions,
         lambdas,
         scales,
+        ledger: crate::ledger::Ledger {
+            dir: args.scores.clone(),
+        },
         rescore: args.rescore,
         lambda: args.lambda,
         refine_iters: args.refine_iters,

@@ -4,6 +4,7 @@
 
 pub mod cli;
 pub mod error;
+pub mod ledger;
 pub mod models;
 pub mod objects;
 pub mod plot;

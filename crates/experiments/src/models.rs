@@ -7,6 +7,7 @@
 //! experiment can be stopped and continued.
 
 use crate::error::{ExperimentError, Result};
+use crate::ledger::{fingerprint, ModelIdentity};
 use baselines::{
     Baseline, BaselineTrainer, GagraspGenerator, GraspGenerator, Preset, TrainingGrasps,
 };
@@ -21,6 +22,21 @@ use std::sync::Arc;
 
 /// Updates between the checkpoints of a model an experiment trains.
 pub const RESUME_EVERY: usize = 100;
+
+/// The revision of the way experiments train their models, part of every trained model's
+/// [`ModelIdentity`]: bump it with any change that gives a recipe other weights, so the score
+/// ledger's entries of the old weights are no longer found.
+pub const TRAINING_REVISION: u32 = 1;
+
+/// The weights file of a model at `location` (a checkpoint directory, a run directory holding
+/// one, or a file), if present.
+fn weights_file(location: &Path) -> Option<PathBuf> {
+    ["model.safetensors", "checkpoint/model.safetensors"]
+        .iter()
+        .map(|f| location.join(f))
+        .chain(std::iter::once(location.to_path_buf()))
+        .find(|p| p.is_file())
+}
 
 /// What training the GAGrasp run in `dir` still needs: none (`None`, finished), a resume
 /// (`Some(true)`) or all of it (`Some(false)`, no checkpoint).
@@ -258,6 +274,65 @@ impl ModelStore {
         )?)
     }
 
+    /// What determines the weights of `kind` at `fraction`: the shipped checkpoint's bytes for
+    /// GAGrasp at fraction 1; otherwise the recipe this store trains it with (the run's name,
+    /// the training settings, [`TRAINING_REVISION`] and the fingerprint of the dataset's manifest
+    /// and grasps).
+    pub fn identity(&self, kind: ModelKind, fraction: f64) -> Result<ModelIdentity> {
+        if kind == ModelKind::Gagrasp && fraction >= 1.0 {
+            let file = weights_file(&self.gagrasp_checkpoint).ok_or_else(|| {
+                ExperimentError::Input(format!(
+                    "no GAGrasp weights in {}",
+                    self.gagrasp_checkpoint.display()
+                ))
+            })?;
+            return Ok(ModelIdentity::File(fingerprint(&file)?));
+        }
+        let data = format!(
+            "data {} {}",
+            fingerprint(&self.data.join("manifest.json"))?,
+            fingerprint(&self.data.join("grasps.json"))?
+        );
+        let name = match kind {
+            ModelKind::TrainingGrasps => {
+                format!("{}-f{fraction}-seed{}", kind.name(), self.seed)
+            }
+            _ => self
+                .run_dir(kind, fraction)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+        };
+        let settings = match kind {
+            ModelKind::Gagrasp => {
+                let a = self.gagrasp_train_args(fraction);
+                format!(
+                    " size {:?} keypoints {} surface {} schedule {:?} batch {}x{} lr {}",
+                    a.size,
+                    a.keypoints,
+                    a.surface,
+                    a.schedule,
+                    a.objects_per_batch,
+                    a.grasps_per_object,
+                    a.lr
+                )
+            }
+            _ => String::new(),
+        };
+        Ok(ModelIdentity::Recipe(format!(
+            "{name} rev{TRAINING_REVISION}{settings} {data}"
+        )))
+    }
+
+    /// The fingerprint of the weights of `kind` at `fraction` when they are present and fully
+    /// trained (`None` otherwise, and for the control, which has none).
+    pub fn weights_fingerprint(&self, kind: ModelKind, fraction: f64) -> Option<String> {
+        if kind == ModelKind::TrainingGrasps || self.is_unfinished(kind, fraction) {
+            return None;
+        }
+        fingerprint(&weights_file(&self.location(kind, fraction))?).ok()
+    }
+
     /// The runs directory of `kind` at `fraction` (for reports).
     pub fn location(&self, kind: ModelKind, fraction: f64) -> PathBuf {
         match kind {
@@ -269,7 +344,7 @@ impl ModelStore {
 }
 
 /// `path` for reports: relative to the working directory when inside it (so reports do not carry
-/// this machine's absolute paths), marked when missing.
+/// this machine's absolute paths), marked when missing (its scores then come from the ledger).
 pub fn describe(path: &Path) -> String {
     let shown = std::fs::canonicalize(path)
         .ok()
@@ -281,6 +356,9 @@ pub fn describe(path: &Path) -> String {
     if path.exists() {
         shown.display().to_string()
     } else {
-        format!("{} (missing)", shown.display())
+        format!(
+            "{} (not on this machine: scored earlier, from the score ledger)",
+            shown.display()
+        )
     }
 }

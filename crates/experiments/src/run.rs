@@ -9,6 +9,7 @@
 //! * `object-size`: per-object success against the bounding-box diagonal, every model.
 
 use crate::error::{ExperimentError, Result};
+use crate::ledger::{score_key, Ledger};
 use crate::models::{ModelKind, ModelStore};
 use crate::objects::{split_diagonal_range, split_objects, TestObject};
 use crate::plot::{Chart, Series};
@@ -53,7 +54,9 @@ pub struct Setup {
     pub lambdas: Vec<f64>,
     /// Object scale factors of `object-size` (1: the objects as they are).
     pub scales: Vec<f64>,
-    /// Score again where a cached score lacks a figure added after it was cached.
+    /// Where scores are kept across runs and sessions.
+    pub ledger: Ledger,
+    /// Score again where a kept score lacks a figure added after it was kept.
     pub rescore: bool,
     /// Lambda of the refinement experiment.
     pub lambda: f64,
@@ -114,33 +117,10 @@ const SCORE_HEADER: [&str; 9] = [
     "fingertip-only %",
 ];
 
-/// The identity of a trained model's weights: its location plus the size and modification time of
-/// its weights file, or of the location itself when that is a file (the control's grasp file), so
-/// a retrained model gets a new identity. It ends in `#` when there are no weights yet.
-fn weights_identity(location: &Path) -> String {
-    let file = ["model.safetensors", "checkpoint/model.safetensors"]
-        .iter()
-        .map(|f| location.join(f))
-        .chain(std::iter::once(location.to_path_buf()))
-        .find(|p| p.is_file());
-    let stamp = file
-        .and_then(|f| std::fs::metadata(f).ok())
-        .map(|m| {
-            let t = m
-                .modified()
-                .ok()
-                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-                .map_or(0, |d| d.as_nanos());
-            format!("{}-{t}", m.len())
-        })
-        .unwrap_or_default();
-    format!("{}#{stamp}", location.display())
-}
-
 /// Scores `kind` (trained on `fraction`; trained first if it is not yet) with `scoring`, re-using
-/// a score computed before for the same weights, objects and scoring (kept under `RUNS/scores/`),
-/// so experiments that share a configuration (the canonical scores of `ood-poses`, `refinement`,
-/// `object-size`, the sweep's lambda = 0) pay for it once.
+/// the score the ledger keeps for the same model, objects and scoring, so experiments that share a
+/// configuration (the canonical scores of `ood-poses`, `refinement`, `object-size`, the sweep's
+/// lambda = 0) pay for it once, in this session or any earlier one.
 fn cached_score(setup: &Setup, kind: ModelKind, fraction: f64, scoring: &Scoring) -> Result<Score> {
     cached_score_on(setup, &setup.objects, kind, fraction, scoring)
 }
@@ -153,38 +133,22 @@ fn cached_score_on(
     fraction: f64,
     scoring: &Scoring,
 ) -> Result<Score> {
-    // an untrained (or half-trained) model is trained (by building its generator) before its
-    // identity is known; a trained one is only loaded on a cache miss
-    let location = setup.store.location(kind, fraction);
-    let mut identity = weights_identity(&location);
-    let mut generator = None;
-    if identity.ends_with('#') || setup.store.is_unfinished(kind, fraction) {
-        generator = Some(setup.store.generator(kind, fraction, &setup.hand)?);
-        identity = weights_identity(&location);
-    }
     let names: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
-    let key = format!("{}|{}|{:?}|{}", kind.name(), identity, names, scoring.key());
-    let path = setup
-        .store
-        .runs
-        .join("scores")
-        .join(format!("{:016x}.json", model::data::name_hash(&key)));
-    if let Some(s) = std::fs::read(&path)
-        .ok()
-        .and_then(|b| serde_json::from_slice::<Score>(&b).ok())
+    let identity = setup.store.identity(kind, fraction)?;
+    let key = score_key(kind.name(), &identity, &names, &scoring.key());
+    let present = setup.store.weights_fingerprint(kind, fraction);
+    if let Some(s) = setup
+        .ledger
+        .get(&key, present.as_deref())
         .filter(|s| !setup.rescore || s.is_complete())
     {
         return Ok(s);
     }
-    let generator = match generator {
-        Some(g) => g,
-        None => setup.store.generator(kind, fraction, &setup.hand)?,
-    };
+    let generator = setup.store.generator(kind, fraction, &setup.hand)?;
     let s = score(generator.as_ref(), &setup.hand, objects, scoring)?;
-    std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))
-        .map_err(|e| ExperimentError::Input(format!("cannot create {}: {e}", path.display())))?;
-    let json = serde_json::to_vec(&s).map_err(|e| ExperimentError::Input(e.to_string()))?;
-    geom::write_atomic(&path, &json)?;
+    setup
+        .ledger
+        .put(&key, setup.store.weights_fingerprint(kind, fraction), &s)?;
     Ok(s)
 }
 

@@ -1,7 +1,8 @@
-//! An experiment interrupted while it trains a model resumes it: a GAGrasp data-efficiency model,
-//! or a baseline, stopped after 2 of 4 updates and finished by the store has the weights of an
-//! uninterrupted run, bit for bit. Needs the dataset in `data/synth` and the meshes in
-//! `../shared`; skips without them.
+//! An experiment's work outlasts it. One interrupted while it trains a model resumes it: a GAGrasp
+//! data-efficiency model, or a baseline, stopped after 2 of 4 updates and finished by the store
+//! has the weights of an uninterrupted run, bit for bit. And a report is rebuilt from the score
+//! ledger alone once the models it trained are gone. Needs the dataset in `data/synth` and the
+//! meshes in `../shared`; skips without them.
 
 use experiments::models::{ModelKind, ModelStore};
 use model::cli::ModelSize;
@@ -92,4 +93,48 @@ fn an_interrupted_baseline_resumes_to_the_uninterrupted_weights() {
     assert!(weights(&whole, kind, fraction) == weights(&halves, kind, fraction));
     let _ = std::fs::remove_dir_all(&a);
     let _ = std::fs::remove_dir_all(&b);
+}
+
+#[test]
+fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
+    let runs = tmp("ledger");
+    let Some(store) = store(&runs) else {
+        eprintln!("skipped: data/synth or ../shared not found");
+        return;
+    };
+    let objects =
+        experiments::run::load_objects(&store.data, &store.meshes, "test", Some(1), &runs).unwrap();
+    let kind = ModelKind::Baseline(baselines::Preset::FfhnetTiny);
+    let out = runs.join("report");
+    let setup = experiments::Setup {
+        models: vec![kind],
+        objects,
+        scoring: experiments::Scoring::new(2, 0),
+        fractions: vec![0.05],
+        lambdas: vec![],
+        scales: vec![1.0],
+        ledger: experiments::ledger::Ledger {
+            dir: runs.join("ledger"),
+        },
+        rescore: false,
+        lambda: 1.0,
+        refine_iters: 0,
+        out: out.clone(),
+        command: "test".into(),
+        hand: Arc::new(hand::HandModel::shadowhand().unwrap()),
+        store,
+    };
+    let report = experiments::Experiment::DataEfficiency;
+    experiments::run(report, &setup).unwrap();
+    let first = std::fs::read(out.join("data-efficiency.json")).unwrap();
+    let model_dir = setup.store.location(kind, 0.05);
+    assert!(model_dir.is_dir(), "the experiment trained its model");
+
+    std::fs::remove_dir_all(&model_dir).unwrap();
+    std::fs::remove_file(out.join("data-efficiency.json")).unwrap();
+    experiments::run(report, &setup).unwrap();
+    assert!(!model_dir.exists(), "the model was trained again");
+    let second = std::fs::read(out.join("data-efficiency.json")).unwrap();
+    assert!(first == second, "the rebuilt report's scores differ");
+    let _ = std::fs::remove_dir_all(&runs);
 }

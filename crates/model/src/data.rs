@@ -140,7 +140,13 @@ impl GraspDataset {
 
 /// A stable 64-bit FNV-1a hash (seeds per object name).
 pub fn name_hash(name: &str) -> u64 {
-    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+    bytes_hash(name.as_bytes())
+}
+
+/// The 64-bit FNV-1a hash of `bytes`: stable across runs, machines and versions (a file's
+/// fingerprint, a seed from a name).
+pub fn bytes_hash(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
         (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
     })
 }
