@@ -97,6 +97,11 @@ pub struct ExperimentArgs {
     /// kept (the success rates with at most 5 mm of penetration).
     #[arg(long)]
     pub rescore: bool,
+    /// Never train: build the report from the score ledger and the models already trained.
+    /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
+    /// error naming the first one.
+    #[arg(long)]
+    pub no_train: bool,
     /// Internal: measure one model for `params` and print JSON.
     #[arg(long, hide = true)]
     pub probe: Option<String>,
@@ -247,6 +252,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
             dir: args.scores.clone(),
         },
         rescore: args.rescore,
+        no_train: args.no_train,
         lambda: args.lambda,
         refine_iters: args.refine_iters,
         out: args.out.clone(),

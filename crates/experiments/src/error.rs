@@ -19,6 +19,9 @@ pub enum ExperimentError {
     Hand(#[from] hand::HandError),
     #[error("physics loss: {0}")]
     Phys(String),
+    /// A score that needs a model trained (or its training finished), asked for with `--no-train`.
+    #[error("{0} is not trained yet and --no-train forbids training it")]
+    Untrained(String),
     /// A bad argument or input file.
     #[error("{0}")]
     Input(String),

@@ -58,6 +58,9 @@ pub struct Setup {
     pub ledger: Ledger,
     /// Score again where a kept score lacks a figure added after it was kept.
     pub rescore: bool,
+    /// Never train: a score that needs a model trained fails with
+    /// [`ExperimentError::Untrained`] (`data-efficiency` lists it as pending instead).
+    pub no_train: bool,
     /// Lambda of the refinement experiment.
     pub lambda: f64,
     /// Standalone refinement steps of the refinement experiment.
@@ -143,6 +146,13 @@ fn cached_score_on(
         .filter(|s| !setup.rescore || s.is_complete())
     {
         return Ok(s);
+    }
+    if setup.no_train && (present.is_none() && kind != ModelKind::TrainingGrasps) {
+        return Err(ExperimentError::Untrained(format!(
+            "{} at fraction {fraction} ({})",
+            kind.name(),
+            crate::models::describe(&setup.store.location(kind, fraction))
+        )));
     }
     let generator = setup.store.generator(kind, fraction, &setup.hand)?;
     let s = score(generator.as_ref(), &setup.hand, objects, scoring)?;
@@ -243,6 +253,7 @@ fn data_efficiency(
         setup.store.steps, setup.store.seed
     ));
     let mut rows = Vec::new();
+    let mut pending = Vec::new();
     let mut isaac: Vec<Series> = Vec::new();
     let mut diversity: Vec<Series> = Vec::new();
     for &m in &setup.models {
@@ -255,8 +266,14 @@ fn data_efficiency(
             points: Vec::new(),
         };
         for &f in &setup.fractions {
-            let s = cached_score(setup, m, f, &setup.scoring)?;
             let label = format!("{} @ {}%", m.name(), 100.0 * f);
+            let s = match cached_score(setup, m, f, &setup.scoring) {
+                Err(ExperimentError::Untrained(_)) => {
+                    pending.push(label);
+                    continue;
+                }
+                s => s?,
+            };
             rows.push(score_row(&label, &s));
             si.points.push((100.0 * f, 100.0 * s.isaac()));
             if let Some(d) = s.diversity() {
@@ -268,6 +285,12 @@ fn data_efficiency(
         diversity.push(sd);
     }
     report.table(&SCORE_HEADER, &rows);
+    if !pending.is_empty() {
+        report.line(&format!(
+            "Pending (built with `--no-train`; these models are not trained yet): {}.",
+            pending.join(", ")
+        ));
+    }
     let out = &setup.out;
     Chart {
         title: "Data efficiency: isaac success".into(),

@@ -106,7 +106,7 @@ fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
         experiments::run::load_objects(&store.data, &store.meshes, "test", Some(1), &runs).unwrap();
     let kind = ModelKind::Baseline(baselines::Preset::FfhnetTiny);
     let out = runs.join("report");
-    let setup = experiments::Setup {
+    let mut setup = experiments::Setup {
         models: vec![kind],
         objects,
         scoring: experiments::Scoring::new(2, 0),
@@ -117,6 +117,7 @@ fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
             dir: runs.join("ledger"),
         },
         rescore: false,
+        no_train: false,
         lambda: 1.0,
         refine_iters: 0,
         out: out.clone(),
@@ -136,5 +137,25 @@ fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
     assert!(!model_dir.exists(), "the model was trained again");
     let second = std::fs::read(out.join("data-efficiency.json")).unwrap();
     assert!(first == second, "the rebuilt report's scores differ");
+
+    // without training, a fraction never trained is listed as pending, the rest as before
+    setup.no_train = true;
+    setup.fractions = vec![0.05, 0.1];
+    experiments::run(report, &setup).unwrap();
+    assert!(
+        !setup.store.location(kind, 0.1).exists(),
+        "--no-train trained"
+    );
+    let third = std::fs::read(out.join("data-efficiency.json")).unwrap();
+    assert!(first == third, "the pending fraction changed the scores");
+    let md = std::fs::read_to_string(out.join("data-efficiency.md")).unwrap();
+    assert!(md.contains("Pending") && md.contains("@ 10%"), "{md}");
+    // an experiment that cannot list a score as pending stops with an error naming the model
+    let err = experiments::run(experiments::Experiment::OodPoses, &setup).unwrap_err();
+    assert!(
+        matches!(err, experiments::ExperimentError::Untrained(_)),
+        "{err}"
+    );
+    assert!(err.to_string().contains("ffhnet"), "{err}");
     let _ = std::fs::remove_dir_all(&runs);
 }
