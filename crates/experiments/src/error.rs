@@ -20,7 +20,7 @@ pub enum ExperimentError {
     #[error("physics loss: {0}")]
     Phys(String),
     /// A score that needs a model trained (or its training finished), asked for with `--no-train`.
-    #[error("{0} is not trained yet and --no-train forbids training it")]
+    #[error("{0} has no score in the ledger and is not trained; --no-train forbids training it")]
     Untrained(String),
     /// A bad argument or input file.
     #[error("{0}")]

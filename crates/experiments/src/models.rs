@@ -324,10 +324,22 @@ impl ModelStore {
         )))
     }
 
+    /// Whether building the generator of `kind` at `fraction` trains it (from scratch or from an
+    /// interrupted checkpoint): never for the store's GAGrasp checkpoint or the control.
+    pub fn needs_training(&self, kind: ModelKind, fraction: f64) -> bool {
+        let dir = self.run_dir(kind, fraction);
+        match kind {
+            ModelKind::Gagrasp if fraction >= 1.0 => false,
+            ModelKind::Gagrasp => training_left(&dir).is_some(),
+            ModelKind::Baseline(_) => baseline_training_left(&dir).is_some(),
+            ModelKind::TrainingGrasps => false,
+        }
+    }
+
     /// The fingerprint of the weights of `kind` at `fraction` when they are present and fully
     /// trained (`None` otherwise, and for the control, which has none).
     pub fn weights_fingerprint(&self, kind: ModelKind, fraction: f64) -> Option<String> {
-        if kind == ModelKind::TrainingGrasps || self.is_unfinished(kind, fraction) {
+        if kind == ModelKind::TrainingGrasps || self.needs_training(kind, fraction) {
             return None;
         }
         fingerprint(&weights_file(&self.location(kind, fraction))?).ok()
@@ -344,7 +356,7 @@ impl ModelStore {
 }
 
 /// `path` for reports: relative to the working directory when inside it (so reports do not carry
-/// this machine's absolute paths), marked when missing (its scores then come from the ledger).
+/// this machine's absolute paths), marked when missing.
 pub fn describe(path: &Path) -> String {
     let shown = std::fs::canonicalize(path)
         .ok()
@@ -356,9 +368,6 @@ pub fn describe(path: &Path) -> String {
     if path.exists() {
         shown.display().to_string()
     } else {
-        format!(
-            "{} (not on this machine: scored earlier, from the score ledger)",
-            shown.display()
-        )
+        format!("{} (not on this machine)", shown.display())
     }
 }

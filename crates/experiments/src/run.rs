@@ -147,7 +147,7 @@ fn cached_score_on(
     {
         return Ok(s);
     }
-    if setup.no_train && (present.is_none() && kind != ModelKind::TrainingGrasps) {
+    if setup.no_train && setup.store.needs_training(kind, fraction) {
         return Err(ExperimentError::Untrained(format!(
             "{} at fraction {fraction} ({})",
             kind.name(),
@@ -233,6 +233,7 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
     report.write(&setup.out.join(format!("{}.md", experiment.name())))
 }
 
+/// Where each model of the report is; one not on this machine was scored from the ledger.
 fn models_trained_note(setup: &Setup, report: &mut Report, fraction: f64) {
     for &m in &setup.models {
         report.line(&format!(
