@@ -33,10 +33,13 @@ const PALETTE: [Rgb; 6] = [
     [255, 127, 14],
     [23, 190, 207],
 ];
-const WIDTH: u32 = 900;
+/// Width of the plotting area (pixels); the image widens with the legend instead.
+const PLOT_WIDTH: i64 = 540;
 const HEIGHT: u32 = 560;
 const LEFT: i64 = 90;
-const RIGHT: i64 = 270;
+/// The legend column's narrowest width: swatch, gap and names, which widen it as they need.
+const MIN_LEGEND: i64 = 270;
+const LEGEND_TEXT: i64 = 42;
 const TOP: i64 = 72;
 const BOTTOM: i64 = 70;
 
@@ -87,7 +90,12 @@ fn line(img: &mut Image, (x0, y0): (f64, f64), (x1, y1): (f64, f64), colour: Rgb
 impl Chart {
     /// Renders the chart.
     pub fn render(&self) -> Result<Image> {
-        let mut img = Image::new(WIDTH, HEIGHT, [255, 255, 255])?;
+        let legend = self
+            .series
+            .iter()
+            .map(|s| LEGEND_TEXT + text_width(&s.name, 2) as i64 + 16)
+            .fold(MIN_LEGEND, i64::max);
+        let mut img = Image::new((LEFT + PLOT_WIDTH + legend) as u32, HEIGHT, [255, 255, 255])?;
         let ink: Rgb = [40, 44, 52];
         let grid: Rgb = [225, 228, 232];
         let pts: Vec<(f64, f64)> = self
@@ -121,10 +129,7 @@ impl Chart {
         }
         let pad = 0.05 * (x1 - x0);
         let (x0, x1) = (x0 - pad, x1 + pad);
-        let (pw, ph) = (
-            (WIDTH as i64 - LEFT - RIGHT) as f64,
-            (HEIGHT as i64 - TOP - BOTTOM) as f64,
-        );
+        let (pw, ph) = (PLOT_WIDTH as f64, (HEIGHT as i64 - TOP - BOTTOM) as f64);
         let sx = |x: f64| LEFT as f64 + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| TOP as f64 + (1.0 - (y - y0) / (y1 - y0)) * ph;
         for t in ticks(y0, y1) {
@@ -202,9 +207,9 @@ impl Chart {
                 img.fill_rect(sx(x) as i64 - 4, sy(y) as i64 - 4, 9, 9, colour);
             }
             let ly = TOP + 10 + k as i64 * (GLYPH_HEIGHT as i64 * 2 + 12);
-            let lx = WIDTH as i64 - RIGHT + 20;
+            let lx = LEFT + PLOT_WIDTH + 20;
             img.fill_rect(lx, ly, 14, 14, colour);
-            draw_text(&mut img, lx + 22, ly, &s.name, 2, ink);
+            draw_text(&mut img, lx + LEGEND_TEXT - 20, ly, &s.name, 2, ink);
         }
         Ok(img)
     }
@@ -252,7 +257,32 @@ mod tests {
             y_range: Some((0.0, 1.0)),
         };
         let img = chart.render().unwrap();
+        assert_eq!(img.width() as i64, LEFT + PLOT_WIDTH + MIN_LEGEND);
         let count = |c: Rgb| img.pixels().iter().filter(|p| p[..3] == c).count();
         assert!(count(PALETTE[0]) > 500 && count(PALETTE[1]) > 500);
+    }
+
+    #[test]
+    fn a_long_series_name_widens_the_image_to_fit() {
+        let name = "scenediffuser-matched @ 100%";
+        let chart = Chart {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![Series {
+                name: name.into(),
+                points: vec![(0.0, 0.0), (1.0, 1.0)],
+            }],
+            lines: false,
+            y_range: None,
+        };
+        let img = chart.render().unwrap();
+        let text_end = LEFT + PLOT_WIDTH + LEGEND_TEXT + text_width(name, 2) as i64;
+        assert!(text_end > LEFT + PLOT_WIDTH + MIN_LEGEND);
+        assert!(img.width() as i64 > text_end);
+        let ink_right_of_plot = (0..img.height())
+            .flat_map(|y| (text_end as u32 - 8..text_end as u32).map(move |x| (x, y)))
+            .any(|(x, y)| img.pixel(x, y)[..3] == [40, 44, 52]);
+        assert!(ink_right_of_plot, "the name's last glyph is drawn");
     }
 }
