@@ -1,5 +1,6 @@
-//! PNG charts for the reports: series of points joined by lines (or scatter only) on linear axes
-//! with ticks, labels and a legend, drawn with `viz`'s raster image and bitmap font.
+//! PNG charts for the reports: series of points joined by lines (or scatter only) on a linear y axis
+//! and a linear or logarithmic x axis, with ticks, labels and a legend, drawn with `viz`'s raster
+//! image and bitmap font.
 
 use crate::error::Result;
 use std::path::Path;
@@ -23,6 +24,8 @@ pub struct Chart {
     pub lines: bool,
     /// Fixed y range; `None` fits the data.
     pub y_range: Option<(f64, f64)>,
+    /// Logarithmic x axis (points at x <= 0 are left out), ticks at 1, 2 and 5 times powers of ten.
+    pub log_x: bool,
 }
 
 const PALETTE: [Rgb; 6] = [
@@ -58,6 +61,20 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     while t <= hi + 1e-9 * span {
         out.push(t);
         t += step;
+    }
+    out
+}
+
+/// The values 1, 2 and 5 times a power of ten whose logarithms lie in `[lo, hi]` (log10 units).
+fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    for k in lo.floor() as i32..=hi.ceil() as i32 {
+        for m in [1.0, 2.0, 5.0] {
+            let v = m * 10f64.powi(k);
+            if (lo - 1e-9..=hi + 1e-9).contains(&v.log10()) {
+                out.push(v);
+            }
+        }
     }
     out
 }
@@ -98,12 +115,14 @@ impl Chart {
         let mut img = Image::new((LEFT + PLOT_WIDTH + legend) as u32, HEIGHT, [255, 255, 255])?;
         let ink: Rgb = [40, 44, 52];
         let grid: Rgb = [225, 228, 232];
-        let pts: Vec<(f64, f64)> = self
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter().copied())
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .collect();
+        let placed = |s: &Series| -> Vec<(f64, f64)> {
+            s.points
+                .iter()
+                .map(|&(x, y)| (if self.log_x { x.log10() } else { x }, y))
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .collect()
+        };
+        let pts: Vec<(f64, f64)> = self.series.iter().flat_map(placed).collect();
         let (mut x0, mut x1) = pts
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
@@ -145,8 +164,16 @@ impl Chart {
                 ink,
             );
         }
-        for t in ticks(x0, x1) {
-            let x = sx(t);
+        let x_ticks: Vec<(f64, f64)> = if self.log_x {
+            log_ticks(x0, x1)
+                .into_iter()
+                .map(|v| (v.log10(), v))
+                .collect()
+        } else {
+            ticks(x0, x1).into_iter().map(|v| (v, v)).collect()
+        };
+        for (at, t) in x_ticks {
+            let x = sx(at);
             line(&mut img, (x, TOP as f64), (x, TOP as f64 + ph), grid, 1);
             let s = label(t);
             draw_text(
@@ -185,12 +212,7 @@ impl Chart {
         draw_text(&mut img, 8, TOP - 26, &self.y_label, 2, ink);
         for (k, s) in self.series.iter().enumerate() {
             let colour = PALETTE[k % PALETTE.len()];
-            let mut sorted: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .copied()
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .collect();
+            let mut sorted = placed(s);
             sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
             if self.lines {
                 for w in sorted.windows(2) {
@@ -255,6 +277,7 @@ mod tests {
             ],
             lines: true,
             y_range: Some((0.0, 1.0)),
+            log_x: false,
         };
         let img = chart.render().unwrap();
         assert_eq!(img.width() as i64, LEFT + PLOT_WIDTH + MIN_LEGEND);
@@ -275,6 +298,7 @@ mod tests {
             }],
             lines: false,
             y_range: None,
+            log_x: false,
         };
         let img = chart.render().unwrap();
         let text_end = LEFT + PLOT_WIDTH + LEGEND_TEXT + text_width(name, 2) as i64;
@@ -284,5 +308,34 @@ mod tests {
             .flat_map(|y| (text_end as u32 - 8..text_end as u32).map(move |x| (x, y)))
             .any(|(x, y)| img.pixel(x, y)[..3] == [40, 44, 52]);
         assert!(ink_right_of_plot, "the name's last glyph is drawn");
+    }
+
+    #[test]
+    fn a_log_axis_puts_each_decade_the_same_width_apart() {
+        let chart = Chart {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![Series {
+                name: "a".into(),
+                points: vec![(1.0, 0.0), (10.0, 0.5), (100.0, 1.0), (0.0, 0.5)],
+            }],
+            lines: false,
+            y_range: Some((0.0, 1.0)),
+            log_x: true,
+        };
+        let img = chart.render().unwrap();
+        let (mid_x, mid_y) = (
+            LEFT + PLOT_WIDTH / 2,
+            TOP + (HEIGHT as i64 - TOP - BOTTOM) / 2,
+        );
+        assert_eq!(img.pixel(mid_x as u32, mid_y as u32)[..3], PALETTE[0]);
+        let blue = img.pixels().iter().filter(|p| p[..3] == PALETTE[0]).count();
+        assert_eq!(
+            blue,
+            3 * 9 * 9 + 14 * 14,
+            "three markers and the legend swatch; x = 0 left out"
+        );
+        assert_eq!(log_ticks(0.3, 2.0), vec![2.0, 5.0, 10.0, 20.0, 50.0, 100.0]);
     }
 }

@@ -256,16 +256,14 @@ fn data_efficiency(
     let mut rows = Vec::new();
     let mut pending = Vec::new();
     let mut isaac: Vec<Series> = Vec::new();
+    let mut strict: Vec<Series> = Vec::new();
     let mut diversity: Vec<Series> = Vec::new();
     for &m in &setup.models {
-        let mut si = Series {
+        let series = || Series {
             name: m.name().into(),
             points: Vec::new(),
         };
-        let mut sd = Series {
-            name: m.name().into(),
-            points: Vec::new(),
-        };
+        let (mut si, mut ss, mut sd) = (series(), series(), series());
         for &f in &setup.fractions {
             let label = format!("{} @ {}%", m.name(), 100.0 * f);
             let s = match cached_score(setup, m, f, &setup.scoring) {
@@ -277,12 +275,14 @@ fn data_efficiency(
             };
             rows.push(score_row(&label, &s));
             si.points.push((100.0 * f, 100.0 * s.isaac()));
+            ss.points.push((100.0 * f, 100.0 * s.strict()));
             if let Some(d) = s.diversity() {
                 sd.points.push((100.0 * f, d));
             }
             scores.push((label, s));
         }
         isaac.push(si);
+        strict.push(ss);
         diversity.push(sd);
     }
     report.table(&SCORE_HEADER, &rows);
@@ -292,33 +292,37 @@ fn data_efficiency(
             pending.join(", ")
         ));
     }
-    let out = &setup.out;
-    Chart {
-        title: "Data efficiency: isaac success".into(),
-        x_label: "training grasps kept (%)".into(),
-        y_label: "success (%)".into(),
-        series: isaac,
-        lines: true,
-        y_range: Some((0.0, 100.0)),
+    let charts = [
+        (
+            "success",
+            "isaac success",
+            "success (%)",
+            isaac,
+            Some((0.0, 100.0)),
+        ),
+        (
+            "strict",
+            "strict success",
+            "success (%)",
+            strict,
+            Some((0.0, 100.0)),
+        ),
+        ("diversity", "diversity", "diversity (rad)", diversity, None),
+    ];
+    for (file, title, y_label, series, y_range) in charts {
+        let name = format!("data-efficiency-{file}.png");
+        Chart {
+            title: format!("Data efficiency: {title}"),
+            x_label: "training grasps kept (%, log scale)".into(),
+            y_label: y_label.into(),
+            series,
+            lines: true,
+            y_range,
+            log_x: true,
+        }
+        .write_png(&setup.out.join(&name))?;
+        report.image(&name, &format!("{title} against training-set size"));
     }
-    .write_png(&out.join("data-efficiency-success.png"))?;
-    Chart {
-        title: "Data efficiency: diversity".into(),
-        x_label: "training grasps kept (%)".into(),
-        y_label: "diversity (rad)".into(),
-        series: diversity,
-        lines: true,
-        y_range: None,
-    }
-    .write_png(&out.join("data-efficiency-diversity.png"))?;
-    report.image(
-        "data-efficiency-success.png",
-        "success against training-set size",
-    );
-    report.image(
-        "data-efficiency-diversity.png",
-        "diversity against training-set size",
-    );
     Ok(())
 }
 
@@ -452,6 +456,7 @@ fn lambda_sweep(
         series,
         lines: true,
         y_range: Some((0.0, 100.0)),
+        log_x: false,
     }
     .write_png(&setup.out.join("lambda-sweep.png"))?;
     Chart {
@@ -461,6 +466,7 @@ fn lambda_sweep(
         series: vec![contacts],
         lines: true,
         y_range: None,
+        log_x: false,
     }
     .write_png(&setup.out.join("lambda-sweep-contacts.png"))?;
     report.image(
@@ -610,6 +616,7 @@ fn object_size(
         series,
         lines: false,
         y_range: Some((0.0, 100.0)),
+        log_x: false,
     }
     .write_png(&setup.out.join("object-size.png"))?;
     report.image(
