@@ -42,7 +42,10 @@ const HEIGHT: u32 = 560;
 const LEFT: i64 = 90;
 /// The legend column's narrowest width: swatch, gap and names, which widen it as they need.
 const MIN_LEGEND: i64 = 270;
+/// Where a legend name starts, from the plotting area's right edge (after its swatch).
 const LEGEND_TEXT: i64 = 42;
+const INK: Rgb = [40, 44, 52];
+const GRID: Rgb = [225, 228, 232];
 const TOP: i64 = 72;
 const BOTTOM: i64 = 70;
 
@@ -113,8 +116,7 @@ impl Chart {
             .map(|s| LEGEND_TEXT + text_width(&s.name, 2) as i64 + 16)
             .fold(MIN_LEGEND, i64::max);
         let mut img = Image::new((LEFT + PLOT_WIDTH + legend) as u32, HEIGHT, [255, 255, 255])?;
-        let ink: Rgb = [40, 44, 52];
-        let grid: Rgb = [225, 228, 232];
+        let (ink, grid) = (INK, GRID);
         let placed = |s: &Series| -> Vec<(f64, f64)> {
             s.points
                 .iter()
@@ -231,7 +233,14 @@ impl Chart {
             let ly = TOP + 10 + k as i64 * (GLYPH_HEIGHT as i64 * 2 + 12);
             let lx = LEFT + PLOT_WIDTH + 20;
             img.fill_rect(lx, ly, 14, 14, colour);
-            draw_text(&mut img, lx + LEGEND_TEXT - 20, ly, &s.name, 2, ink);
+            draw_text(
+                &mut img,
+                LEFT + PLOT_WIDTH + LEGEND_TEXT,
+                ly,
+                &s.name,
+                2,
+                ink,
+            );
         }
         Ok(img)
     }
@@ -306,7 +315,7 @@ mod tests {
         assert!(img.width() as i64 > text_end);
         let ink_right_of_plot = (0..img.height())
             .flat_map(|y| (text_end as u32 - 8..text_end as u32).map(move |x| (x, y)))
-            .any(|(x, y)| img.pixel(x, y)[..3] == [40, 44, 52]);
+            .any(|(x, y)| img.pixel(x, y)[..3] == INK);
         assert!(ink_right_of_plot, "the name's last glyph is drawn");
     }
 
