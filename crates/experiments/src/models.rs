@@ -244,11 +244,18 @@ impl ModelStore {
     /// Whether `kind` at `fraction` has a checkpoint that stopped before its last update (an
     /// interrupted experiment): it resumes when its generator is built.
     pub fn is_unfinished(&self, kind: ModelKind, fraction: f64) -> bool {
+        self.training_left(kind, fraction) == Some(true)
+    }
+
+    /// The training `kind` at `fraction` still needs, as [`training_left`]; `None` for the store's
+    /// GAGrasp checkpoint and the control, which are never trained here.
+    fn training_left(&self, kind: ModelKind, fraction: f64) -> Option<bool> {
         let dir = self.run_dir(kind, fraction);
         match kind {
-            ModelKind::Gagrasp => fraction < 1.0 && training_left(&dir) == Some(true),
-            ModelKind::Baseline(_) => baseline_training_left(&dir) == Some(true),
-            ModelKind::TrainingGrasps => false,
+            ModelKind::Gagrasp if fraction >= 1.0 => None,
+            ModelKind::Gagrasp => training_left(&dir),
+            ModelKind::Baseline(_) => baseline_training_left(&dir),
+            ModelKind::TrainingGrasps => None,
         }
     }
 
@@ -327,13 +334,7 @@ impl ModelStore {
     /// Whether building the generator of `kind` at `fraction` trains it (from scratch or from an
     /// interrupted checkpoint): never for the store's GAGrasp checkpoint or the control.
     pub fn needs_training(&self, kind: ModelKind, fraction: f64) -> bool {
-        let dir = self.run_dir(kind, fraction);
-        match kind {
-            ModelKind::Gagrasp if fraction >= 1.0 => false,
-            ModelKind::Gagrasp => training_left(&dir).is_some(),
-            ModelKind::Baseline(_) => baseline_training_left(&dir).is_some(),
-            ModelKind::TrainingGrasps => false,
-        }
+        self.training_left(kind, fraction).is_some()
     }
 
     /// The fingerprint of the weights of `kind` at `fraction` when they are present and fully

@@ -116,7 +116,6 @@ impl Chart {
             .map(|s| LEGEND_TEXT + text_width(&s.name, 2) as i64 + 16)
             .fold(MIN_LEGEND, i64::max);
         let mut img = Image::new((LEFT + PLOT_WIDTH + legend) as u32, HEIGHT, [255, 255, 255])?;
-        let (ink, grid) = (INK, GRID);
         let placed = |s: &Series| -> Vec<(f64, f64)> {
             s.points
                 .iter()
@@ -155,7 +154,7 @@ impl Chart {
         let sy = |y: f64| TOP as f64 + (1.0 - (y - y0) / (y1 - y0)) * ph;
         for t in ticks(y0, y1) {
             let y = sy(t);
-            line(&mut img, (LEFT as f64, y), (LEFT as f64 + pw, y), grid, 1);
+            line(&mut img, (LEFT as f64, y), (LEFT as f64 + pw, y), GRID, 1);
             let s = label(t);
             draw_text(
                 &mut img,
@@ -163,7 +162,7 @@ impl Chart {
                 y as i64 - 7,
                 &s,
                 2,
-                ink,
+                INK,
             );
         }
         let x_ticks: Vec<(f64, f64)> = if self.log_x {
@@ -176,7 +175,7 @@ impl Chart {
         };
         for (at, t) in x_ticks {
             let x = sx(at);
-            line(&mut img, (x, TOP as f64), (x, TOP as f64 + ph), grid, 1);
+            line(&mut img, (x, TOP as f64), (x, TOP as f64 + ph), GRID, 1);
             let s = label(t);
             draw_text(
                 &mut img,
@@ -184,24 +183,24 @@ impl Chart {
                 TOP + ph as i64 + 8,
                 &s,
                 2,
-                ink,
+                INK,
             );
         }
         line(
             &mut img,
             (LEFT as f64, TOP as f64 + ph),
             (LEFT as f64 + pw, TOP as f64 + ph),
-            ink,
+            INK,
             2,
         );
         line(
             &mut img,
             (LEFT as f64, TOP as f64),
             (LEFT as f64, TOP as f64 + ph),
-            ink,
+            INK,
             2,
         );
-        draw_text(&mut img, LEFT, 10, &self.title, 3, ink);
+        draw_text(&mut img, LEFT, 10, &self.title, 3, INK);
         let xl = &self.x_label;
         draw_text(
             &mut img,
@@ -209,9 +208,9 @@ impl Chart {
             HEIGHT as i64 - 28,
             xl,
             2,
-            ink,
+            INK,
         );
-        draw_text(&mut img, 8, TOP - 26, &self.y_label, 2, ink);
+        draw_text(&mut img, 8, TOP - 26, &self.y_label, 2, INK);
         for (k, s) in self.series.iter().enumerate() {
             let colour = PALETTE[k % PALETTE.len()];
             let mut sorted = placed(s);
@@ -239,7 +238,7 @@ impl Chart {
                 ly,
                 &s.name,
                 2,
-                ink,
+                INK,
             );
         }
         Ok(img)
