@@ -38,24 +38,38 @@ fn weights_file(location: &Path) -> Option<PathBuf> {
         .find(|p| p.is_file())
 }
 
-/// What training the GAGrasp run in `dir` still needs: none (`None`, finished), a resume
-/// (`Some(true)`) or all of it (`Some(false)`, no checkpoint).
-fn training_left(dir: &Path) -> Option<bool> {
+/// What training a run directory still needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum TrainingLeft {
+    /// Its checkpoint has reached the last update (or the model is never trained here).
+    Nothing,
+    /// It has a checkpoint from before the last update that can be resumed.
+    Resume,
+    /// It has no usable checkpoint: training starts from the first update.
+    FromScratch,
+}
+
+/// What training the GAGrasp run in `dir` still needs.
+fn training_left(dir: &Path) -> TrainingLeft {
     match model::Checkpoint::open(dir) {
-        Ok(c) if c.meta.step >= c.meta.train.steps => None,
-        Ok(_) => Some(true),
-        Err(_) => Some(false),
+        Ok(c) if c.meta.step >= c.meta.train.steps => TrainingLeft::Nothing,
+        Ok(_) => TrainingLeft::Resume,
+        Err(_) => TrainingLeft::FromScratch,
     }
 }
 
-/// What training the baseline run in `dir` still needs, as [`training_left`]: a checkpoint
-/// without a training state (written before baselines could resume) counts as finished only at
-/// its last update.
-fn baseline_training_left(dir: &Path) -> Option<bool> {
+/// What training the baseline run in `dir` still needs: a checkpoint without a training state
+/// (written before baselines could resume) counts as finished only at its last update, and
+/// before it as a start from scratch.
+fn baseline_training_left(dir: &Path) -> TrainingLeft {
     match baselines::checkpoint::read_meta(dir) {
-        Ok((_, meta)) if meta.train.as_ref().is_none_or(|t| meta.step >= t.steps) => None,
-        Ok((ckpt, _)) => Some(ckpt.join(baselines::checkpoint::STATE_FILE).is_file()),
-        Err(_) => Some(false),
+        Ok((_, meta)) if meta.train.as_ref().is_none_or(|t| meta.step >= t.steps) => {
+            TrainingLeft::Nothing
+        }
+        Ok((ckpt, _)) if ckpt.join(baselines::checkpoint::STATE_FILE).is_file() => {
+            TrainingLeft::Resume
+        }
+        Ok(_) | Err(_) => TrainingLeft::FromScratch,
     }
 }
 
@@ -135,9 +149,10 @@ impl ModelStore {
             )?)),
             ModelKind::Gagrasp => {
                 let dir = self.run_dir(kind, fraction);
-                if let Some(resume) = training_left(&dir) {
+                let left = training_left(&dir);
+                if left != TrainingLeft::Nothing {
                     let args = TrainArgs {
-                        resume,
+                        resume: left == TrainingLeft::Resume,
                         ..self.gagrasp_train_args(fraction)
                     };
                     run_train_with(&args, &mut ProgressBar::default())?;
@@ -155,15 +170,13 @@ impl ModelStore {
             }
             ModelKind::Baseline(preset) => {
                 let dir = self.run_dir(kind, fraction);
-                let resume = match baseline_training_left(&dir) {
-                    None => {
-                        let names: Vec<String> =
-                            hand.joint_names().iter().map(|s| s.to_string()).collect();
-                        return Ok(Box::new(baselines::checkpoint::load(&dir, &names)?));
-                    }
-                    Some(resume) => resume,
-                };
-                let mut trainer = if resume {
+                let left = baseline_training_left(&dir);
+                if left == TrainingLeft::Nothing {
+                    let names: Vec<String> =
+                        hand.joint_names().iter().map(|s| s.to_string()).collect();
+                    return Ok(Box::new(baselines::checkpoint::load(&dir, &names)?));
+                }
+                let mut trainer = if left == TrainingLeft::Resume {
                     BaselineTrainer::resume(
                         &dir,
                         self.baseline_dataset(preset, fraction, hand)?,
@@ -244,18 +257,18 @@ impl ModelStore {
     /// Whether `kind` at `fraction` has a checkpoint that stopped before its last update (an
     /// interrupted experiment): it resumes when its generator is built.
     pub fn is_unfinished(&self, kind: ModelKind, fraction: f64) -> bool {
-        self.training_left(kind, fraction) == Some(true)
+        self.training_left(kind, fraction) == TrainingLeft::Resume
     }
 
-    /// The training `kind` at `fraction` still needs, as [`training_left`]; `None` for the store's
-    /// GAGrasp checkpoint and the control, which are never trained here.
-    fn training_left(&self, kind: ModelKind, fraction: f64) -> Option<bool> {
+    /// The training `kind` at `fraction` still needs; none for the store's GAGrasp checkpoint and
+    /// the control, which are never trained here.
+    fn training_left(&self, kind: ModelKind, fraction: f64) -> TrainingLeft {
         let dir = self.run_dir(kind, fraction);
         match kind {
-            ModelKind::Gagrasp if fraction >= 1.0 => None,
+            ModelKind::Gagrasp if fraction >= 1.0 => TrainingLeft::Nothing,
             ModelKind::Gagrasp => training_left(&dir),
             ModelKind::Baseline(_) => baseline_training_left(&dir),
-            ModelKind::TrainingGrasps => None,
+            ModelKind::TrainingGrasps => TrainingLeft::Nothing,
         }
     }
 
@@ -334,7 +347,7 @@ impl ModelStore {
     /// Whether building the generator of `kind` at `fraction` trains it (from scratch or from an
     /// interrupted checkpoint): never for the store's GAGrasp checkpoint or the control.
     pub fn needs_training(&self, kind: ModelKind, fraction: f64) -> bool {
-        self.training_left(kind, fraction).is_some()
+        self.training_left(kind, fraction) != TrainingLeft::Nothing
     }
 
     /// The fingerprint of the weights of `kind` at `fraction` when they are present and fully
