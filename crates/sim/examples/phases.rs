@@ -1,5 +1,8 @@
 //! Where one grasp's test spends its time: surface measurement, squeeze, scene building, settle and
 //! the six pushes, summed over the first N GenDexGrasp apple grasps on one thread, for both variants.
+//! It also prints how far each settled scene is from rest (the speed of the fastest finger joint
+//! and of the object over one more settle step, measured on a copy outside the timings): the
+//! reason the test cannot stop a phase early once nothing moves.
 //! Needs ../shared/data. `cargo run --release -p sim --example phases [-- N]`.
 
 use std::time::{Duration, Instant};
@@ -8,7 +11,8 @@ use sim::cli::{load_hand, multidex_mesh_path};
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::Protocol;
-use sim::scene::Scene;
+use sim::protocol::ProtocolParams;
+use sim::scene::{ObjectStep, Scene};
 use sim::squeeze::squeeze_targets;
 use sim::trial::{push_test, settle, Pushes};
 use sim::Evaluator;
@@ -43,23 +47,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let rig = sim::rig::HandRig::new(&hand)?;
         let mut t = [Duration::ZERO; 5];
         let mut ok = 0;
+        let mut unrest = Vec::with_capacity(n);
         for (i, raw) in grasps.iter().enumerate() {
             let g = ev.validate(i, raw)?;
             let mut clock = Instant::now();
-            let mut lap = |k: usize, t: &mut [Duration; 5]| {
+            let mut lap = |k: usize, clock: &mut Instant| {
                 t[k] += clock.elapsed();
-                clock = Instant::now();
+                *clock = Instant::now();
             };
             let contact = SurfaceContact::measure(&hand, &apple, &g, CONTACT_DISTANCE)?;
-            lap(0, &mut t);
+            lap(0, &mut clock);
             let targets = squeeze_targets(&ev.params().squeeze, &hand, &g, &contact)?;
-            lap(1, &mut t);
+            lap(1, &mut clock);
             let mut scene = Scene::with_hand(ev.params(), &apple, &hand, &rig, &g, &targets)?;
-            lap(2, &mut t);
+            lap(2, &mut clock);
             settle(ev.params(), &mut scene);
-            lap(3, &mut t);
+            lap(3, &mut clock);
+            unrest.push(speeds_after_settle(ev.params(), &mut scene));
+            clock = Instant::now();
             ok += push_test(ev.params(), &apple, &mut scene, Pushes::UntilFailure).success as usize;
-            lap(4, &mut t);
+            lap(4, &mut clock);
         }
         let total: f64 = t.iter().map(Duration::as_secs_f64).sum();
         println!(
@@ -77,6 +84,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 100.0 * d.as_secs_f64() / total
             );
         }
+        let spread = |k: usize| {
+            let mut v: Vec<f64> = unrest.iter().map(|s| s[k]).collect();
+            v.sort_by(f64::total_cmp);
+            (v[v.len() / 2], v[0], v[v.len() - 1])
+        };
+        let (jm, jlo, jhi) = spread(0);
+        let (om, olo, ohi) = spread(1);
+        println!(
+            "  after the settle (median, min, max over grasps): fastest finger joint \
+             {jm:.3}, {jlo:.3}, {jhi:.3} rad/s; object {:.2}, {:.2}, {:.2} mm/s",
+            1e3 * om,
+            1e3 * olo,
+            1e3 * ohi
+        );
     }
     Ok(())
+}
+
+/// The speed (rad/s) of the fastest finger joint and the speed (m/s) of the object's origin over
+/// one more settle step of the settled `scene`, which is then restored.
+fn speeds_after_settle(params: &ProtocolParams, scene: &mut Scene) -> [f64; 2] {
+    let settled = scene.snapshot();
+    let (q0, x0) = (scene.joint_coordinates(), scene.object_pose().translation);
+    scene.step(ObjectStep::Explicit {
+        force: [0.0; 3],
+        damping: params.settle_damping,
+    });
+    let joint = q0
+        .iter()
+        .zip(scene.joint_coordinates())
+        .map(|(a, b)| (b - a).abs())
+        .filter(|d| d.is_finite())
+        .fold(0.0, f64::max);
+    let object = (scene.object_pose().translation - x0).length();
+    scene.restore(&settled);
+    [joint / params.dt, object as f64 / params.dt]
 }
