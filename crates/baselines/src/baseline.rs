@@ -57,6 +57,8 @@ pub enum Preset {
     SceneDiffuser,
     /// [`SceneDiffuserConfig::matched`]: about GAGrasp's default parameter count.
     SceneDiffuserMatched,
+    /// [`SceneDiffuserConfig::small`]: about the shipped GAGrasp's parameter count.
+    SceneDiffuserSmall,
     /// [`FfhnetConfig::ffhnet`] with random-pose augmentation.
     Ffhnet,
     /// [`FfhnetConfig::ffhnet`] trained on canonical poses only.
@@ -69,9 +71,10 @@ pub enum Preset {
 
 impl Preset {
     /// Every preset, in table order.
-    pub const ALL: [Preset; 6] = [
+    pub const ALL: [Preset; 7] = [
         Preset::SceneDiffuser,
         Preset::SceneDiffuserMatched,
+        Preset::SceneDiffuserSmall,
         Preset::Ffhnet,
         Preset::FfhnetCanonical,
         Preset::SceneDiffuserTiny,
@@ -83,6 +86,7 @@ impl Preset {
         match self {
             Preset::SceneDiffuser => "scenediffuser",
             Preset::SceneDiffuserMatched => "scenediffuser-matched",
+            Preset::SceneDiffuserSmall => "scenediffuser-small",
             Preset::Ffhnet => "ffhnet",
             Preset::FfhnetCanonical => "ffhnet-canonical",
             Preset::SceneDiffuserTiny => "scenediffuser-tiny",
@@ -98,6 +102,9 @@ impl Preset {
             }
             Preset::SceneDiffuserMatched => {
                 BaselineConfig::SceneDiffuser(SceneDiffuserConfig::matched())
+            }
+            Preset::SceneDiffuserSmall => {
+                BaselineConfig::SceneDiffuser(SceneDiffuserConfig::small())
             }
             Preset::Ffhnet => BaselineConfig::Ffhnet(FfhnetConfig::ffhnet()),
             Preset::FfhnetCanonical => BaselineConfig::Ffhnet(FfhnetConfig {

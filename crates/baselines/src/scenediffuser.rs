@@ -100,6 +100,20 @@ impl SceneDiffuserConfig {
         }
     }
 
+    /// The same architecture at about the shipped GAGrasp's parameter count (the small size with
+    /// keypoint tokens and surface features, 0.87 M): the encoder unchanged, d_model 96, 2
+    /// blocks, 2 heads x 48, time 96 (0.89 M; with 3 blocks at d_model 64 it would be 0.80 M).
+    pub fn small() -> Self {
+        Self {
+            d_model: 96,
+            blocks: 2,
+            heads: 2,
+            head_dim: 48,
+            time_dim: 96,
+            ..Self::scene_diffuser()
+        }
+    }
+
     /// A tiny model for tests on clouds of `cloud_points` points (2 levels).
     pub fn tiny(cloud_points: usize) -> Self {
         Self {

@@ -64,7 +64,8 @@ fn samples_do_not_depend_on_the_thread_count() {
 
 /// Parameter counts by building the networks. PEERS.md 1.2: SceneDiffuser's denoiser about
 /// 22.62 M and PointNet++ about 0.35 M (23.0 M); the matched model within 10 % of GAGrasp's
-/// default network.
+/// default network, the small one within 10 % of the shipped network (small, with keypoint tokens
+/// and surface features).
 #[test]
 fn parameter_counts_match_scene_diffuser_and_gagrasp() {
     let norm = common::normaliser(0.1);
@@ -90,6 +91,23 @@ fn parameter_counts_match_scene_diffuser_and_gagrasp() {
     assert!(
         (ratio - 1.0).abs() < 0.1,
         "matched {matched} vs GAGrasp default {gagrasp}"
+    );
+    let shipped_config = ModelConfig {
+        keypoints: true,
+        surface: true,
+        ..ModelConfig::small()
+    };
+    let shipped =
+        GagraspGenerator::untrained("gagrasp", &shipped_config, &norm, Some(common::hand()), 0)
+            .unwrap()
+            .parameter_count();
+    let small = SceneDiffuserLike::new("s", &SceneDiffuserConfig::small(), &norm, 0)
+        .unwrap()
+        .parameter_count();
+    let ratio = small as f64 / shipped as f64;
+    assert!(
+        (ratio - 1.0).abs() < 0.1,
+        "small {small} vs the shipped GAGrasp {shipped}"
     );
 }
 

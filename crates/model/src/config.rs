@@ -75,7 +75,8 @@ pub struct ModelConfig {
 }
 
 impl Default for ModelConfig {
-    /// The default size: 5.0 M parameters with keypoint tokens and surface features (5,011,099).
+    /// The default size: 3.31 M parameters (3,308,315); 5.0 M (5,011,099) with keypoint tokens and
+    /// surface features, as the default-size checkpoint was trained.
     fn default() -> Self {
         Self {
             joints: 24,
