@@ -1,8 +1,8 @@
 //! Where one grasp's test spends its time: surface measurement, squeeze, scene building, settle and
 //! the six pushes, summed over the first N GenDexGrasp apple grasps on one thread, for both variants.
 //! It also prints how far each settled scene is from rest (the speed of the fastest finger joint
-//! and of the object over one more settle step, measured on a copy outside the timings): the
-//! reason the test cannot stop a phase early once nothing moves.
+//! and of the object over one more settle step, outside the timings, after which the settled state
+//! is restored): the reason the test cannot stop a phase early once nothing moves.
 //! Needs ../shared/data. `cargo run --release -p sim --example phases [-- N]`.
 
 use std::time::{Duration, Instant};
@@ -10,8 +10,7 @@ use std::time::{Duration, Instant};
 use sim::cli::{load_hand, multidex_mesh_path};
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
 use sim::object::{DecompositionCache, ObjectModel};
-use sim::protocol::Protocol;
-use sim::protocol::ProtocolParams;
+use sim::protocol::{Protocol, ProtocolParams};
 use sim::scene::{ObjectStep, Scene};
 use sim::squeeze::squeeze_targets;
 use sim::trial::{push_test, settle, Pushes};
