@@ -81,34 +81,32 @@ fn parameter_counts_match_scene_diffuser_and_gagrasp() {
         (full as f64 - 23.0e6).abs() < 0.03 * 23.0e6,
         "scenediffuser has {full} parameters"
     );
-    let gagrasp = GagraspGenerator::untrained("gagrasp", &ModelConfig::default(), &norm, None, 0)
-        .unwrap()
-        .parameter_count();
-    let matched = SceneDiffuserLike::new("m", &SceneDiffuserConfig::matched(), &norm, 0)
-        .unwrap()
-        .parameter_count();
-    let ratio = matched as f64 / gagrasp as f64;
-    assert!(
-        (ratio - 1.0).abs() < 0.1,
-        "matched {matched} vs GAGrasp default {gagrasp}"
-    );
-    let shipped_config = ModelConfig {
+    let shipped = ModelConfig {
         keypoints: true,
         surface: true,
         ..ModelConfig::small()
     };
-    let shipped =
-        GagraspGenerator::untrained("gagrasp", &shipped_config, &norm, Some(common::hand()), 0)
+    for (config, gagrasp_config, what) in [
+        (
+            SceneDiffuserConfig::matched(),
+            ModelConfig::default(),
+            "GAGrasp's default",
+        ),
+        (SceneDiffuserConfig::small(), shipped, "the shipped GAGrasp"),
+    ] {
+        let gagrasp =
+            GagraspGenerator::untrained("gagrasp", &gagrasp_config, &norm, Some(common::hand()), 0)
+                .unwrap()
+                .parameter_count();
+        let baseline = SceneDiffuserLike::new("sd", &config, &norm, 0)
             .unwrap()
             .parameter_count();
-    let small = SceneDiffuserLike::new("s", &SceneDiffuserConfig::small(), &norm, 0)
-        .unwrap()
-        .parameter_count();
-    let ratio = small as f64 / shipped as f64;
-    assert!(
-        (ratio - 1.0).abs() < 0.1,
-        "small {small} vs the shipped GAGrasp {shipped}"
-    );
+        let ratio = baseline as f64 / gagrasp as f64;
+        assert!(
+            (ratio - 1.0).abs() < 0.1,
+            "{baseline} parameters against {what}'s {gagrasp}"
+        );
+    }
 }
 
 fn rel(a: &[f32], b: &[f32]) -> f64 {
