@@ -11,9 +11,9 @@ use sim::cli::{load_hand, multidex_mesh_path};
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::{Protocol, ProtocolParams};
-use sim::scene::{ObjectStep, Scene};
+use sim::scene::Scene;
 use sim::squeeze::squeeze_targets;
-use sim::trial::{push_test, settle, Pushes};
+use sim::trial::{push_test, settle, settle_step, Pushes};
 use sim::Evaluator;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -25,6 +25,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .nth(1)
         .map_or(Ok(16), |s| s.parse())
         .map_err(|e| format!("N: {e}"))?;
+    if n == 0 {
+        return Err("N: at least one grasp is needed".into());
+    }
     let hand = load_hand(None)?;
     let apple = ObjectModel::load(
         "contactdb+apple",
@@ -106,10 +109,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 fn speeds_after_settle(params: &ProtocolParams, scene: &mut Scene) -> [f64; 2] {
     let settled = scene.snapshot();
     let (q0, x0) = (scene.joint_coordinates(), scene.object_pose().translation);
-    scene.step(ObjectStep::Explicit {
-        force: [0.0; 3],
-        damping: params.settle_damping,
-    });
+    scene.step(settle_step(params));
     let joint = q0
         .iter()
         .zip(scene.joint_coordinates())

@@ -48,12 +48,17 @@ fn load_step(
     }
 }
 
-/// Settles `scene` for the variant's settle steps (object damped as the variant says, no load).
-pub fn settle(params: &ProtocolParams, scene: &mut Scene) {
-    let rest = ObjectStep::Explicit {
+/// The object step of one settle step: no load, the object damped as the variant says.
+pub fn settle_step(params: &ProtocolParams) -> ObjectStep {
+    ObjectStep::Explicit {
         force: [0.0; 3],
         damping: params.settle_damping,
-    };
+    }
+}
+
+/// Settles `scene` for the variant's settle steps ([`settle_step`] each).
+pub fn settle(params: &ProtocolParams, scene: &mut Scene) {
+    let rest = settle_step(params);
     for _ in 0..params.settle_steps {
         scene.step(rest);
     }
