@@ -11,7 +11,7 @@ use model::cli::{load_denoiser, sample_for_mesh};
 use model::data::{object_cloud, RawObject};
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
-use sim::{DecompositionCache, Evaluator, ObjectModel, Protocol};
+use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -141,8 +141,9 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let object = ObjectModel::new(name.clone(), mesh.clone(), &DecompositionCache::in_memory())?;
     for protocol in [Protocol::Isaac, Protocol::Strict] {
         let evaluator = Evaluator::new(protocol, 60, (*hand).clone())?;
+        let mut per_grasp = Vec::new();
         let t = median_s(args.repeats, || {
-            evaluator.evaluate(&object, &grasps, 0);
+            per_grasp = evaluator.evaluate(&object, &grasps, 0);
             Ok(())
         })?;
         rows.push((
@@ -150,6 +151,17 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
             grasps.len() as f64 / t,
             "grasps/s".into(),
         ));
+        let report = EvalReport::new(evaluator.params(), per_grasp);
+        for (what, rate) in [
+            ("success", report.success_rate),
+            ("clean success", report.clean_success_rate),
+        ] {
+            rows.push((
+                format!("evaluate ({}), {what}", protocol.name()),
+                100.0 * rate,
+                "%".into(),
+            ));
+        }
     }
 
     // training's batch shape: 4 objects (here 4 point samplings of the built-in object, so that

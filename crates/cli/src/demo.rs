@@ -155,7 +155,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     for protocol in [Protocol::Isaac, Protocol::Strict] {
         let evaluator = Evaluator::new(protocol, 60, (*hand).clone())?;
         let per_grasp = evaluator.evaluate(&object, &grasps, 0);
-        reports.push(EvalReport::new(protocol, 60, per_grasp, Vec::new()));
+        reports.push(EvalReport::new(evaluator.params(), per_grasp));
     }
     bar.finish_and_clear();
     timer.lap("evaluate");
@@ -170,8 +170,11 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         "guidance": args.guidance,
         "guidance_last": args.guidance_last,
         "seed": args.seed,
+        "max_penetration_mm": reports[1].max_penetration_mm,
         "isaac_success": reports[0].success_rate,
+        "isaac_clean_success": reports[0].clean_success_rate,
         "strict_success": reports[1].success_rate,
+        "strict_clean_success": reports[1].clean_success_rate,
         "diversity_rad": reports[0].diversity_rad,
         "penetration_mm": reports[0].penetration_mm,
         "contacts": reports[0].contacts,
@@ -257,17 +260,24 @@ fn print_table(
     let opt = |x: Option<f64>, unit: &str| x.map_or("-".into(), |v| format!("{v:.3}{unit}"));
     println!("GAGrasp demo on {name}: {} grasps", grasps.len());
     println!(
-        "{:<10} {:>9} {:>15} {:>16} {:>9}",
-        "protocol", "success", "diversity", "penetration", "contacts"
+        "{:<10} {:>9} {:>9} {:>15} {:>16} {:>9}",
+        "protocol", "clean", "success", "diversity", "penetration", "contacts"
     );
     for r in reports {
         println!(
-            "{:<10} {:>9} {:>15} {:>16} {:>9}",
+            "{:<10} {:>9} {:>9} {:>15} {:>16} {:>9}",
             r.protocol.name(),
+            pct(r.clean_success_rate),
             pct(r.success_rate),
             opt(r.diversity_rad, " rad"),
             opt(r.penetration_mm, " mm"),
             opt(r.contacts, "")
+        );
+    }
+    if let Some(r) = reports.first() {
+        println!(
+            "clean = success with the hand at most {} mm inside the object",
+            r.max_penetration_mm
         );
     }
     let times: Vec<String> = timer

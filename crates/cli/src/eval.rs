@@ -1,6 +1,6 @@
 //! `gagrasp eval`: score grasps in the physics evaluator.
 
-use crate::output::write_atomically;
+use crate::output::{check_output_path, write_atomically};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -37,9 +37,12 @@ pub struct Args {
     /// Directory where convex decompositions of objects are cached.
     #[arg(long)]
     cache_dir: Option<PathBuf>,
-    /// Also write the full report as JSON to this file.
+    /// Also write the full report as JSON to this file (its directory is checked before the work).
     #[arg(long)]
     json: Option<PathBuf>,
+    /// A successful grasp is clean when its hand lies at most this deep inside the object (mm).
+    #[arg(long, default_value_t = sim::protocol::MAX_PENETRATION_MM)]
+    max_penetration_mm: f64,
 }
 
 /// Evaluates, prints the per-object table and writes the JSON report.
@@ -48,14 +51,27 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         ProtocolName::Isaac => sim::Protocol::Isaac,
         ProtocolName::Strict => sim::Protocol::Strict,
     };
+    if let Some(path) = &args.json {
+        check_output_path(path)?;
+    }
+    if !(args.max_penetration_mm >= 0.0 && args.max_penetration_mm.is_finite()) {
+        anyhow::bail!(
+            "--max-penetration-mm {}: expected a finite depth >= 0",
+            args.max_penetration_mm
+        );
+    }
     let mut eval = sim::cli::EvalArgs::new(&args.grasps, protocol);
     eval.object = args.object.clone();
     eval.objects = args.objects.clone();
     eval.steps = args.steps;
     eval.hand = args.hand.clone();
     eval.cache_dir = args.cache_dir.clone();
+    eval.max_penetration_mm = args.max_penetration_mm;
     let report = sim::cli::run_eval(&eval)?;
     print!("{}", sim::cli::print_table(&report));
+    if let Some(summary) = report.error_summary() {
+        eprintln!("warning: {summary}");
+    }
     if let Some(path) = &args.json {
         write_atomically(path, report.to_json().as_bytes())?;
     }

@@ -93,10 +93,6 @@ pub struct ExperimentArgs {
     /// Steps of standalone `refine` after sampling, in `refinement`.
     #[arg(long, default_value_t = 100)]
     pub refine_iters: usize,
-    /// Score again (and replace) each score in the ledger that lacks a figure added after it was
-    /// kept (the success rates with at most 5 mm of penetration).
-    #[arg(long)]
-    pub rescore: bool,
     /// Never train: build the report from the score ledger and the models already trained.
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
@@ -251,7 +247,6 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         ledger: crate::ledger::Ledger {
             dir: args.scores.clone(),
         },
-        rescore: args.rescore,
         no_train: args.no_train,
         lambda: args.lambda,
         refine_iters: args.refine_iters,

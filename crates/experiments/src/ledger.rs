@@ -57,14 +57,20 @@ pub struct Ledger {
     pub dir: PathBuf,
 }
 
-/// The key of the score of `model` (with `identity`) on `objects` under `scoring_key`.
+/// The key of the score of `model` (with `identity`) on `objects` under `scoring_key`, by the
+/// evaluator of [`sim::protocol::EVALUATOR_REVISION`] (a score from an earlier evaluator is not
+/// reused).
 pub fn score_key(
     model: &str,
     identity: &ModelIdentity,
     objects: &[&str],
     scoring_key: &str,
 ) -> String {
-    format!("{model}|{}|{objects:?}|{scoring_key}", identity.key())
+    format!(
+        "{model}|{}|{objects:?}|{scoring_key}|evaluator {}",
+        identity.key(),
+        sim::protocol::EVALUATOR_REVISION
+    )
 }
 
 impl Ledger {

@@ -56,8 +56,6 @@ pub struct Setup {
     pub scales: Vec<f64>,
     /// Where scores are kept across runs and sessions.
     pub ledger: Ledger,
-    /// Score again where a kept score lacks a figure added after it was kept.
-    pub rescore: bool,
     /// Never train: a score that needs a model trained fails with
     /// [`ExperimentError::Untrained`] (`data-efficiency` lists it as pending instead).
     pub no_train: bool,
@@ -99,8 +97,8 @@ fn score_row(label: &str, s: &Score) -> Vec<String> {
         label.to_string(),
         pct(s.isaac()),
         pct(s.strict()),
-        opt_pct(s.isaac_clean()),
-        opt_pct(s.strict_clean()),
+        pct(s.isaac_clean()),
+        pct(s.strict_clean()),
         opt(s.diversity(), 3),
         opt(s.penetration(), 2),
         opt(s.contacts(), 2),
@@ -112,8 +110,8 @@ const SCORE_HEADER: [&str; 9] = [
     "",
     "isaac success %",
     "strict success %",
-    "isaac, pen <= 5 mm %",
-    "strict, pen <= 5 mm %",
+    "isaac clean %",
+    "strict clean %",
     "diversity (rad)",
     "penetration (mm)",
     "contacts",
@@ -140,11 +138,7 @@ fn cached_score_on(
     let identity = setup.store.identity(kind, fraction)?;
     let key = score_key(kind.name(), &identity, &names, &scoring.key());
     let present = setup.store.weights_fingerprint(kind, fraction);
-    if let Some(s) = setup
-        .ledger
-        .get(&key, present.as_deref())
-        .filter(|s| !setup.rescore || s.is_complete())
-    {
+    if let Some(s) = setup.ledger.get(&key, present.as_deref()) {
         return Ok(s);
     }
     if setup.no_train && setup.store.needs_training(kind, fraction) {
@@ -205,9 +199,8 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
     ));
     if experiment != Experiment::Params {
         report.line(&format!(
-            "The success test ignores penetration, and a hand sunk deep into an object can hold it wedged, so the `pen <= {} mm` columns count only the grasps that pass with the hand at most {} mm inside the object (`-`: a score cached before this was measured).",
-            crate::score::CLEAN_PENETRATION_MM,
-            crate::score::CLEAN_PENETRATION_MM
+            "A hand sunk deep into an object can hold it wedged, so the `clean` columns count only the grasps that pass with the hand at most {} mm inside the object (the headline is `strict clean`).",
+            sim::protocol::MAX_PENETRATION_MM
         ));
     }
     let mut scores: Vec<(String, Score)> = Vec::new();
@@ -568,8 +561,8 @@ fn object_size(
                 format!("{:.1} - {:.1}", 100.0 * dmin, 100.0 * dmax),
                 pct(s.isaac()),
                 pct(s.strict()),
-                opt_pct(s.isaac_clean()),
-                opt_pct(s.strict_clean()),
+                pct(s.isaac_clean()),
+                pct(s.strict_clean()),
                 opt(s.penetration(), 1),
                 opt(s.diversity(), 3),
             ]);
@@ -592,8 +585,8 @@ fn object_size(
             "bbox diagonals (cm)",
             "isaac %",
             "strict %",
-            "isaac, pen <= 5 mm %",
-            "strict, pen <= 5 mm %",
+            "isaac clean %",
+            "strict clean %",
             "penetration (mm)",
             "diversity (rad)",
         ],

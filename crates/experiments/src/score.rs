@@ -118,37 +118,17 @@ pub struct ObjectScore {
     pub n: usize,
     pub isaac: f64,
     pub strict: f64,
-    /// Share of grasps that pass `isaac` with the hand at most [`CLEAN_PENETRATION_MM`] inside
-    /// the object (absent from scores cached before it was measured).
-    #[serde(default)]
-    pub isaac_clean: Option<f64>,
-    /// The same for `strict`.
-    #[serde(default)]
-    pub strict_clean: Option<f64>,
+    /// Share of grasps that pass `isaac` clean: with the hand at most the protocol's
+    /// `max_penetration_mm` inside the object.
+    pub isaac_clean: f64,
+    /// The same for `strict` (the headline).
+    pub strict_clean: f64,
     pub diversity_rad: Option<f64>,
     pub penetration_mm: Option<f64>,
     pub contacts: Option<f64>,
     /// Share of grasps in contact whose contacts are all on distal phalanges.
     pub fingertip_share: Option<f64>,
     pub sample_seconds: f64,
-}
-
-/// The penetration (mm) up to which a successful grasp counts as clean: the protocol's contact
-/// distance. The success test itself ignores penetration, and resolving a deep overlap can leave
-/// the object wedged in the hand, so grasps that sink centimetres into the object pass it too.
-pub const CLEAN_PENETRATION_MM: f64 = 5.0;
-
-/// Share of `report`'s grasps that succeed with at most [`CLEAN_PENETRATION_MM`] of penetration.
-fn clean_success(report: &EvalReport) -> Option<f64> {
-    let n = report.per_grasp.len();
-    (n > 0).then(|| {
-        let clean = report
-            .per_grasp
-            .iter()
-            .filter(|g| g.success && g.penetration_mm <= CLEAN_PENETRATION_MM)
-            .count();
-        clean as f64 / n as f64
-    })
 }
 
 /// A model's figures over the objects.
@@ -163,13 +143,6 @@ fn mean(values: impl Iterator<Item = f64>) -> Option<f64> {
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
 
-/// The mean of per-object values when every object has one.
-fn clean_mean(values: impl Iterator<Item = Option<f64>>) -> Option<f64> {
-    let v: Option<Vec<f64>> = values.collect();
-    v.filter(|v| !v.is_empty())
-        .map(|v| v.iter().sum::<f64>() / v.len() as f64)
-}
-
 impl Score {
     /// Mean over objects of the `isaac` success rate.
     pub fn isaac(&self) -> f64 {
@@ -179,18 +152,13 @@ impl Score {
     pub fn strict(&self) -> f64 {
         mean(self.per_object.iter().map(|o| o.strict)).unwrap_or(0.0)
     }
-    /// Whether every object has every figure (scores cached by earlier versions lack the clean
-    /// success rates).
-    pub fn is_complete(&self) -> bool {
-        self.isaac_clean().is_some() && self.strict_clean().is_some()
+    /// Mean over objects of the clean `isaac` success rate.
+    pub fn isaac_clean(&self) -> f64 {
+        mean(self.per_object.iter().map(|o| o.isaac_clean)).unwrap_or(0.0)
     }
-    /// Mean over objects of the clean `isaac` success rate (`None` if any object lacks it).
-    pub fn isaac_clean(&self) -> Option<f64> {
-        clean_mean(self.per_object.iter().map(|o| o.isaac_clean))
-    }
-    /// Mean over objects of the clean `strict` success rate (`None` if any object lacks it).
-    pub fn strict_clean(&self) -> Option<f64> {
-        clean_mean(self.per_object.iter().map(|o| o.strict_clean))
+    /// Mean over objects of the clean `strict` success rate (the headline).
+    pub fn strict_clean(&self) -> f64 {
+        mean(self.per_object.iter().map(|o| o.strict_clean)).unwrap_or(0.0)
     }
     /// Mean over objects of the diversity (rad).
     pub fn diversity(&self) -> Option<f64> {
@@ -218,7 +186,8 @@ fn is_distal(name: &str) -> bool {
 /// `Some(true)` for a fingertip-only grasp, `Some(false)` for one touching with other links,
 /// `None` when nothing is within the contact distance.
 fn fingertip_only(hand: &HandModel, object: &TestObject, grasp: &[f64]) -> Result<Option<bool>> {
-    let contact = SurfaceContact::measure(hand, &object.model, grasp, 2.0 * CONTACT_DISTANCE)?;
+    let grasp = object.model.frame().grasp(grasp, hand.decoding());
+    let contact = SurfaceContact::measure(hand, &object.model, &grasp, 2.0 * CONTACT_DISTANCE)?;
     let links = hand.tree().links();
     let mut touching = contact
         .links
@@ -354,16 +323,12 @@ pub fn score(
             grasps = refine_grasps(hand, object, &grasps, scoring.refine_iters)?;
         }
         let isaac = EvalReport::new(
-            Protocol::Isaac,
-            60,
+            isaac_eval.params(),
             isaac_eval.evaluate(&object.model, &grasps, 0),
-            Vec::new(),
         );
         let strict = EvalReport::new(
-            Protocol::Strict,
-            60,
+            strict_eval.params(),
             strict_eval.evaluate(&object.model, &grasps, 0),
-            Vec::new(),
         );
         let kinds: Vec<bool> = grasps
             .iter()
@@ -378,8 +343,8 @@ pub fn score(
             n: grasps.len(),
             isaac: isaac.success_rate,
             strict: strict.success_rate,
-            isaac_clean: clean_success(&isaac),
-            strict_clean: clean_success(&strict),
+            isaac_clean: isaac.clean_success_rate,
+            strict_clean: strict.clean_success_rate,
             diversity_rad: isaac.diversity_rad,
             penetration_mm: isaac.penetration_mm,
             contacts: isaac.contacts,
@@ -399,68 +364,6 @@ pub fn score(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn clean_success_counts_passes_within_the_penetration_limit() {
-        let grasp = |success: bool, penetration_mm: f64| sim::GraspReport {
-            object: "o".into(),
-            index: 0,
-            success,
-            displacement_m: [0.0; 6],
-            rotation_deg: [0.0; 6],
-            pushes_run: 6,
-            penetration_mm,
-            contacts: 3,
-            joints: vec![0.1, 0.2],
-            error: None,
-        };
-        let report = EvalReport::new(
-            Protocol::Isaac,
-            60,
-            vec![
-                grasp(true, 1.0),
-                grasp(true, CLEAN_PENETRATION_MM),
-                grasp(true, 9.0),
-                grasp(false, 0.0),
-            ],
-            Vec::new(),
-        );
-        assert_eq!(clean_success(&report), Some(0.5));
-        assert_eq!(
-            clean_success(&EvalReport::new(Protocol::Isaac, 60, vec![], vec![])),
-            None
-        );
-        let object = |clean: Option<f64>| ObjectScore {
-            object: "o".into(),
-            diagonal_m: 0.1,
-            n: 4,
-            isaac: 0.5,
-            strict: 0.25,
-            isaac_clean: clean,
-            strict_clean: clean,
-            diversity_rad: None,
-            penetration_mm: None,
-            contacts: None,
-            fingertip_share: None,
-            sample_seconds: 0.0,
-        };
-        let score = |objects| Score {
-            model: "m".into(),
-            per_object: objects,
-        };
-        let mean = score(vec![object(Some(0.2)), object(Some(0.4))]).isaac_clean();
-        assert!(mean.is_some_and(|m| (m - 0.3).abs() < 1e-12), "{mean:?}");
-        // a score cached before the clean rate existed has none, not a partial mean
-        assert_eq!(
-            score(vec![object(Some(0.2)), object(None)]).isaac_clean(),
-            None
-        );
-        let old: ObjectScore = serde_json::from_str(
-            r#"{"object":"o","diagonal_m":0.1,"n":4,"isaac":0.5,"strict":0.25,"diversity_rad":null,"penetration_mm":null,"contacts":null,"fingertip_share":null,"sample_seconds":0.0}"#,
-        )
-        .unwrap();
-        assert_eq!(old.isaac_clean, None);
-    }
 
     #[test]
     fn every_setting_that_changes_the_grasps_changes_the_key() {

@@ -116,7 +116,6 @@ fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
         ledger: experiments::ledger::Ledger {
             dir: runs.join("ledger"),
         },
-        rescore: false,
         no_train: false,
         lambda: 1.0,
         refine_iters: 0,

@@ -99,7 +99,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t = Instant::now();
         let rows = ev.evaluate(&apple, &grasps, 0);
         let secs = t.elapsed().as_secs_f64();
-        let report = EvalReport::new(protocol, 60, rows, Vec::new());
+        let report = EvalReport::new(ev.params(), rows);
         if let Some(e) = report.per_grasp.iter().find_map(|r| r.error.clone()) {
             println!("first error: {e}");
         }

@@ -51,7 +51,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut ok = 0;
         let mut unrest = Vec::with_capacity(n);
         for (i, raw) in grasps.iter().enumerate() {
-            let g = ev.validate(i, raw)?;
+            let g = apple.frame().grasp(&ev.validate(i, raw)?, hand.decoding());
             let mut clock = Instant::now();
             let mut lap = |k: usize, clock: &mut Instant| {
                 t[k] += clock.elapsed();

@@ -1,6 +1,7 @@
-//! The entry point of `gagrasp eval`: read a grasp file, resolve each grasp's object mesh, evaluate
-//! everything in parallel and build the report. Object-level faults (a missing mesh, a failed
-//! decomposition) mark that object's grasps as errors; the rest is still evaluated.
+//! The entry point of `gagrasp eval`: read a grasp file, resolve and load each grasp's object mesh,
+//! evaluate everything in parallel and build the report. A fault of a whole input (the file, an
+//! object's mesh) fails the run before any grasp is simulated; a fault of one grasp becomes its row's
+//! error.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -11,7 +12,7 @@ use crate::error::{Result, SimError};
 use crate::evaluator::Evaluator;
 use crate::grasp_input::read_grasps;
 use crate::object::{DecompositionCache, ObjectModel};
-use crate::protocol::Protocol;
+use crate::protocol::{Protocol, ProtocolParams, MAX_PENETRATION_MM};
 use crate::report::{EvalReport, GraspReport};
 
 /// The arguments of `gagrasp eval`.
@@ -30,10 +31,12 @@ pub struct EvalArgs {
     pub hand: Option<PathBuf>,
     /// Folder for cached convex decompositions.
     pub cache_dir: Option<PathBuf>,
+    /// Penetration bound (mm) of the clean verdict.
+    pub max_penetration_mm: f64,
 }
 
 impl EvalArgs {
-    /// Arguments with the defaults (60 steps, built-in hand, no disk cache).
+    /// Arguments with the defaults (60 steps, built-in hand, no disk cache, 2 mm clean bound).
     pub fn new(grasps: impl Into<PathBuf>, protocol: Protocol) -> Self {
         EvalArgs {
             grasps: grasps.into(),
@@ -43,6 +46,7 @@ impl EvalArgs {
             steps: 60,
             hand: None,
             cache_dir: None,
+            max_penetration_mm: MAX_PENETRATION_MM,
         }
     }
 }
@@ -85,7 +89,11 @@ pub fn load_hand(path: Option<&Path>) -> Result<HandModel> {
     }
 }
 
-/// Runs the evaluation `args` describe.
+/// Runs the evaluation `args` describe. Every input is checked before the first grasp is
+/// simulated: an unreadable grasp file or one with no grasps, grasps naming several objects with
+/// only one `--object` mesh, an object whose mesh is missing or unusable, each fails the whole run
+/// naming the input. A run in which no grasp could be evaluated fails too, with the count and the
+/// first reasons ([`EvalReport::error_summary`]).
 pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
     if args.object.is_none() && args.objects.is_none() {
         return Err(SimError::InvalidArgument(
@@ -94,7 +102,38 @@ pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
     }
     let hand = load_hand(args.hand.as_deref())?;
     let set = read_grasps(&args.grasps, &hand)?;
-    let evaluator = Evaluator::new(args.protocol, args.steps, hand)?;
+    if set.grasps.is_empty() {
+        return Err(SimError::GraspFile {
+            path: args.grasps.clone(),
+            message: "the file holds no grasps".into(),
+        });
+    }
+    if let (Some(mesh), None) = (&args.object, &args.objects) {
+        let named: std::collections::BTreeSet<&str> =
+            set.objects.iter().flatten().map(String::as_str).collect();
+        if named.len() > 1 {
+            let list: Vec<&str> = named.iter().copied().take(4).collect();
+            return Err(SimError::InvalidArgument(format!(
+                "{} names {} objects ({}{}) but --object gives the one mesh {}: give --objects DIR",
+                args.grasps.display(),
+                named.len(),
+                list.join(", "),
+                if named.len() > list.len() {
+                    ", ..."
+                } else {
+                    ""
+                },
+                mesh.display()
+            )));
+        }
+    }
+    let evaluator = Evaluator::with_params(
+        ProtocolParams {
+            max_penetration_mm: args.max_penetration_mm,
+            ..args.protocol.params(args.steps)
+        },
+        hand,
+    )?;
     let cache = match &args.cache_dir {
         Some(d) => DecompositionCache::with_dir(d),
         None => DecompositionCache::in_memory(),
@@ -108,7 +147,12 @@ pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
                 mesh.clone(),
                 name.clone().unwrap_or_else(|| object_label(mesh)),
             ),
-            _ => (PathBuf::new(), "(unnamed)".into()),
+            _ => {
+                return Err(SimError::InvalidArgument(format!(
+                    "grasp {i} of {} names no object and no --object mesh was given",
+                    args.grasps.display()
+                )))
+            }
         };
         groups
             .entry(path)
@@ -116,44 +160,29 @@ pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
             .1
             .push(i);
     }
+    let objects = groups
+        .iter()
+        .map(|(path, (label, indices))| {
+            ObjectModel::load(label.clone(), path, &cache).map(|object| (object, indices))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let mut rows: Vec<GraspReport> = Vec::with_capacity(set.grasps.len());
-    let mut input_errors = Vec::new();
-    for (path, (label, indices)) in &groups {
-        let object = if path.as_os_str().is_empty() {
-            Err(SimError::InvalidArgument(
-                "these grasps name no object and no --object mesh was given".into(),
-            ))
-        } else {
-            ObjectModel::load(label.clone(), path, &cache)
-        };
-        match object {
-            Ok(object) => {
-                let grasps: Vec<Vec<f64>> =
-                    indices.iter().map(|&i| set.grasps[i].clone()).collect();
-                let mut out = evaluator.evaluate(&object, &grasps, 0);
-                for (row, &i) in out.iter_mut().zip(indices) {
-                    row.index = i;
-                }
-                rows.extend(out);
-            }
-            Err(e) => {
-                let message = format!("{}: {e}", path.display());
-                rows.extend(
-                    indices
-                        .iter()
-                        .map(|&i| GraspReport::failed(label, i, message.clone())),
-                );
-                input_errors.push(message);
-            }
+    for (object, indices) in &objects {
+        let grasps: Vec<Vec<f64>> = indices.iter().map(|&i| set.grasps[i].clone()).collect();
+        let mut out = evaluator.evaluate(object, &grasps, 0);
+        for (row, &i) in out.iter_mut().zip(indices.iter()) {
+            row.index = i;
         }
+        rows.extend(out);
     }
     rows.sort_by_key(|r| r.index);
-    Ok(EvalReport::new(
-        args.protocol,
-        args.steps,
-        rows,
-        input_errors,
-    ))
+    let report = EvalReport::new(evaluator.params(), rows);
+    if report.errors == report.n {
+        return Err(SimError::NothingScored(
+            report.error_summary().unwrap_or_default(),
+        ));
+    }
+    Ok(report)
 }
 
 fn object_label(mesh: &Path) -> String {

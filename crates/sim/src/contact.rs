@@ -10,12 +10,13 @@ use geom::vec3::Vec3;
 use hand::HandModel;
 
 use crate::error::Result;
+use crate::frame::SceneGrasp;
 use crate::object::ObjectModel;
 
 /// Distance (m) under which a link counts as in contact (EVAL_PROTOCOL.md, "contact").
 pub const CONTACT_DISTANCE: f64 = 0.005;
 
-/// The hand's surface samples at one grasp, in the object frame.
+/// The hand's surface samples at one grasp, in the object's scene frame.
 #[derive(Debug, Clone)]
 pub struct SurfaceContact {
     /// Hand link of each point.
@@ -34,10 +35,10 @@ impl SurfaceContact {
     pub fn measure(
         hand: &HandModel,
         object: &ObjectModel,
-        grasp: &[f64],
+        grasp: &SceneGrasp,
         cutoff: f64,
     ) -> Result<Self> {
-        let poses = hand.link_poses(grasp)?;
+        let poses = hand.link_poses(grasp.as_slice())?;
         let surface = hand.surface();
         let mut out = SurfaceContact {
             links: Vec::with_capacity(surface.points.len()),

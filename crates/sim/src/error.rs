@@ -31,6 +31,9 @@ pub enum SimError {
     /// One grasp is invalid (wrong length, NaN, joints far outside the limits).
     #[error("grasp {index}: {message}")]
     Grasp { index: usize, message: String },
+    /// Not one grasp could be evaluated (the count and the first reasons).
+    #[error("no grasp could be evaluated: {0}")]
+    NothingScored(String),
     /// An argument outside its domain.
     #[error("invalid argument: {0}")]
     InvalidArgument(String),

@@ -67,7 +67,8 @@ impl Evaluator {
     }
 
     /// Checks a grasp vector: length, finiteness, a usable 6D rotation, joints within their limits up to
-    /// [`JOINT_LIMIT_TOLERANCE`]. Returns it with the joints clamped into their limits.
+    /// [`JOINT_LIMIT_TOLERANCE`]. Returns it with the joints on the evaluation grid
+    /// ([`crate::grid`]) and clamped into their limits.
     pub fn validate(&self, index: usize, grasp: &[f64]) -> Result<Vec<f64>> {
         let fault = |message: String| SimError::Grasp { index, message };
         let d = self.hand.grasp_dim();
@@ -99,17 +100,25 @@ impl Evaluator {
             }
         }
         let mut g = grasp.to_vec();
+        crate::grid::joints(&mut g[9..]);
         limits.clamp(&mut g[9..]);
         Ok(g)
     }
 
-    /// Runs the whole test on one validated grasp.
+    /// Runs the whole test on one validated grasp (in the object's input frame).
     pub fn run(&self, object: &ObjectModel, grasp: &[f64]) -> Result<GraspOutcome> {
+        let grasp = object.frame().grasp(grasp, self.hand.decoding());
         let cutoff = CONTACT_DISTANCE.max(self.params.squeeze.contact_distance);
-        let contact = SurfaceContact::measure(&self.hand, object, grasp, cutoff)?;
-        let targets = squeeze_targets(&self.params.squeeze, &self.hand, grasp, &contact)?;
-        let mut scene =
-            Scene::with_hand(&self.params, object, &self.hand, &self.rig, grasp, &targets)?;
+        let contact = SurfaceContact::measure(&self.hand, object, &grasp, cutoff)?;
+        let targets = squeeze_targets(&self.params.squeeze, &self.hand, &grasp, &contact)?;
+        let mut scene = Scene::with_hand(
+            &self.params,
+            object,
+            &self.hand,
+            &self.rig,
+            &grasp,
+            &targets,
+        )?;
         settle(&self.params, &mut scene);
         let push = push_test(&self.params, object, &mut scene, Pushes::UntilFailure);
         Ok(GraspOutcome {
@@ -120,16 +129,48 @@ impl Evaluator {
         })
     }
 
+    /// [`Evaluator::run`], with a panic inside the physics engine or a simulation that diverged
+    /// (a non-finite object state) turned into the grasp's error.
+    fn run_guarded(
+        &self,
+        object: &ObjectModel,
+        index: usize,
+        grasp: &[f64],
+    ) -> Result<GraspOutcome> {
+        let fault = |message: String| SimError::Grasp { index, message };
+        let outcome =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.run(object, grasp)))
+                .map_err(|payload| {
+                let reason = payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "no message".into());
+                fault(format!("the physics engine failed: {reason}"))
+            })??;
+        let run = &outcome.push;
+        let diverged = object.frame().loads()[..run.pushes_run]
+            .iter()
+            .any(|&(k, _)| !(run.displacement_m[k].is_finite() && run.rotation_deg[k].is_finite()));
+        if diverged {
+            return Err(fault(
+                "the simulation diverged (non-finite object state)".into(),
+            ));
+        }
+        Ok(outcome)
+    }
+
     /// Evaluates one grasp into its report row; faults become the row's `error`.
     pub fn evaluate_one(&self, object: &ObjectModel, index: usize, grasp: &[f64]) -> GraspReport {
         let result = self
             .validate(index, grasp)
-            .and_then(|g| Ok((self.run(object, &g)?, g)));
+            .and_then(|g| Ok((self.run_guarded(object, index, &g)?, g)));
         match result {
             Ok((o, g)) => GraspReport {
                 object: object.name().to_string(),
                 index,
                 success: o.push.success,
+                clean: o.push.success && o.penetration_mm <= self.params.max_penetration_mm,
                 displacement_m: o.push.displacement_m,
                 rotation_deg: o.push.rotation_deg,
                 pushes_run: o.push.pushes_run,

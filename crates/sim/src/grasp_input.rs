@@ -100,6 +100,14 @@ fn reorder(
             })
         })
         .collect::<Result<_>>()?;
+    for (k, name) in names.iter().enumerate() {
+        if let Some(first) = names[..k].iter().position(|n| n == name) {
+            return Err(file_error(
+                path,
+                format!("joint name {name:?} appears twice (entries {first} and {k})"),
+            ));
+        }
+    }
     if perm.len() != hand_names.len() {
         return Err(file_error(
             path,

@@ -5,7 +5,9 @@ pub mod contact;
 mod convert;
 pub mod error;
 pub mod evaluator;
+pub mod frame;
 pub mod grasp_input;
+pub mod grid;
 pub mod metrics;
 pub mod object;
 pub mod protocol;
@@ -17,6 +19,7 @@ pub mod trial;
 
 pub use error::{Result, SimError};
 pub use evaluator::Evaluator;
+pub use frame::SceneFrame;
 pub use object::{ConvexDecomposition, DecompositionCache, ObjectModel};
 pub use protocol::{Protocol, ProtocolParams};
 pub use report::{EvalReport, GraspReport, ObjectSummary};

@@ -58,6 +58,7 @@ use rapier3d::prelude::SharedShape;
 
 use crate::convert::vector;
 use crate::error::{Result, SimError};
+use crate::frame::SceneFrame;
 
 /// Hull volume excess below which a mesh is treated as convex.
 pub const CONVEX_TOLERANCE: f64 = 0.01;
@@ -436,11 +437,15 @@ fn write_cache(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
-/// An object ready for simulation: mesh, distance queries, volume and collision shape.
+/// An object ready for simulation: its scene frame ([`crate::frame`]), and in that frame its mesh
+/// (for volume, distances and penetration), distance queries and collision shape.
 #[derive(Clone)]
 pub struct ObjectModel {
     name: String,
+    frame: SceneFrame,
+    /// The mesh as given.
     mesh: Arc<Mesh>,
+    scene_mesh: Arc<Mesh>,
     query: Arc<MeshQuery>,
     decomposition: Arc<ConvexDecomposition>,
     shape: SharedShape,
@@ -458,9 +463,13 @@ impl std::fmt::Debug for ObjectModel {
 }
 
 impl ObjectModel {
-    /// Prepares `mesh` under the name `name` (used in reports), decomposing it through `cache`.
+    /// Prepares `mesh` (in any frame) under the name `name` (used in reports): maps it into its
+    /// scene frame and decomposes it there through `cache`.
     pub fn new(name: impl Into<String>, mesh: Mesh, cache: &DecompositionCache) -> Result<Self> {
         let name = name.into();
+        let frame = SceneFrame::of(&name, &mesh)?;
+        let input = Arc::new(mesh);
+        let mesh = frame.mesh(&input)?;
         let decomposition = cache.get(&mesh).map_err(|e| match e {
             SimError::Decomposition { reason, .. } => SimError::Decomposition {
                 object: name.clone(),
@@ -473,8 +482,10 @@ impl ObjectModel {
             query: Arc::new(MeshQuery::new(&mesh)),
             volume: mesh.volume().abs(),
             bounds: mesh.bounds(),
-            mesh: Arc::new(mesh),
+            scene_mesh: Arc::new(mesh),
+            mesh: input,
             name,
+            frame,
             decomposition,
             shape,
         })
@@ -495,12 +506,22 @@ impl ObjectModel {
         &self.name
     }
 
-    /// The mesh.
+    /// The scene frame: input coordinates to the coordinates of everything below.
+    pub fn frame(&self) -> &SceneFrame {
+        &self.frame
+    }
+
+    /// The mesh as given (the frame the grasps are written in).
     pub fn mesh(&self) -> &Mesh {
         &self.mesh
     }
 
-    /// Exact distance queries on the mesh.
+    /// The mesh in the scene frame.
+    pub fn scene_mesh(&self) -> &Mesh {
+        &self.scene_mesh
+    }
+
+    /// Exact distance queries on the mesh (scene frame).
     pub fn query(&self) -> &MeshQuery {
         &self.query
     }
@@ -510,17 +531,17 @@ impl ObjectModel {
         self.volume
     }
 
-    /// The mesh's axis-aligned bounding box.
+    /// The mesh's axis-aligned bounding box in the scene frame.
     pub fn bounds(&self) -> &Aabb {
         &self.bounds
     }
 
-    /// The convex decomposition.
+    /// The convex decomposition (scene frame).
     pub fn decomposition(&self) -> &ConvexDecomposition {
         &self.decomposition
     }
 
-    /// The collision shape (a compound of the decomposition's hulls).
+    /// The collision shape (a compound of the decomposition's hulls, scene frame).
     pub fn shape(&self) -> &SharedShape {
         &self.shape
     }

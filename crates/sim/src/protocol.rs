@@ -6,6 +6,11 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The revision of the test's implementation, raised whenever the verdict of some grasp may change
+/// (caches of scores key on it). Revision 2: scene frame, loads at the centre of mass, the
+/// evaluation grid, the clean verdict.
+pub const EVALUATOR_REVISION: u32 = 2;
+
 /// Which variant of the test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -60,6 +65,7 @@ impl Protocol {
             reset_each_direction: false,
             max_displacement: 0.02,
             max_rotation_deg: None,
+            max_penetration_mm: MAX_PENETRATION_MM,
             squeeze: Squeeze {
                 contact_distance: 0.005,
                 push_distance: 0.2,
@@ -148,7 +154,7 @@ pub fn real_hand_torque(name: &str) -> f64 {
 /// The load applied to the object in each push direction.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Load {
-    /// A force of `value × mesh volume` newtons at the object's origin (the anchor's 5000).
+    /// A force of `value × mesh volume` newtons at the object's centre of mass (the anchor's 5000).
     ForcePerVolume(f64),
     /// A uniform acceleration (m/s^2) of the whole object, like gravity.
     Acceleration(f64),
@@ -194,8 +200,14 @@ pub struct ProtocolParams {
     pub max_displacement: f64,
     /// When set, success also needs the rotation over each direction below this (degrees).
     pub max_rotation_deg: Option<f64>,
+    /// A successful grasp is clean when its hand lies at most this deep inside the object (mm).
+    pub max_penetration_mm: f64,
     pub squeeze: Squeeze,
 }
+
+/// The default depth (mm) of the hand inside the object up to which a successful grasp is clean
+/// (EVAL_PROTOCOL.md, "Clean success"; DexGraspNet and BODex hold their data under about 1 mm).
+pub const MAX_PENETRATION_MM: f64 = 2.0;
 
 /// The six push directions in the anchor's order: +x, -x, +y, -y, +z, -z.
 pub const DIRECTIONS: [[f64; 3]; 6] = [

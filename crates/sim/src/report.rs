@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::{diversity, mean};
-use crate::protocol::Protocol;
+use crate::protocol::{Protocol, ProtocolParams};
 
 /// The outcome for one grasp. A grasp that could not be evaluated has `error` set and counts as a failure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -14,6 +14,8 @@ pub struct GraspReport {
     /// Position of the grasp in its file.
     pub index: usize,
     pub success: bool,
+    /// Succeeded with the hand at most the report's `max_penetration_mm` inside the object.
+    pub clean: bool,
     /// Displacement per direction (+x, -x, +y, -y, +z, -z), m. The test stops at the first direction
     /// that fails, so the later ones are NaN, written `null` in the JSON (as all six are for a
     /// grasp that could not be evaluated).
@@ -42,6 +44,7 @@ impl GraspReport {
             object: object.to_string(),
             index,
             success: false,
+            clean: false,
             displacement_m: [f64::NAN; 6],
             rotation_deg: [f64::NAN; 6],
             pushes_run: 0,
@@ -68,6 +71,8 @@ pub struct ObjectSummary {
     /// Of which could not be evaluated.
     pub errors: usize,
     pub success_rate: f64,
+    /// Share of grasps that succeed with the hand at most `max_penetration_mm` inside the object.
+    pub clean_success_rate: f64,
     /// Diversity over every evaluated grasp (rad).
     pub diversity_rad: Option<f64>,
     /// Diversity over the successful grasps (rad).
@@ -94,8 +99,8 @@ impl ObjectSummary {
         ObjectSummary {
             n: grasps.len(),
             errors: grasps.len() - ok.len(),
-            success_rate: grasps.iter().filter(|g| g.success).count() as f64
-                / grasps.len().max(1) as f64,
+            success_rate: share(grasps, |g| g.success),
+            clean_success_rate: share(grasps, |g| g.clean),
             diversity_rad: diversity(&all),
             diversity_success_rad: diversity(&good),
             penetration_mm: mean(ok.iter().map(|g| g.penetration_mm)),
@@ -103,6 +108,14 @@ impl ObjectSummary {
         }
     }
 }
+
+/// The share of `grasps` for which `pass` holds (0 for none).
+fn share(grasps: &[&GraspReport], pass: impl Fn(&GraspReport) -> bool) -> f64 {
+    grasps.iter().filter(|g| pass(g)).count() as f64 / grasps.len().max(1) as f64
+}
+
+/// How many per-grasp errors [`EvalReport::error_summary`] spells out.
+pub const SHOWN_ERRORS: usize = 3;
 
 /// The whole evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -112,8 +125,12 @@ pub struct EvalReport {
     pub steps: usize,
     /// Grasps in the input.
     pub n: usize,
+    /// Penetration bound (mm) of the clean verdict.
+    pub max_penetration_mm: f64,
     /// Mean over objects of the per-object success rate.
     pub success_rate: f64,
+    /// Mean over objects of the per-object clean success rate (the headline).
+    pub clean_success_rate: f64,
     /// Diversity over every evaluated grasp (rad).
     pub diversity_rad: Option<f64>,
     /// Diversity over the successful grasps (rad).
@@ -126,19 +143,11 @@ pub struct EvalReport {
     pub errors: usize,
     pub per_object: BTreeMap<String, ObjectSummary>,
     pub per_grasp: Vec<GraspReport>,
-    /// Faults of whole inputs (an object mesh that failed, an unreadable file).
-    #[serde(skip_serializing_if = "Vec::is_empty", default)]
-    pub input_errors: Vec<String>,
 }
 
 impl EvalReport {
     /// Aggregates per-grasp results.
-    pub fn new(
-        protocol: Protocol,
-        steps: usize,
-        per_grasp: Vec<GraspReport>,
-        input_errors: Vec<String>,
-    ) -> Self {
+    pub fn new(params: &ProtocolParams, per_grasp: Vec<GraspReport>) -> Self {
         let mut by_object: BTreeMap<String, Vec<&GraspReport>> = BTreeMap::new();
         for g in &per_grasp {
             by_object.entry(g.object.clone()).or_default().push(g);
@@ -150,10 +159,13 @@ impl EvalReport {
         let all: Vec<&GraspReport> = per_grasp.iter().collect();
         let overall = ObjectSummary::of(&all);
         EvalReport {
-            protocol,
-            steps,
+            protocol: params.protocol,
+            steps: params.push_steps,
             n: per_grasp.len(),
+            max_penetration_mm: params.max_penetration_mm,
             success_rate: mean(per_object.values().map(|o| o.success_rate)).unwrap_or(0.0),
+            clean_success_rate: mean(per_object.values().map(|o| o.clean_success_rate))
+                .unwrap_or(0.0),
             diversity_rad: overall.diversity_rad,
             diversity_success_rad: overall.diversity_success_rad,
             penetration_mm: overall.penetration_mm,
@@ -161,8 +173,35 @@ impl EvalReport {
             errors: overall.errors,
             per_object,
             per_grasp,
-            input_errors,
         }
+    }
+
+    /// `None` when every grasp was evaluated; otherwise how many were not and the first
+    /// [`SHOWN_ERRORS`] reasons.
+    pub fn error_summary(&self) -> Option<String> {
+        let failed: Vec<String> = self
+            .per_grasp
+            .iter()
+            .filter_map(|g| {
+                g.error
+                    .as_ref()
+                    .map(|e| format!("{} #{}: {e}", g.object, g.index))
+            })
+            .collect();
+        (!failed.is_empty()).then(|| {
+            let more = failed.len().saturating_sub(SHOWN_ERRORS);
+            format!(
+                "{} of {} grasps could not be evaluated: {}{}",
+                failed.len(),
+                self.n,
+                failed[..failed.len().min(SHOWN_ERRORS)].join("; "),
+                if more > 0 {
+                    format!("; and {more} more")
+                } else {
+                    String::new()
+                }
+            )
+        })
     }
 
     /// The report as pretty JSON.
@@ -174,13 +213,15 @@ impl EvalReport {
     pub fn table(&self) -> String {
         let f = |v: Option<f64>, p: usize| v.map_or("-".to_string(), |x| format!("{x:.p$}"));
         let mut out = format!(
-            "protocol {} ({} steps per direction), {} grasps, {} errors\n{:<32} {:>6} {:>8} {:>9} {:>9} {:>9} {:>8}\n",
+            "protocol {} ({} steps per direction), {} grasps, {} errors; clean = success with at most {} mm penetration\n{:<32} {:>6} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8}\n",
             self.protocol.name(),
             self.steps,
             self.n,
             self.errors,
+            self.max_penetration_mm,
             "object",
             "n",
+            "clean",
             "success",
             "div(all)",
             "div(succ)",
@@ -189,9 +230,10 @@ impl EvalReport {
         );
         for (name, o) in &self.per_object {
             out += &format!(
-                "{:<32} {:>6} {:>7.1}% {:>9} {:>9} {:>9} {:>8}\n",
+                "{:<32} {:>6} {:>7.1}% {:>7.1}% {:>9} {:>9} {:>9} {:>8}\n",
                 name,
                 o.n,
+                100.0 * o.clean_success_rate,
                 100.0 * o.success_rate,
                 f(o.diversity_rad, 3),
                 f(o.diversity_success_rad, 3),
@@ -200,18 +242,16 @@ impl EvalReport {
             );
         }
         out += &format!(
-            "{:<32} {:>6} {:>7.1}% {:>9} {:>9} {:>9} {:>8}\n",
+            "{:<32} {:>6} {:>7.1}% {:>7.1}% {:>9} {:>9} {:>9} {:>8}\n",
             "overall (mean over objects)",
             self.n,
+            100.0 * self.clean_success_rate,
             100.0 * self.success_rate,
             f(self.diversity_rad, 3),
             f(self.diversity_success_rad, 3),
             f(self.penetration_mm, 2),
             f(self.contacts, 1)
         );
-        for e in &self.input_errors {
-            out += &format!("input error: {e}\n");
-        }
         out
     }
 }

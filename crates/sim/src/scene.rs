@@ -1,5 +1,8 @@
-//! One grasp's Rapier world: the object as a free dynamic body at the origin of its own frame, the hand
-//! with its root fixed at the grasp's root pose and its finger joints position-driven.
+//! One grasp's Rapier world, in the object's scene frame ([`crate::frame`]): the object as a free
+//! dynamic body, the hand with its root fixed at the grasp's root pose and its finger joints
+//! position-driven. Loads act at the object's centre of mass, and the object's motion is that of
+//! its centre of mass and its orientation, so that nothing depends on where the mesh's own origin
+//! lies.
 //!
 //! Wrist: held rigid at the grasp's angles, so that forearm, wrist and palm are one fixed body and each
 //! finger is its own multibody (five of at most 5 joints instead of one of 24). The anchor drives the
@@ -43,6 +46,7 @@ use rapier3d::pipeline::PhysicsPipeline;
 
 use crate::convert::{pose, vector};
 use crate::error::{Result, SimError};
+use crate::frame::SceneGrasp;
 use crate::object::ObjectModel;
 use crate::protocol::{Damping, ProtocolParams};
 use crate::rig::{is_wrist_joint, HandRig, RigJointKind};
@@ -73,8 +77,8 @@ const OBJECT_GROUP: Group = Group::GROUP_2;
 /// How the object's velocity advances in one step, besides contacts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ObjectStep {
-    /// PhysX's order: `v <- (v + F/m dt) max(0, 1 - c dt)` and `w <- (w + I^-1 (r x F) dt) max(0, 1 - c_w dt)`
-    /// with `F` applied at the object's origin (offset `r` from the centre of mass), then the solve.
+    /// PhysX's order: `v <- (v + F/m dt) max(0, 1 - c dt)` and `w <- w max(0, 1 - c_w dt)` with `F`
+    /// applied at the object's centre of mass, then the solve.
     Explicit { force: [f64; 3], damping: Damping },
     /// Kick-drift-kick for a uniform acceleration `a`: `v += a dt / 2`, solve and drift, `v += a dt / 2`.
     /// A free body then moves exactly `a t^2 / 2`.
@@ -165,19 +169,19 @@ impl Scene {
         }
     }
 
-    /// The object plus the hand at `grasp` (`[t, r6, q]`, joints already within their limits), each joint
-    /// driven towards `targets`.
+    /// The object plus the hand at `grasp` (joints already within their limits), each joint driven
+    /// towards `targets`.
     pub fn with_hand(
         params: &ProtocolParams,
         object: &ObjectModel,
         hand: &HandModel,
         rig: &HandRig,
-        grasp: &[f64],
+        grasp: &SceneGrasp,
         targets: &[f64],
     ) -> Result<Scene> {
         let mut scene = Scene::object_only(params, object);
-        let link_poses = hand.link_poses(grasp)?;
-        let q = &grasp[9..];
+        let link_poses = hand.link_poses(grasp.as_slice())?;
+        let q = grasp.joints();
         let s = &mut scene.state;
         let moves = |link: &crate::rig::RigLink| {
             link.joint
@@ -305,9 +309,10 @@ impl Scene {
         Ok(scene)
     }
 
-    /// The object's body pose: its origin and orientation in the object frame.
+    /// The object's centre of mass and orientation in the scene frame.
     pub fn object_pose(&self) -> RPose {
-        *self.state.bodies[self.object].position()
+        let rb = &self.state.bodies[self.object];
+        RPose::from_parts(rb.center_of_mass(), rb.position().rotation)
     }
 
     /// The object's mass (kg), from the density and the decomposition's volume.
@@ -381,8 +386,7 @@ impl Scene {
         match object_step {
             ObjectStep::Explicit { force, damping } => {
                 let rb = &mut self.state.bodies[self.object];
-                let origin = rb.position().translation;
-                rb.apply_impulse_at_point(vector(force) * dt, origin, true);
+                rb.apply_impulse(vector(force) * dt, true);
                 let keep = |c: f64| (1.0 - c * dt as f64).max(0.0) as f32;
                 let (v, w) = (
                     rb.linvel() * keep(damping.linear),

@@ -15,6 +15,7 @@ use geom::vec3::{cross, dot};
 use hand::{HandModel, JointKind};
 
 use crate::contact::SurfaceContact;
+use crate::frame::SceneGrasp;
 use crate::protocol::Squeeze;
 
 /// Adam's epsilon.
@@ -25,14 +26,14 @@ pub fn is_finger_joint(hand: &HandModel, dof: usize) -> bool {
     !crate::rig::is_wrist_joint(&hand.tree().dof_joint(dof).name)
 }
 
-/// The squeeze's drive targets for every joint coordinate of `grasp` (`[t, r6, q]`).
+/// The squeeze's drive targets for every joint coordinate of `grasp`, whose surface is `contact`.
 pub fn squeeze_targets(
     squeeze: &Squeeze,
     hand: &HandModel,
-    grasp: &[f64],
+    grasp: &SceneGrasp,
     contact: &SurfaceContact,
 ) -> hand::Result<Vec<f64>> {
-    let poses = hand.link_poses(grasp)?;
+    let poses = hand.link_poses(grasp.as_slice())?;
     let tree = hand.tree();
     let dof = hand.dof();
     let mut s = vec![0.0; dof];
@@ -57,7 +58,7 @@ pub fn squeeze_targets(
             s[j] += dot(n, dp);
         }
     }
-    let mut q: Vec<f64> = grasp[9..].to_vec();
+    let mut q: Vec<f64> = grasp.joints().to_vec();
     if masked == 0 {
         return Ok(q);
     }

@@ -14,12 +14,14 @@ use crate::scene::{ObjectStep, Scene};
 /// What happened to the object in the six directions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PushOutcome {
-    /// Displacement of the object's origin over each direction (m), in the order of [`DIRECTIONS`];
-    /// NaN for the directions after the first failed one (not run).
+    /// Displacement of the object's centre of mass over each direction (m), indexed as
+    /// [`DIRECTIONS`] (the input frame's `+x, -x, +y, -y, +z, -z`); NaN for the directions after
+    /// the first failed one (not run). The directions run in the order of
+    /// [`crate::frame::SceneFrame::loads`].
     pub displacement_m: [f64; 6],
     /// Rotation of the object over each direction (degrees); NaN where not run.
     pub rotation_deg: [f64; 6],
-    /// Directions run: 6, or the index of the first failed direction plus one.
+    /// Directions run: 6, or the position of the first failed direction in the run order plus one.
     pub pushes_run: usize,
     /// Every displacement (and, where the variant checks it, every rotation) under its limit.
     pub success: bool,
@@ -95,19 +97,19 @@ pub fn push_test(
     let mut displacement_m = [f64::NAN; 6];
     let mut rotation_deg = [f64::NAN; 6];
     let mut pushes_run = 0;
-    for (k, dir) in DIRECTIONS.iter().enumerate() {
+    for (run, &(k, dir)) in object.frame().loads().iter().enumerate() {
         if let Some(s) = &settled {
             scene.restore(s);
         }
         let start = scene.object_pose();
-        let step = load_step(params, object, mass, *dir);
+        let step = load_step(params, object, mass, dir);
         for _ in 0..params.push_steps {
             scene.step(step);
         }
         let end = scene.object_pose();
         displacement_m[k] = (end.translation - start.translation).length() as f64;
         rotation_deg[k] = rotation_angle_deg(start.rotation, end.rotation);
-        pushes_run = k + 1;
+        pushes_run = run + 1;
         if pushes == Pushes::UntilFailure && !holds(params, displacement_m[k], rotation_deg[k]) {
             break;
         }

@@ -1,5 +1,6 @@
-//! Batches: bad grasps and bad meshes become per-grasp errors while the rest is evaluated, and
-//! results are bit-identical whatever the thread count.
+//! Batches: bad grasps become per-grasp errors while the rest is evaluated; a bad whole input (a
+//! mesh, an empty or conflicting grasp file) or a run that scores nothing fails naming it; the clean
+//! verdict; results are bit-identical whatever the thread count.
 
 mod common;
 
@@ -20,9 +21,7 @@ fn batch(hand: &HandModel) -> (Vec<serde_json::Value>, geom::Mesh) {
     let (grasp, object) = common::pinch(hand, common::GAP);
     let mut rows: Vec<serde_json::Value> = Vec::new();
     for k in 0..4 {
-        let mut g = grasp.clone();
-        g[0] += 0.001 * k as f64;
-        rows.push(serde_json::json!(g));
+        rows.push(serde_json::json!(common::jittered(&grasp, k)));
     }
     let mut nan: Vec<serde_json::Value> = grasp.iter().map(|v| serde_json::json!(v)).collect();
     nan[12] = serde_json::Value::Null;
@@ -64,9 +63,8 @@ fn bad_grasps_are_reported_and_the_rest_evaluated() {
     for r in &report.per_grasp[..4] {
         assert!(r.error.is_none(), "{:?}", r.error);
         assert!((1..=6).contains(&r.pushes_run), "{}", r.pushes_run);
-        assert!(r.displacement_m[..r.pushes_run]
-            .iter()
-            .all(|d| d.is_finite()));
+        let run = r.displacement_m.iter().filter(|d| d.is_finite()).count();
+        assert_eq!(run, r.pushes_run, "{r:?}");
     }
     let e = |i: usize| report.per_grasp[i].error.clone().unwrap();
     assert!(
@@ -93,16 +91,26 @@ fn bad_grasps_are_reported_and_the_rest_evaluated() {
     assert!(report.table().contains("overall"));
 }
 
+/// The error of `run_eval(args)`, which must fail.
+fn failure(args: &EvalArgs) -> String {
+    match run_eval(args) {
+        Ok(report) => panic!("expected a failure, got a report of {} grasps", report.n),
+        Err(e) => e.to_string(),
+    }
+}
+
 #[test]
-fn a_mesh_that_fails_decomposition_fails_only_its_grasps() {
+fn an_unusable_object_fails_the_run_naming_it() {
     let hand = HandModel::shadowhand().unwrap();
     let (rows, mesh) = batch(&hand);
-    let dir = temp_dir("flat");
+    let dir = temp_dir("objects");
     let objects = dir.join("objects");
     let good = objects.join("test").join("box").join("box.stl");
     let flat = objects.join("test").join("flat").join("flat.stl");
-    std::fs::create_dir_all(good.parent().unwrap()).unwrap();
-    std::fs::create_dir_all(flat.parent().unwrap()).unwrap();
+    let truncated = objects.join("test").join("cut").join("cut.stl");
+    for p in [&good, &flat, &truncated] {
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+    }
     geom::write_binary_stl(&good, &mesh).unwrap();
     let sheet = geom::Mesh::new(
         "flat",
@@ -116,22 +124,131 @@ fn a_mesh_that_fails_decomposition_fails_only_its_grasps() {
     )
     .unwrap();
     geom::write_binary_stl(&flat, &sheet).unwrap();
-    let names = vec!["test+box", "test+flat", "test+box", "test+missing"];
-    let grasps = write_inputs(&dir, &rows[..4], Some(names));
+    let bytes = std::fs::read(&good).unwrap();
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    for (other, expect) in [
+        ("test+flat", "test+flat"),
+        ("test+missing", "missing.stl"),
+        ("test+cut", "cut.stl"),
+    ] {
+        let names = vec!["test+box", other, "test+box"];
+        let grasps = write_inputs(&dir, &rows[..3], Some(names));
+        let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
+        args.objects = Some(objects.clone());
+        let e = failure(&args);
+        assert!(e.contains(expect), "{other}: {e}");
+    }
+    let grasps = write_inputs(&dir, &rows[..3], None);
     let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
-    args.objects = Some(objects);
-    let report = run_eval(&args).unwrap();
-    assert_eq!(report.n, 4);
-    assert!(report.per_grasp[0].error.is_none());
-    assert!(report.per_grasp[2].error.is_none());
-    let flat_error = report.per_grasp[1].error.clone().unwrap();
+    args.object = Some(dir.join("nowhere.stl"));
+    let e = failure(&args);
+    assert!(e.contains("nowhere.stl"), "{e}");
+}
+
+#[test]
+fn a_run_that_scores_nothing_fails_with_the_first_reasons() {
+    let hand = HandModel::shadowhand().unwrap();
+    let (rows, mesh) = batch(&hand);
+    let dir = temp_dir("nothing");
+    let mesh_path = dir.join("box.stl");
+    geom::write_binary_stl(&mesh_path, &mesh).unwrap();
+    let mut args = EvalArgs::new(write_inputs(&dir, &rows[4..], None), Protocol::Isaac);
+    args.object = Some(mesh_path.clone());
+    let e = failure(&args);
     assert!(
-        flat_error.contains("convex decomposition failed"),
-        "{flat_error}"
+        e.contains("3 of 3 grasps could not be evaluated")
+            && e.contains("not finite")
+            && e.contains("30 floats")
+            && e.contains("FFJ3"),
+        "{e}"
     );
-    let missing = report.per_grasp[3].error.clone().unwrap();
-    assert!(missing.contains("missing.stl"), "{missing}");
-    assert_eq!(report.input_errors.len(), 2);
+    let mut args = EvalArgs::new(write_inputs(&dir, &[], None), Protocol::Isaac);
+    args.object = Some(mesh_path);
+    let e = failure(&args);
+    assert!(e.contains("holds no grasps"), "{e}");
+}
+
+#[test]
+fn one_mesh_for_grasps_naming_several_objects_is_refused() {
+    let hand = HandModel::shadowhand().unwrap();
+    let (rows, mesh) = batch(&hand);
+    let dir = temp_dir("names");
+    let mesh_path = dir.join("box.stl");
+    geom::write_binary_stl(&mesh_path, &mesh).unwrap();
+    let grasps = write_inputs(&dir, &rows[..2], Some(vec!["test+box", "test+cup"]));
+    let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
+    args.object = Some(mesh_path.clone());
+    let e = failure(&args);
+    assert!(e.contains("2 objects") && e.contains("--objects"), "{e}");
+    // one name is fine: the rows carry it
+    let grasps = write_inputs(&dir, &rows[..2], Some(vec!["test+box", "test+box"]));
+    let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
+    args.object = Some(mesh_path);
+    let report = run_eval(&args).unwrap();
+    assert!(report.per_grasp.iter().all(|r| r.object == "test+box"));
+}
+
+#[test]
+fn duplicate_joint_names_are_refused() {
+    let hand = HandModel::shadowhand().unwrap();
+    let (rows, mesh) = batch(&hand);
+    let dir = temp_dir("joints");
+    let mesh_path = dir.join("box.stl");
+    geom::write_binary_stl(&mesh_path, &mesh).unwrap();
+    let mut names: Vec<String> = hand.joint_names().iter().map(|n| n.to_string()).collect();
+    names[1] = names[names.len() - 1].clone();
+    let file =
+        serde_json::json!({"layout": "multidex33", "joint_names": names, "grasps": &rows[..2]});
+    let path = dir.join("dup.json");
+    std::fs::write(&path, serde_json::to_vec(&file).unwrap()).unwrap();
+    let mut args = EvalArgs::new(&path, Protocol::Isaac);
+    args.object = Some(mesh_path);
+    let e = failure(&args);
+    assert!(
+        e.contains("dup.json") && e.contains("appears twice") && e.contains(&names[1]),
+        "{e}"
+    );
+}
+
+#[test]
+fn clean_needs_success_within_the_penetration_bound() {
+    let hand = HandModel::shadowhand().unwrap();
+    let (grasp, object) = common::pinch(&hand, common::GAP);
+    let dir = temp_dir("clean");
+    let mesh_path = dir.join("box.stl");
+    geom::write_binary_stl(&mesh_path, object.mesh()).unwrap();
+    // the eight shifts of a marginal pinch clear of the box, then one tip 3 and 5 mm inside it
+    let mut rows: Vec<serde_json::Value> = (0..8)
+        .map(|k| serde_json::json!(common::jittered(&grasp, k)))
+        .collect();
+    for dx in [0.004, 0.006] {
+        let mut g = grasp.clone();
+        g[0] += dx;
+        rows.push(serde_json::json!(g));
+    }
+    let mut args = EvalArgs::new(write_inputs(&dir, &rows, None), Protocol::Isaac);
+    args.object = Some(mesh_path);
+    let loose = |args: &EvalArgs, bound: f64| {
+        let report = run_eval(args).unwrap();
+        assert_eq!(report.max_penetration_mm, bound);
+        for r in &report.per_grasp {
+            assert_eq!(r.clean, r.success && r.penetration_mm <= bound, "{r:?}");
+        }
+        let clean = report.per_grasp.iter().filter(|g| g.clean).count();
+        assert!((report.clean_success_rate - clean as f64 / report.n as f64).abs() < 1e-12);
+        assert!(report.table().contains("clean"));
+        report
+    };
+    let strict_bound = loose(&args, 2.0);
+    assert!(strict_bound.per_grasp[..8].iter().any(|r| r.clean));
+    for r in &strict_bound.per_grasp[8..] {
+        assert!(r.penetration_mm > 2.0 && !r.clean, "{r:?}");
+    }
+    args.max_penetration_mm = 10.0;
+    let wide = loose(&args, 10.0);
+    for r in &wide.per_grasp {
+        assert_eq!(r.clean, r.success);
+    }
 }
 
 #[test]

@@ -10,6 +10,12 @@ fn box_object() -> ObjectModel {
     ObjectModel::new("box", mesh, &DecompositionCache::in_memory()).unwrap()
 }
 
+/// The displacement over the first load the test runs (from rest); the order of the six follows
+/// the object's scene frame (`sim::frame`).
+fn first_run(object: &ObjectModel, outcome: &sim::trial::PushOutcome) -> f64 {
+    outcome.displacement_m[object.frame().loads()[0].0]
+}
+
 /// PhysX's discretisation, `v <- (v + a dt) max(0, 1 - c dt)` then `x += v dt`, summed in f64.
 fn physx_free_motion(a: f64, c: f64, dt: f64, steps: usize) -> f64 {
     let (mut v, mut x) = (0.0, 0.0);
@@ -31,7 +37,7 @@ fn isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     let expected = physx_free_motion(0.5, 10.0, 1.0 / 60.0, 60);
     // from rest (the first direction)
     let outcome = push_test(&params, &object, &mut scene, Pushes::All);
-    let d = outcome.displacement_m[0];
+    let d = first_run(&object, &outcome);
     assert!((0.038..=0.045).contains(&d), "{d} m");
     assert!(
         (d - expected).abs() < 2e-4,
@@ -39,18 +45,20 @@ fn isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     );
     assert!(!outcome.success, "a free object must fail");
     // back to back, later directions start with the previous one's velocity
-    for (k, d) in outcome.displacement_m.iter().enumerate().skip(1) {
+    for (k, d) in outcome.displacement_m.iter().enumerate() {
         assert!(*d > 0.02 && *d < 0.045, "direction {k}: {d} m");
     }
     // GenDexGrasp's 50 steps: 3.1-3.7 cm
     let mut scene = Scene::object_only(&Protocol::Isaac.params(50), &object);
-    let d50 = push_test(
-        &Protocol::Isaac.params(50),
+    let d50 = first_run(
         &object,
-        &mut scene,
-        Pushes::All,
-    )
-    .displacement_m[0];
+        &push_test(
+            &Protocol::Isaac.params(50),
+            &object,
+            &mut scene,
+            Pushes::All,
+        ),
+    );
     assert!((0.031..=0.037).contains(&d50), "{d50}");
 }
 
@@ -74,7 +82,10 @@ fn a_fine_mesh_gets_its_mass_and_moves_like_the_box() {
     let ratio = scene.object_mass() / (params.object_density * volume);
     // 64 vertices on a sphere keep about 95 % of its volume
     assert!((0.9..=1.0).contains(&ratio), "mass ratio {ratio}");
-    let d = push_test(&params, &object, &mut scene, Pushes::All).displacement_m[0];
+    let d = first_run(
+        &object,
+        &push_test(&params, &object, &mut scene, Pushes::All),
+    );
     assert!((0.038..=0.045).contains(&d), "{d} m");
 }
 
@@ -85,7 +96,10 @@ fn isaac_without_damping_moves_25_cm() {
     params.load_damping.angular = 0.0;
     let object = box_object();
     let mut scene = Scene::object_only(&params, &object);
-    let d = push_test(&params, &object, &mut scene, Pushes::All).displacement_m[0];
+    let d = first_run(
+        &object,
+        &push_test(&params, &object, &mut scene, Pushes::All),
+    );
     assert!((d - 0.254).abs() < 0.003, "{d}");
 }
 

@@ -11,6 +11,7 @@ fn the_cutoff_keeps_penetration_contacts_and_every_near_distance() {
     let hand = HandModel::shadowhand().unwrap();
     // a box 3 mm wider than the pinch on each side: the tips sit inside it
     let (grasp, object) = common::pinch(&hand, -0.003);
+    let grasp = object.frame().grasp(&grasp, hand.decoding());
     let cut = SurfaceContact::measure(&hand, &object, &grasp, CONTACT_DISTANCE).unwrap();
     let all = SurfaceContact::measure(&hand, &object, &grasp, f64::INFINITY).unwrap();
     assert!(all.distances.iter().all(|d| d.is_finite()));

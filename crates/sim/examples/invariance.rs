@@ -1,0 +1,202 @@
+//! How far the evaluator's verdicts depend on where the scene sits and on rounding: the first N
+//! GenDexGrasp apple grasps and the first N synthesised training grasps on the apple, both variants,
+//! each compared grasp by grasp with the canonical scene after moving mesh and grasps together
+//! (translations, a quarter turn about z, a random rotation of the cube group plus a 2 m shift), after
+//! rounding the grasps to f32, after a 1e-9 m shift of the root, and after a shift by one step of
+//! the evaluation grid (0.1 mm), which measures how chaotic the test itself is.
+//! Needs ../shared/data. `cargo run --release -p sim --example invariance [-- N]`.
+
+use std::time::Instant;
+
+use hand::pose::axis_angle;
+use hand::{HandModel, Pose};
+use sim::cli::{load_hand, multidex_mesh_path};
+use sim::object::{DecompositionCache, ObjectModel};
+use sim::protocol::Protocol;
+use sim::report::GraspReport;
+use sim::Evaluator;
+
+const APPLE: &str = "contactdb+apple";
+
+/// The grasp `g` carried along with a rigid motion of its object.
+fn moved(g: &[f64], by: &Pose) -> Vec<f64> {
+    let mut out = g.to_vec();
+    out[..3].copy_from_slice(&by.apply([g[0], g[1], g[2]]));
+    out[3..6].copy_from_slice(&by.rotate([g[3], g[4], g[5]]));
+    out[6..9].copy_from_slice(&by.rotate([g[6], g[7], g[8]]));
+    out
+}
+
+struct Case {
+    name: &'static str,
+    motion: Pose,
+    edit: fn(&[f64]) -> Vec<f64>,
+}
+
+fn same(g: &[f64]) -> Vec<f64> {
+    g.to_vec()
+}
+fn rounded(g: &[f64]) -> Vec<f64> {
+    g.iter().map(|&v| v as f32 as f64).collect()
+}
+fn nudged(g: &[f64]) -> Vec<f64> {
+    let mut g = g.to_vec();
+    g[0] += 1e-9;
+    g
+}
+
+/// One grid step of the root translation (`sim::grid::TRANSLATION_STEP`) along x.
+fn one_step(g: &[f64]) -> Vec<f64> {
+    let mut g = g.to_vec();
+    g[0] += sim::grid::TRANSLATION_STEP;
+    g
+}
+
+fn cases() -> Vec<Case> {
+    let shift = |t: [f64; 3]| Pose {
+        rotation: hand::pose::IDENTITY,
+        translation: t,
+    };
+    let quarter = Pose {
+        rotation: axis_angle([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2),
+        translation: [0.0; 3],
+    };
+    // a cube-group rotation: x -> y -> z -> x, composed with a half turn about x
+    let cube = Pose {
+        rotation: [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+        translation: [1.3, -0.7, 1.9],
+    };
+    vec![
+        Case {
+            name: "shift 0.3 m x",
+            motion: shift([0.3, 0.0, 0.0]),
+            edit: same,
+        },
+        Case {
+            name: "shift (1,1,1) m",
+            motion: shift([1.0, 1.0, 1.0]),
+            edit: same,
+        },
+        Case {
+            name: "quarter turn z",
+            motion: quarter,
+            edit: same,
+        },
+        Case {
+            name: "cube rotation + 2 m",
+            motion: cube,
+            edit: same,
+        },
+        Case {
+            name: "f32 grasps",
+            motion: Pose::IDENTITY,
+            edit: rounded,
+        },
+        Case {
+            name: "+1e-9 m root",
+            motion: Pose::IDENTITY,
+            edit: nudged,
+        },
+        Case {
+            name: "+0.1 mm root (1 step)",
+            motion: Pose::IDENTITY,
+            edit: one_step,
+        },
+    ]
+}
+
+fn evaluate(
+    ev: &Evaluator,
+    mesh: &geom::Mesh,
+    grasps: &[Vec<f64>],
+    motion: &Pose,
+) -> Result<Vec<GraspReport>, Box<dyn std::error::Error>> {
+    let moved_mesh = mesh.map_vertices(&geom::MeshValidation::default(), |v| motion.apply(v))?;
+    let object = ObjectModel::new(APPLE, moved_mesh, &DecompositionCache::in_memory())?;
+    let grasps: Vec<Vec<f64>> = grasps.iter().map(|g| moved(g, motion)).collect();
+    Ok(ev.evaluate(&object, &grasps, 0))
+}
+
+fn compare(base: &[GraspReport], other: &[GraspReport]) -> (usize, f64) {
+    let agree = base
+        .iter()
+        .zip(other)
+        .filter(|(a, b)| a.success == b.success)
+        .count();
+    let pen = base
+        .iter()
+        .zip(other)
+        .map(|(a, b)| (a.penetration_mm - b.penetration_mm).abs())
+        .fold(0.0, f64::max);
+    (agree, pen)
+}
+
+fn training_grasps(
+    hand: &HandModel,
+    n: usize,
+) -> Result<Vec<Vec<f64>>, Box<dyn std::error::Error>> {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/synth/grasps.json");
+    let set = sim::grasp_input::read_grasps(&path, hand)?;
+    Ok(set
+        .grasps
+        .into_iter()
+        .zip(set.objects)
+        .filter(|(_, o)| o.as_deref() == Some(APPLE))
+        .map(|(g, _)| g)
+        .take(n)
+        .collect())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let Some(data) = geom::shared_data_dir() else {
+        println!("skipped: ../shared/data not found");
+        return Ok(());
+    };
+    let n: usize = std::env::args()
+        .nth(1)
+        .map_or(Ok(64), |s| s.parse())
+        .map_err(|e| format!("N: {e}"))?;
+    let hand = load_hand(None)?;
+    let mesh = geom::load_mesh(multidex_mesh_path(&data.join("multidex/objects"), APPLE))?;
+    let array =
+        hand::io::read_npy(data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy"))?;
+    let hand::io::NpyArray::Numeric { shape, data: flat } = array else {
+        return Err("apple grasps are not numeric".into());
+    };
+    let gendex: Vec<Vec<f64>> = flat
+        .chunks(shape[shape.len() - 1])
+        .take(n)
+        .map(<[f64]>::to_vec)
+        .collect();
+    let sets = [
+        ("GenDexGrasp", gendex),
+        ("training", training_grasps(&hand, n)?),
+    ];
+    for protocol in [Protocol::Isaac, Protocol::Strict] {
+        let ev = Evaluator::new(protocol, 60, hand.clone())?;
+        for (set, grasps) in &sets {
+            let clock = Instant::now();
+            let base = evaluate(&ev, &mesh, grasps, &Pose::IDENTITY)?;
+            let ok = base.iter().filter(|r| r.success).count();
+            println!(
+                "{} {set}: canonical {ok}/{} ({:.1} s)",
+                protocol.name(),
+                base.len(),
+                clock.elapsed().as_secs_f64()
+            );
+            for case in cases() {
+                let edited: Vec<Vec<f64>> = grasps.iter().map(|g| (case.edit)(g)).collect();
+                let other = evaluate(&ev, &mesh, &edited, &case.motion)?;
+                let (agree, pen) = compare(&base, &other);
+                println!(
+                    "  {:<22} success {:>3}  agree {:>5.1}%  max |d pen| {pen:.2e} mm",
+                    case.name,
+                    other.iter().filter(|r| r.success).count(),
+                    100.0 * agree as f64 / base.len() as f64
+                );
+            }
+        }
+    }
+    Ok(())
+}
