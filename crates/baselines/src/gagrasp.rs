@@ -21,11 +21,11 @@ pub struct GagraspGenerator {
 }
 
 impl GagraspGenerator {
-    /// The EMA network of the GAGrasp checkpoint at `path` (see `model::cli::load_denoiser`),
+    /// The EMA network of the GAGrasp checkpoint at `path` (see `model::pipeline::load_denoiser`),
     /// named `name`.
     pub fn open(name: &str, path: &Path, hand: Arc<HandModel>) -> Result<Self> {
         let ckpt = Checkpoint::open(path)?;
-        let model = model::cli::load_denoiser(&ckpt, hand)?;
+        let model = model::pipeline::load_denoiser(&ckpt, hand)?;
         let parameters = ckpt
             .tensors(MODEL_FILE)?
             .values()

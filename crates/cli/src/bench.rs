@@ -7,8 +7,8 @@
 
 use anyhow::{bail, Context};
 use hand::HandModel;
-use model::cli::{load_denoiser, sample_for_mesh};
 use model::data::{object_cloud, RawObject};
+use model::pipeline::{load_denoiser, sample_for_mesh};
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
 use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
@@ -140,7 +140,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
 
     let object = ObjectModel::new(name.clone(), mesh.clone(), &DecompositionCache::in_memory())?;
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let evaluator = Evaluator::new(protocol, 60, (*hand).clone())?;
+        let evaluator = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, (*hand).clone())?;
         let mut per_grasp = Vec::new();
         let t = median_s(args.repeats, || {
             per_grasp = evaluator.evaluate(&object, &grasps, 0);

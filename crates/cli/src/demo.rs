@@ -5,7 +5,7 @@
 
 use anyhow::{bail, Context};
 use hand::io::GraspFile;
-use model::cli::{load_denoiser, sample_for_mesh, write_grasps};
+use model::pipeline::{load_denoiser, sample_for_mesh, write_grasps};
 use model::{Checkpoint, SamplerOptions};
 use serde_json::json;
 use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
@@ -113,7 +113,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         )
     })?;
     let (mesh, name) = match &args.object {
-        Some(p) => (geom::load_mesh(p)?, model::cli::object_name(p)),
+        Some(p) => (geom::load_mesh(p)?, model::pipeline::object_name(p)),
         None => builtin_object()?,
     };
     std::fs::create_dir_all(&args.out)
@@ -153,7 +153,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let object = ObjectModel::new(name.clone(), mesh.clone(), &DecompositionCache::in_memory())?;
     let mut reports = Vec::new();
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let evaluator = Evaluator::new(protocol, 60, (*hand).clone())?;
+        let evaluator = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, (*hand).clone())?;
         let per_grasp = evaluator.evaluate(&object, &grasps, 0);
         reports.push(EvalReport::new(evaluator.params(), per_grasp));
     }

@@ -1,10 +1,181 @@
 //! `gagrasp train` and `gagrasp sample`: the GAGrasp diffusion model.
 
+use crate::choice;
+use crate::progress::TrainBar;
+use model::pipeline::{run_sample, run_train, SampleJob, TrainJob};
+use model::{GuidePoint, ModelSize, SamplerOptions, SamplingMethod, ScheduleKind};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// The defaults of `gagrasp train`, owned by [`TrainJob::new`].
+fn train_defaults() -> TrainJob {
+    TrainJob::new("", "")
+}
+
+/// `gagrasp train`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct TrainArgs {
+    /// Directory of grasp JSON files with a `meshes/` directory.
+    #[arg(long)]
+    data: PathBuf,
+    /// Output directory (checkpoint, metrics.csv).
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = train_defaults().seed)]
+    seed: u64,
+    /// Continue the run checkpointed in --out.
+    #[arg(long)]
+    resume: bool,
+    /// Use only the first N grasps.
+    #[arg(long)]
+    max_grasps: Option<usize>,
+    /// Use the first FRACTION of each training object's grasps (data-efficiency runs), in (0, 1].
+    #[arg(long, default_value_t = train_defaults().fraction)]
+    fraction: f64,
+    /// Meshes directory (default DATA/meshes).
+    #[arg(long)]
+    meshes: Option<PathBuf>,
+    /// Total optimiser updates.
+    #[arg(long, default_value_t = train_defaults().steps)]
+    steps: usize,
+    #[arg(long, value_parser = choice::parser::<ModelSize>(), default_value = train_defaults().size.name())]
+    size: ModelSize,
+    /// Add hand keypoints from forward kinematics as grasp tokens.
+    #[arg(long)]
+    keypoints: bool,
+    /// Give each keypoint token its nearest object point, offset and distance (needs --keypoints).
+    #[arg(long)]
+    surface: bool,
+    /// Noise schedule over T = 100 steps: SceneDiffuser's linear betas 1e-4 to 1e-2 (which
+    /// leave alpha_bar_T = 0.60: x_T still holds 77% of the grasp, while sampling starts from pure
+    /// noise), or Nichol & Dhariwal's cosine (alpha_bar_T = 0). Cosine is experimental: its
+    /// first reverse steps multiply the mean by up to 1 / sqrt(1 - 0.999) = 32 (no x0 clipping
+    /// yet).
+    #[arg(long, value_parser = choice::parser::<ScheduleKind>(), default_value = train_defaults().schedule.name())]
+    schedule: ScheduleKind,
+    #[arg(long, default_value_t = train_defaults().objects_per_batch)]
+    objects_per_batch: usize,
+    #[arg(long, default_value_t = train_defaults().grasps_per_object)]
+    grasps_per_object: usize,
+    /// Peak learning rate.
+    #[arg(long, default_value_t = train_defaults().lr)]
+    lr: f64,
+    #[arg(long, default_value_t = train_defaults().checkpoint_every)]
+    checkpoint_every: usize,
+}
+
+impl TrainArgs {
+    fn job(&self) -> TrainJob {
+        TrainJob {
+            data: self.data.clone(),
+            out: self.out.clone(),
+            seed: self.seed,
+            resume: self.resume,
+            max_grasps: self.max_grasps,
+            fraction: self.fraction,
+            meshes: self.meshes.clone(),
+            steps: self.steps,
+            size: self.size,
+            keypoints: self.keypoints,
+            surface: self.surface,
+            schedule: self.schedule,
+            objects_per_batch: self.objects_per_batch,
+            grasps_per_object: self.grasps_per_object,
+            lr: self.lr,
+            checkpoint_every: self.checkpoint_every,
+        }
+    }
+}
+
+/// `gagrasp sample`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct SampleArgs {
+    /// A checkpoint directory or a training output directory.
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// The object mesh (STL/OBJ/PLY, metres): the model sees 2048 points sampled from its surface,
+    /// and physics guidance uses its signed distance.
+    #[arg(long, required_unless_present = "cloud")]
+    object: Option<PathBuf>,
+    /// The object as a point cloud (PLY/NPY/XYZ, metres; e.g. a single depth view) for the model
+    /// to see instead of the mesh's samples. Clouds with more than 2048 points are subsampled,
+    /// clouds with 256 to 2047 points have points repeated, smaller ones are refused. Guidance
+    /// still needs --object.
+    #[arg(long)]
+    cloud: Option<PathBuf>,
+    /// Multiply the object's coordinates by S (0.001 for files in millimetres).
+    #[arg(long, default_value_t = 1.0)]
+    scale: f64,
+    #[arg(long, default_value_t = 64)]
+    n: usize,
+    /// Physics guidance weight lambda (0: none).
+    #[arg(long, default_value_t = 0.0)]
+    guidance: f64,
+    /// Guide only the last K denoising steps.
+    #[arg(long)]
+    guidance_last: Option<usize>,
+    /// Clip each guidance step (normalised units; 0: no clip): the translation and each rotation
+    /// column to norm <= CLIP, each joint to +-CLIP. The raw gradient of L_phys reaches 1e3 and
+    /// more where fingers sink into the object; unclipped steps throw samples out of the
+    /// network's range.
+    #[arg(long, default_value_t = model::DEFAULT_GUIDANCE_CLIP)]
+    guidance_clip: f64,
+    /// Weight a3 of a penetration term added to the guidance loss (0: the paper's L_phys;
+    /// `gagrasp refine` uses 0.1).
+    #[arg(long, default_value_t = 0.0)]
+    guidance_penetration: f64,
+    /// Sample with DDIM on N quadratically spaced steps of the trained T; 0: the paper's
+    /// ancestral sampler on all T.
+    #[arg(long, value_name = "N", default_value_t = model::DEFAULT_DDIM_STEPS)]
+    ddim: usize,
+    /// Where the physics gradient is taken: at the step's mean (the paper) or at the clean
+    /// estimate x0_hat.
+    #[arg(long, value_parser = choice::parser::<GuidePoint>(), default_value = GuidePoint::default().name())]
+    guide_at: GuidePoint,
+    /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T; ignored with --ddim 0).
+    #[arg(long, default_value_t = 1.0)]
+    eta: f64,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output directory (grasps.json, grasps.pt).
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 64)]
+    batch: usize,
+}
+
+impl SampleArgs {
+    fn job(&self) -> SampleJob {
+        SampleJob {
+            checkpoint: self.checkpoint.clone(),
+            object: self.object.clone(),
+            cloud: self.cloud.clone(),
+            scale: self.scale,
+            options: SamplerOptions {
+                n: self.n,
+                seed: self.seed,
+                guidance: self.guidance,
+                guidance_last: self.guidance_last,
+                guidance_clip: (self.guidance_clip > 0.0).then_some(self.guidance_clip),
+                batch: self.batch,
+                method: match self.ddim {
+                    0 => SamplingMethod::Ancestral,
+                    steps => SamplingMethod::Ddim {
+                        steps,
+                        eta: self.eta,
+                    },
+                },
+                guide_at: self.guide_at,
+            },
+            guidance_penetration: self.guidance_penetration,
+            out: self.out.clone(),
+        }
+    }
+}
+
 /// Trains (or resumes) a model and prints what it did.
-pub fn train(args: &model::cli::TrainArgs) -> anyhow::Result<ExitCode> {
-    let outcome = model::cli::run_train(args)?;
+pub fn train(args: &TrainArgs) -> anyhow::Result<ExitCode> {
+    let outcome = run_train(&args.job(), &mut TrainBar::default())?;
     let s = &outcome.summary;
     println!(
         "trained a {}-parameter model on {} grasps of {} objects: steps {}..{}, {:.2} s/step",
@@ -23,8 +194,8 @@ pub fn train(args: &model::cli::TrainArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// Samples grasps for one object and prints where they went.
-pub fn sample(args: &model::cli::SampleArgs) -> anyhow::Result<ExitCode> {
-    let outcome = model::cli::run_sample(args)?;
+pub fn sample(args: &SampleArgs) -> anyhow::Result<ExitCode> {
+    let outcome = run_sample(&args.job())?;
     for w in &outcome.warnings {
         eprintln!("warning: {w}");
     }

@@ -1,17 +1,9 @@
 //! `gagrasp eval`: score grasps in the physics evaluator.
 
+use crate::choice;
 use crate::output::{check_output_path, write_atomically};
 use std::path::PathBuf;
 use std::process::ExitCode;
-
-/// The success test's variant.
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum ProtocolName {
-    /// GenDexGrasp's Isaac Gym test (the paper's anchor).
-    Isaac,
-    /// The project's stricter test: real object density, friction 1, actuator torque limits, 9.81 m/s^2.
-    Strict,
-}
 
 /// Options of `gagrasp eval`.
 #[derive(clap::Args)]
@@ -26,10 +18,10 @@ pub struct Args {
     #[arg(long)]
     objects: Option<PathBuf>,
     /// Protocol variant.
-    #[arg(long, value_enum)]
-    protocol: ProtocolName,
+    #[arg(long, value_parser = choice::parser::<sim::Protocol>())]
+    protocol: sim::Protocol,
     /// Simulation steps per push direction (GenDexGrasp's code uses 50, the GAGrasp paper 60).
-    #[arg(long, default_value_t = 60)]
+    #[arg(long, default_value_t = sim::protocol::PUSH_STEPS)]
     steps: usize,
     /// A URDF hand instead of the built-in ShadowHand.
     #[arg(long)]
@@ -47,10 +39,6 @@ pub struct Args {
 
 /// Evaluates, prints the per-object table and writes the JSON report.
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
-    let protocol = match args.protocol {
-        ProtocolName::Isaac => sim::Protocol::Isaac,
-        ProtocolName::Strict => sim::Protocol::Strict,
-    };
     if let Some(path) = &args.json {
         check_output_path(path)?;
     }
@@ -60,15 +48,15 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
             args.max_penetration_mm
         );
     }
-    let mut eval = sim::cli::EvalArgs::new(&args.grasps, protocol);
+    let mut eval = sim::job::EvalJob::new(&args.grasps, args.protocol);
     eval.object = args.object.clone();
     eval.objects = args.objects.clone();
     eval.steps = args.steps;
     eval.hand = args.hand.clone();
     eval.cache_dir = args.cache_dir.clone();
     eval.max_penetration_mm = args.max_penetration_mm;
-    let report = sim::cli::run_eval(&eval)?;
-    print!("{}", sim::cli::print_table(&report));
+    let report = sim::job::run_eval(&eval)?;
+    print!("{}", report.table());
     if let Some(summary) = report.error_summary() {
         eprintln!("warning: {summary}");
     }

@@ -5,10 +5,13 @@ use std::process::ExitCode;
 
 mod alloc;
 mod bench;
+mod choice;
 mod demo;
 mod diffusion;
 mod eval;
+mod experiment;
 mod output;
+mod progress;
 mod refine;
 mod selftest;
 mod synthesis;
@@ -39,7 +42,7 @@ enum Command {
     /// parameter counts, success against object size) and write a Markdown report with PNG plots.
     ///
     /// Example: gagrasp experiment lambda-sweep --data data/synth --n 64 --out docs/results
-    Experiment(experiments::cli::ExperimentArgs),
+    Experiment(experiment::Args),
     /// Check this build on this machine: the G(3,0,1) algebra's identities and equivariance under
     /// random Pin(3,0,1) elements, and the SIMD kernels against the scalar products.
     ///
@@ -58,29 +61,20 @@ enum Command {
     /// Synthesise a MultiDex-like, simulation-validated grasp dataset (resumable, shardable).
     ///
     /// Example: gagrasp synth --objects ../shared/data/multidex/objects --split ../shared/data/multidex/split_train_validate_objects.json --per-object 250 --seed 0 --out data/synth --resume
-    Synth(synth::cli::SynthArgs),
+    Synth(synthesis::Args),
     /// Train the GAGrasp diffusion model (or resume a run) on a grasp dataset directory.
     ///
     /// Example: gagrasp train --data data/synth --out runs/gagrasp --seed 0
-    Train(model::cli::TrainArgs),
+    Train(diffusion::TrainArgs),
     /// Sample grasps for an object from a trained checkpoint, optionally guided by the physics loss.
     ///
     /// Example: gagrasp sample --checkpoint runs/gagrasp/checkpoint --object apple.stl --n 64 --guidance 1.0 --seed 0 --out samples
-    Sample(model::cli::SampleArgs),
+    Sample(diffusion::SampleArgs),
     /// Write an offline HTML viewer of grasps on an object (3D, orbit/zoom, a selector over grasps,
     /// success/penetration/contacts from an eval report), and optionally a PNG of one grasp.
     ///
     /// Example: gagrasp view --grasps grasps.json --object apple.stl --report eval.json --out page.html --png grasp.png --index 0
     View(view::Args),
-}
-
-/// `gagrasp experiment`: runs it and names the report.
-fn experiment(args: &experiments::cli::ExperimentArgs) -> anyhow::Result<ExitCode> {
-    let shipped = std::path::Path::new(demo::SHIPPED_CHECKPOINT);
-    if let Some(report) = experiments::cli::run_experiment(args, shipped)? {
-        println!("report written to {}", report.display());
-    }
-    Ok(ExitCode::SUCCESS)
 }
 
 fn main() -> ExitCode {
@@ -90,7 +84,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Demo(args) => demo::run(&args),
         Command::Bench(args) => bench::run(&args),
-        Command::Experiment(args) => experiment(&args),
+        Command::Experiment(args) => experiment::run(&args),
         Command::Selftest(args) => selftest::run(&args),
         Command::Refine(args) => refine::run(args),
         Command::Eval(args) => eval::run(&args),

@@ -34,7 +34,7 @@ pub struct Args {
 
 /// Refines, writes the output file and prints the loss before and after.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let report = diffphys::cli::run_refine(&diffphys::cli::RefineArgs {
+    let report = diffphys::job::run_refine(&diffphys::job::RefineJob {
         grasps: args.grasps,
         object: args.object,
         iters: args.iters,

@@ -1,10 +1,105 @@
 //! `gagrasp synth`: synthesise a simulation-validated grasp dataset.
 
+use crate::progress::CountBar;
+use std::path::PathBuf;
 use std::process::ExitCode;
+use synth::pipeline::{run_synth, DatasetRun};
+
+/// The defaults of `gagrasp synth`, owned by [`DatasetRun::new`].
+fn defaults() -> DatasetRun {
+    DatasetRun::new("", "", 0, "")
+}
+
+/// Arguments of `gagrasp synth`.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+pub struct Args {
+    /// Folder of MultiDex meshes (`DIR/<dataset>/<name>/<name>.stl`).
+    #[arg(long)]
+    objects: PathBuf,
+    /// Split file: `{"train": [...], "validate" | "test": [...]}`.
+    #[arg(long)]
+    split: PathBuf,
+    /// Accepted unique grasps per train object.
+    #[arg(long)]
+    per_object: usize,
+    /// Accepted unique grasps per test object (default: --per-object).
+    #[arg(long)]
+    per_test_object: Option<usize>,
+    #[arg(long, default_value_t = defaults().seed)]
+    seed: u64,
+    /// Output folder (chunks, shadowhand.pt, grasps.json, manifest.json).
+    #[arg(long)]
+    out: PathBuf,
+    /// `i/n`: run only the objects at positions `i, i + n, …` of the split (train then test).
+    #[arg(long)]
+    shard: Option<String>,
+    /// Continue from the chunks already under --out (required when there are any).
+    #[arg(long)]
+    resume: bool,
+    /// Only rebuild the dataset files from the chunks on disk (e.g. after copying shards together).
+    #[arg(long)]
+    merge_only: bool,
+    /// `anneal` (DexGraspNet) or `adam` (with restarts).
+    #[arg(long, default_value_t = defaults().optimizer)]
+    optimizer: String,
+    /// Optimisation steps per attempt.
+    #[arg(long, default_value_t = defaults().steps)]
+    steps: usize,
+    /// Attempts per chunk file.
+    #[arg(long, default_value_t = defaults().chunk_size)]
+    chunk_size: usize,
+    /// Worker threads (results do not depend on it).
+    #[arg(long, default_value_t = defaults().threads)]
+    threads: usize,
+    /// Only these objects (comma-separated `dataset+name`), for pilots.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
+    /// Leave out split objects whose mesh is missing (recorded in the manifest) instead of failing.
+    #[arg(long)]
+    skip_missing: bool,
+    /// Hand URDF (default: the built-in ShadowHand the evaluator uses).
+    #[arg(long)]
+    hand: Option<PathBuf>,
+    /// SDF and decomposition cache (default: OUT/.cache, git-ignored).
+    #[arg(long)]
+    cache_dir: Option<PathBuf>,
+    /// No progress bar (log lines instead).
+    #[arg(long)]
+    no_progress: bool,
+}
+
+impl Args {
+    fn run(&self) -> DatasetRun {
+        DatasetRun {
+            objects: self.objects.clone(),
+            split: self.split.clone(),
+            per_object: self.per_object,
+            per_test_object: self.per_test_object,
+            seed: self.seed,
+            out: self.out.clone(),
+            shard: self.shard.clone(),
+            resume: self.resume,
+            merge_only: self.merge_only,
+            optimizer: self.optimizer.clone(),
+            steps: self.steps,
+            chunk_size: self.chunk_size,
+            threads: self.threads,
+            only: self.only.clone(),
+            skip_missing: self.skip_missing,
+            hand: self.hand.clone(),
+            cache_dir: self.cache_dir.clone(),
+        }
+    }
+}
 
 /// Runs (or resumes) a synthesis job and prints its summary.
-pub fn run(args: &synth::cli::SynthArgs) -> anyhow::Result<ExitCode> {
-    let s = synth::cli::run_synth(args)?;
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    let progress = if args.no_progress {
+        CountBar::lines("grasps")
+    } else {
+        CountBar::new("grasps")
+    };
+    let s = run_synth(&args.run(), &progress)?;
     println!(
         "{} grasps on {} objects ({} complete), {:.0} CPU-s",
         s.grasps, s.objects, s.complete_objects, s.cpu_seconds

@@ -58,7 +58,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     if let Some(png) = &args.png {
         check_output_path(png)?;
     }
-    let hand = sim::cli::load_hand(args.hand.as_deref())?;
+    let hand = sim::job::load_hand(args.hand.as_deref())?;
     let set = sim::grasp_input::read_grasps(&args.grasps, &hand)?;
     if set.grasps.is_empty() {
         bail!("{}: the file holds no grasps", args.grasps.display());

@@ -57,8 +57,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let object = ObjectModel::new("contactdb+apple", mesh, &DecompositionCache::in_memory())?;
     let evaluators = [
-        Evaluator::new(Protocol::Isaac, 60, hand.clone())?,
-        Evaluator::new(Protocol::Strict, 60, hand.clone())?,
+        Evaluator::new(Protocol::Isaac, sim::protocol::PUSH_STEPS, hand.clone())?,
+        Evaluator::new(Protocol::Strict, sim::protocol::PUSH_STEPS, hand.clone())?,
     ];
     let stats = |ev: &Evaluator, grasps: &[Vec<f64>]| {
         let r = ev.evaluate(&object, grasps, 0);

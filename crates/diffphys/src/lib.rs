@@ -14,15 +14,15 @@
 //!   (used by `gagrasp refine`).
 //! * [`ContactPadding`]: the contact-padding schedule.
 //! * [`PhysLoss`]: the batched, threaded `grasps → (L_phys, ∂L_phys/∂g)` API; [`refine`] and
-//!   [`cli::run_refine`] for `gagrasp refine`.
+//!   [`job::run_refine`] for `gagrasp refine`.
 //!
 //! Everything is f64: a batch of 64 grasps takes well under the 50 ms budget on 2 cores (see the
 //! `phys_loss` benchmark), so no f32 path is needed.
 
-pub mod cli;
 mod contact;
 mod error;
 mod field;
+pub mod job;
 mod limits;
 mod padding;
 mod penetration;

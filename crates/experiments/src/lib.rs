@@ -1,8 +1,7 @@
 //! The paper's experiments (Figure 3, Table I) over GAGrasp and the baselines, on the project's
 //! own evaluator and synthesised dataset: [`run`] runs one and writes a Markdown report with PNG
-//! plots; [`cli`] is `gagrasp experiment`.
+//! plots; [`setup`] turns an [`ExperimentJob`] (`gagrasp experiment`) into a [`Setup`] and runs it.
 
-pub mod cli;
 pub mod error;
 pub mod ledger;
 pub mod models;
@@ -13,7 +12,9 @@ pub mod probe;
 pub mod report;
 pub mod run;
 pub mod score;
+pub mod setup;
 
 pub use error::{ExperimentError, Result};
-pub use run::{run, Experiment, Setup};
+pub use run::{run, Experiment, Observers, Setup};
 pub use score::{score, ObjectScore, Score, Scoring};
+pub use setup::{run_experiment, ExperimentJob, ExperimentOutcome};

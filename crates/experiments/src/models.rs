@@ -12,11 +12,10 @@ use baselines::{
     Baseline, BaselineTrainer, GagraspGenerator, GraspGenerator, Preset, TrainingGrasps,
 };
 use hand::HandModel;
-use model::cli::ModelSize;
-use model::cli::{run_train_with, TrainArgs};
 use model::data::{load_selection, DataSelection, RawObject, SplitPart};
-use model::progress::ProgressBar;
-use model::{GraspDataset, TrainConfig};
+use model::pipeline::{run_train, TrainJob};
+use model::progress::TrainObserver;
+use model::{GraspDataset, ModelSize, TrainConfig};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -140,6 +139,7 @@ impl ModelStore {
         kind: ModelKind,
         fraction: f64,
         hand: &Arc<HandModel>,
+        observer: &mut dyn TrainObserver,
     ) -> Result<Box<dyn GraspGenerator>> {
         match kind {
             ModelKind::Gagrasp if fraction >= 1.0 => Ok(Box::new(GagraspGenerator::open(
@@ -151,11 +151,11 @@ impl ModelStore {
                 let dir = self.run_dir(kind, fraction);
                 let left = training_left(&dir);
                 if left != TrainingLeft::Nothing {
-                    let args = TrainArgs {
+                    let job = TrainJob {
                         resume: left == TrainingLeft::Resume,
-                        ..self.gagrasp_train_args(fraction)
+                        ..self.gagrasp_train_job(fraction)
                     };
-                    run_train_with(&args, &mut ProgressBar::default())?;
+                    run_train(&job, observer)?;
                 }
                 Ok(Box::new(GagraspGenerator::open(
                     "gagrasp",
@@ -185,7 +185,7 @@ impl ModelStore {
                 } else {
                     self.baseline_trainer(preset, fraction, hand)?
                 };
-                trainer.run(&dir, &mut ProgressBar::default())?;
+                trainer.run(&dir, observer)?;
                 let trained: Baseline = trainer.into_generator()?;
                 Ok(Box::new(trained))
             }
@@ -228,29 +228,26 @@ impl ModelStore {
     /// `resume` to continue): the main checkpoint's choices (keypoints, surface features, noise
     /// schedule) at the store's size, seed and update count, checkpointing every
     /// [`RESUME_EVERY`] updates.
-    pub fn gagrasp_train_args(&self, fraction: f64) -> TrainArgs {
+    pub fn gagrasp_train_job(&self, fraction: f64) -> TrainJob {
         let main = model::Checkpoint::open(&self.gagrasp_checkpoint)
             .ok()
             .map(|c| c.meta.model);
-        TrainArgs {
-            data: self.data.clone(),
-            out: self.run_dir(ModelKind::Gagrasp, fraction),
+        TrainJob {
             seed: self.seed,
-            resume: false,
-            max_grasps: None,
             fraction,
             meshes: Some(self.meshes.clone()),
             steps: self.steps,
             size: self.gagrasp_size,
             keypoints: main.as_ref().is_some_and(|m| m.keypoints),
             surface: main.as_ref().is_some_and(|m| m.surface),
-            schedule: main.map_or(model::cli::ScheduleKind::Linear, |m| {
-                model::cli::ScheduleKind::of(m.diffusion.betas)
+            schedule: main.map_or(model::ScheduleKind::Linear, |m| {
+                model::ScheduleKind::of(m.diffusion.betas)
             }),
-            objects_per_batch: 4,
-            grasps_per_object: 16,
-            lr: 3e-4,
             checkpoint_every: RESUME_EVERY,
+            ..TrainJob::new(
+                self.data.clone(),
+                self.run_dir(ModelKind::Gagrasp, fraction),
+            )
         }
     }
 
@@ -325,7 +322,7 @@ impl ModelStore {
         };
         let settings = match kind {
             ModelKind::Gagrasp => {
-                let a = self.gagrasp_train_args(fraction);
+                let a = self.gagrasp_train_job(fraction);
                 format!(
                     " size {:?} keypoints {} surface {} schedule {:?} batch {}x{} lr {}",
                     a.size,

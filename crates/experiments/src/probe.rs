@@ -106,11 +106,7 @@ pub fn measure(kind: ModelKind, setup: &Setup) -> Result<Probe> {
     let exe = std::env::current_exe()
         .map_err(|e| ExperimentError::Input(format!("cannot find this executable: {e}")))?;
     let s = &setup.store;
-    let size = match s.gagrasp_size {
-        model::cli::ModelSize::Default => "default",
-        model::cli::ModelSize::Small => "small",
-        model::cli::ModelSize::Tiny => "tiny",
-    };
+    let size = s.gagrasp_size.name();
     let output = std::process::Command::new(exe)
         .args([
             "experiment",

@@ -16,11 +16,13 @@ use crate::plot::{Chart, Series};
 use crate::report::Report;
 use crate::score::{score, Score, Scoring};
 use hand::HandModel;
+use model::progress::{Silent, TrainObserver};
+use sim::{Progress, Quiet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Which experiment.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Experiment {
     DataEfficiency,
     OodPoses,
@@ -31,6 +33,32 @@ pub enum Experiment {
 }
 
 impl Experiment {
+    /// Every experiment, in the order the command line lists them.
+    pub const ALL: [Experiment; 6] = [
+        Experiment::DataEfficiency,
+        Experiment::OodPoses,
+        Experiment::Refinement,
+        Experiment::LambdaSweep,
+        Experiment::Params,
+        Experiment::ObjectSize,
+    ];
+
+    /// One line on the experiment.
+    pub fn help(self) -> &'static str {
+        match self {
+            Experiment::DataEfficiency => {
+                "Success against the share of training data (paper fig. 3)"
+            }
+            Experiment::OodPoses => "Canonical against random object poses (paper table 1)",
+            Experiment::Refinement => {
+                "Guidance and standalone refinement against none (paper table 2)"
+            }
+            Experiment::LambdaSweep => "Success and grasp type against the guidance weight",
+            Experiment::Params => "Parameter counts, training and sampling speed of every model",
+            Experiment::ObjectSize => "Success against object size",
+        }
+    }
+
     /// The report's file stem.
     pub fn name(self) -> &'static str {
         match self {
@@ -40,6 +68,27 @@ impl Experiment {
             Experiment::LambdaSweep => "lambda-sweep",
             Experiment::Params => "params",
             Experiment::ObjectSize => "object-size",
+        }
+    }
+}
+
+/// Where an experiment reports its progress: the binary's bars, or [`Observers::quiet`].
+pub struct Observers {
+    /// Scoring, object by object.
+    pub scoring: Box<dyn Progress + Send>,
+    /// A fresh observer for each model the experiment trains.
+    pub training: fn() -> Box<dyn TrainObserver>,
+}
+
+impl Observers {
+    /// Observers that report nothing.
+    pub fn quiet() -> Self {
+        fn silent() -> Box<dyn TrainObserver> {
+            Box::new(Silent)
+        }
+        Observers {
+            scoring: Box::new(Quiet),
+            training: silent,
         }
     }
 }
@@ -66,6 +115,7 @@ pub struct Setup {
     pub out: PathBuf,
     pub command: String,
     pub hand: Arc<HandModel>,
+    pub observers: Observers,
 }
 
 /// Loads the objects of `part` for `setup`-style runs.
@@ -148,8 +198,19 @@ fn cached_score_on(
             crate::models::describe(&setup.store.location(kind, fraction))
         )));
     }
-    let generator = setup.store.generator(kind, fraction, &setup.hand)?;
-    let s = score(generator.as_ref(), &setup.hand, objects, scoring)?;
+    let generator = setup.store.generator(
+        kind,
+        fraction,
+        &setup.hand,
+        (setup.observers.training)().as_mut(),
+    )?;
+    let s = score(
+        generator.as_ref(),
+        &setup.hand,
+        objects,
+        scoring,
+        setup.observers.scoring.as_ref(),
+    )?;
     setup
         .ledger
         .put(&key, setup.store.weights_fingerprint(kind, fraction), &s)?;
@@ -360,7 +421,10 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
     models_trained_note(setup, report, 1.0);
     let mut rows = Vec::new();
     for &m in &setup.models {
-        let generator = setup.store.generator(m, 1.0, &setup.hand)?;
+        let generator =
+            setup
+                .store
+                .generator(m, 1.0, &setup.hand, (setup.observers.training)().as_mut())?;
         let mut runs = vec![(format!("{} lambda=0", m.name()), setup.scoring)];
         if generator.iterative().is_some() {
             runs.push((

@@ -14,7 +14,7 @@ use model::{Guidance, GuidePoint, PhysGuidance, SamplerOptions, SamplingMethod};
 use rand::SeedableRng;
 use serde::Serialize;
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
-use sim::{EvalReport, Evaluator, Protocol};
+use sim::{EvalReport, Evaluator, Progress, Protocol};
 use std::sync::Arc;
 
 /// How to score.
@@ -28,7 +28,7 @@ pub struct Scoring {
     pub guidance_last: usize,
     pub guidance_clip: f64,
     /// Weight of the penetration term added to the guidance loss (0: the paper's L_phys;
-    /// [`model::cli::guidance_loss`]).
+    /// [`model::pipeline::guidance_loss`]).
     pub guidance_penetration: f64,
     /// Present the object in a random pose (seeded per object by this value), translations
     /// uniform in +-`reach` m; grasps are mapped back to the canonical frame to be evaluated.
@@ -255,25 +255,21 @@ pub fn score(
     hand: &Arc<HandModel>,
     objects: &[TestObject],
     scoring: &Scoring,
+    progress: &dyn Progress,
 ) -> Result<Score> {
     if scoring.lambda > 0.0 && scoring.random_pose.is_some() {
         return Err(ExperimentError::Input(
             "guided sampling in random poses is not supported: score poses with lambda = 0".into(),
         ));
     }
-    let evaluators =
-        [Protocol::Isaac, Protocol::Strict].map(|p| Evaluator::new(p, 60, (**hand).clone()));
+    let evaluators = [Protocol::Isaac, Protocol::Strict]
+        .map(|p| Evaluator::new(p, sim::protocol::PUSH_STEPS, (**hand).clone()));
     let [isaac_eval, strict_eval] = evaluators;
     let (isaac_eval, strict_eval) = (isaac_eval?, strict_eval?);
     let mut per_object = Vec::with_capacity(objects.len());
-    let bar = indicatif::ProgressBar::new(objects.len() as u64);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:30}] {pos}/{len} objects, eta {eta} {msg}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    for object in objects {
-        bar.set_message(format!("{}: {}", generator.name(), object.name));
+    progress.start(objects.len(), 0);
+    for (done, object) in objects.iter().enumerate() {
+        progress.update(done, &format!("{}: {}", generator.name(), object.name));
         let seed = scoring.seed ^ name_hash(&object.name);
         let points = generator.cloud_points();
         let mut cloud = if scoring.partial_view {
@@ -300,7 +296,7 @@ pub fn score(
         let mut grasps = match generator.iterative() {
             Some(iterative) if scoring.lambda > 0.0 => {
                 let field = object_field(object)?;
-                let phys = model::cli::guidance_loss(scoring.guidance_penetration)?;
+                let phys = model::pipeline::guidance_loss(scoring.guidance_penetration)?;
                 let loss = diffphys::PhysLoss::new(&field, hand, phys).map_err(phys_error)?;
                 let guidance = PhysGuidance::new(loss)?;
                 iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?
@@ -352,9 +348,9 @@ pub fn score(
                 .then(|| kinds.iter().filter(|&&k| k).count() as f64 / kinds.len() as f64),
             sample_seconds,
         });
-        bar.inc(1);
     }
-    bar.finish_and_clear();
+    progress.update(objects.len(), generator.name());
+    progress.finish();
     Ok(Score {
         model: generator.name().to_string(),
         per_object,

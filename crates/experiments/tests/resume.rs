@@ -5,7 +5,8 @@
 //! meshes in `../shared`; skips without them.
 
 use experiments::models::{ModelKind, ModelStore};
-use model::cli::ModelSize;
+use model::progress::Silent;
+use model::ModelSize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -47,11 +48,11 @@ fn an_interrupted_experiment_model_resumes_to_the_uninterrupted_weights() {
     let hand = Arc::new(hand::HandModel::shadowhand().unwrap());
     let fraction = 0.05;
     whole
-        .generator(ModelKind::Gagrasp, fraction, &hand)
+        .generator(ModelKind::Gagrasp, fraction, &hand, &mut Silent)
         .unwrap();
 
     // the first two updates, then a "kill": a checkpoint short of its last update
-    let mut t = model::cli::trainer(&halves.gagrasp_train_args(fraction)).unwrap();
+    let mut t = model::pipeline::trainer(&halves.gagrasp_train_job(fraction)).unwrap();
     t.train_step().unwrap();
     t.train_step().unwrap();
     t.save(&halves.location(ModelKind::Gagrasp, fraction))
@@ -60,7 +61,7 @@ fn an_interrupted_experiment_model_resumes_to_the_uninterrupted_weights() {
     assert!(!whole.is_unfinished(ModelKind::Gagrasp, fraction));
 
     halves
-        .generator(ModelKind::Gagrasp, fraction, &hand)
+        .generator(ModelKind::Gagrasp, fraction, &hand, &mut Silent)
         .unwrap();
     assert!(!halves.is_unfinished(ModelKind::Gagrasp, fraction));
     let kind = ModelKind::Gagrasp;
@@ -79,7 +80,7 @@ fn an_interrupted_baseline_resumes_to_the_uninterrupted_weights() {
     let hand = Arc::new(hand::HandModel::shadowhand().unwrap());
     let (fraction, preset) = (0.05, baselines::Preset::FfhnetTiny);
     let kind = ModelKind::Baseline(preset);
-    whole.generator(kind, fraction, &hand).unwrap();
+    whole.generator(kind, fraction, &hand, &mut Silent).unwrap();
     assert!(!whole.is_unfinished(kind, fraction));
 
     let mut t = halves.baseline_trainer(preset, fraction, &hand).unwrap();
@@ -88,7 +89,9 @@ fn an_interrupted_baseline_resumes_to_the_uninterrupted_weights() {
     t.save(&halves.location(kind, fraction)).unwrap();
     assert!(halves.is_unfinished(kind, fraction));
 
-    halves.generator(kind, fraction, &hand).unwrap();
+    halves
+        .generator(kind, fraction, &hand, &mut Silent)
+        .unwrap();
     assert!(!halves.is_unfinished(kind, fraction));
     assert!(weights(&whole, kind, fraction) == weights(&halves, kind, fraction));
     let _ = std::fs::remove_dir_all(&a);
@@ -122,6 +125,7 @@ fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
         out: out.clone(),
         command: "test".into(),
         hand: Arc::new(hand::HandModel::shadowhand().unwrap()),
+        observers: experiments::Observers::quiet(),
         store,
     };
     let report = experiments::Experiment::DataEfficiency;

@@ -169,3 +169,94 @@ impl ModelConfig {
         Ok(())
     }
 }
+
+/// Network size presets (`gagrasp train --size`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ModelSize {
+    /// About 5.0 M parameters ([`ModelConfig::default`]).
+    #[default]
+    Default,
+    /// A small network ([`ModelConfig::small`]).
+    Small,
+    /// A tiny network for smoke tests ([`ModelConfig::tiny`] on 256 points).
+    Tiny,
+}
+
+impl ModelSize {
+    /// Every preset, in the order the command line lists them.
+    pub const ALL: [ModelSize; 3] = [ModelSize::Default, ModelSize::Small, ModelSize::Tiny];
+
+    /// The preset's config.
+    pub fn config(self) -> ModelConfig {
+        match self {
+            ModelSize::Default => ModelConfig::default(),
+            ModelSize::Small => ModelConfig::small(),
+            ModelSize::Tiny => ModelConfig::tiny(256),
+        }
+    }
+
+    /// The preset's name on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelSize::Default => "default",
+            ModelSize::Small => "small",
+            ModelSize::Tiny => "tiny",
+        }
+    }
+
+    /// One line on the preset.
+    pub fn help(self) -> &'static str {
+        match self {
+            ModelSize::Default => "About 5.0 M parameters",
+            ModelSize::Small => "A small network",
+            ModelSize::Tiny => "A tiny network for smoke tests (256 points)",
+        }
+    }
+}
+
+/// The noise schedule families (`gagrasp train --schedule`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ScheduleKind {
+    /// Linear betas 1e-4 to 1e-2 (SceneDiffuser's).
+    #[default]
+    Linear,
+    /// The cosine schedule with offset s = 0.008.
+    Cosine,
+}
+
+impl ScheduleKind {
+    /// Both families, in the order the command line lists them.
+    pub const ALL: [ScheduleKind; 2] = [ScheduleKind::Linear, ScheduleKind::Cosine];
+
+    /// The betas it names.
+    pub fn betas(self) -> BetaSchedule {
+        match self {
+            ScheduleKind::Linear => DiffusionConfig::default().betas,
+            ScheduleKind::Cosine => BetaSchedule::Cosine { s: 0.008 },
+        }
+    }
+
+    /// The kind of `betas` (a linear schedule of any range counts as linear).
+    pub fn of(betas: BetaSchedule) -> Self {
+        match betas {
+            BetaSchedule::Linear { .. } => ScheduleKind::Linear,
+            BetaSchedule::Cosine { .. } => ScheduleKind::Cosine,
+        }
+    }
+
+    /// The family's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScheduleKind::Linear => "linear",
+            ScheduleKind::Cosine => "cosine",
+        }
+    }
+
+    /// One line on the family.
+    pub fn help(self) -> &'static str {
+        match self {
+            ScheduleKind::Linear => "Linear betas 1e-4 to 1e-2 (SceneDiffuser's)",
+            ScheduleKind::Cosine => "The cosine schedule with offset s = 0.008",
+        }
+    }
+}

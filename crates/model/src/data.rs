@@ -193,7 +193,7 @@ pub fn object_cloud(mesh: &geom::Mesh, name: &str, points: usize, seed: u64) -> 
 }
 
 /// Which part of a synthesised dataset to read (its `manifest.json` names each object's split).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum SplitPart {
     /// The training objects (the default: what `train` learns from).
     #[default]

@@ -8,10 +8,9 @@
 //!   metrics CSV, atomic checkpoints and exact resume;
 //! * [`Sampler`]: ancestral or DDIM sampling with physics guidance through the [`Guidance`] trait;
 //! * [`Checkpoint`]: safetensors + JSON;
-//! * [`cli`]: `gagrasp train` and `gagrasp sample`.
+//! * [`pipeline`]: the train and sample jobs behind `gagrasp train` and `gagrasp sample`.
 
 pub mod checkpoint;
-pub mod cli;
 pub mod config;
 pub mod data;
 pub mod ddpm;
@@ -23,13 +22,14 @@ pub mod guidance;
 pub mod normalise;
 pub mod optim;
 pub mod parallel;
+pub mod pipeline;
 pub mod progress;
 pub mod sampler;
 pub mod schedule;
 pub mod trainer;
 
 pub use checkpoint::Checkpoint;
-pub use config::{DiffusionConfig, ModelConfig};
+pub use config::{DiffusionConfig, ModelConfig, ModelSize, ScheduleKind};
 pub use data::{GraspDataset, ObjectGrasps};
 pub use ddpm::{Ddpm, ReverseStep, ReverseVariance, SamplingMethod};
 pub use denoiser::GraspDenoiser;

@@ -60,7 +60,7 @@ pub struct SamplerOptions {
 }
 
 /// The grasp at which guidance evaluates `grad L_phys` (the step is applied to the mean either way).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum GuidePoint {
     /// The step's mean `mu` (the paper's eq.: `mu_hat = mu - lambda grad L(mu)`).
     #[default]
@@ -68,8 +68,30 @@ pub enum GuidePoint {
     /// The clean estimate `x0_hat = (x_t - sqrt(1 - abar_t) eps) / sqrt(abar_t)`: the physics of the
     /// grasp the step is heading to rather than of a still-noisy one (the network's Jacobian is not
     /// back-propagated through, as in universal / manifold-free guidance).
-    #[value(name = "x0")]
     PredictedX0,
+}
+
+impl GuidePoint {
+    /// Both points, in the order the command line lists them.
+    pub const ALL: [GuidePoint; 2] = [GuidePoint::Mean, GuidePoint::PredictedX0];
+
+    /// The point's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            GuidePoint::Mean => "mean",
+            GuidePoint::PredictedX0 => "x0",
+        }
+    }
+
+    /// One line on the point.
+    pub fn help(self) -> &'static str {
+        match self {
+            GuidePoint::Mean => {
+                "The step's mean mu (the paper's eq.: mu_hat = mu - lambda grad L(mu))"
+            }
+            GuidePoint::PredictedX0 => "The clean estimate x0_hat of the step",
+        }
+    }
 }
 
 impl SamplerOptions {

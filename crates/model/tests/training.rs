@@ -4,7 +4,7 @@ mod common;
 
 use common::{hand, tiny_raw};
 use model::checkpoint::{Checkpoint, MODEL_FILE};
-use model::cli::load_denoiser;
+use model::pipeline::load_denoiser;
 use model::progress::Silent;
 use model::{
     GraspDataset, Guidance, ModelConfig, ModelError, Sampler, SamplerOptions, TrainConfig, Trainer,

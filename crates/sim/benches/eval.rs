@@ -5,7 +5,7 @@
 //! depends on how many grasps fail; `examples/phases.rs` splits one grasp's time into its phases.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use sim::cli::{load_hand, multidex_mesh_path};
+use sim::job::{load_hand, multidex_mesh_path};
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::Protocol;
 use sim::Evaluator;
@@ -43,7 +43,8 @@ fn eval(c: &mut Criterion) {
     group.sample_size(10);
     group.throughput(Throughput::Elements(grasps.len() as u64));
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let ev = Evaluator::new(protocol, 60, hand.clone()).expect("evaluator");
+        let ev =
+            Evaluator::new(protocol, sim::protocol::PUSH_STEPS, hand.clone()).expect("evaluator");
         group.bench_function(protocol.name(), |b| {
             b.iter(|| ev.evaluate(&apple, &grasps, 0))
         });

@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use sim::cli::load_hand;
+use sim::job::load_hand;
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::Protocol;
 use sim::report::EvalReport;
@@ -50,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
     let clock = ObjectModel::load(
         "contactdb+alarm_clock",
-        &sim::cli::multidex_mesh_path(&objects, "contactdb+alarm_clock"),
+        &sim::job::multidex_mesh_path(&objects, "contactdb+alarm_clock"),
         &cache,
     )?;
     println!(
@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t0.elapsed().as_secs_f64()
     );
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let ev = Evaluator::new(protocol, 60, hand.clone())?;
+        let ev = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, hand.clone())?;
         let r = ev.evaluate_one(&clock, 0, &q);
         println!(
             "alarm_clock {:>6}: success {} displacement_mm {:?} rotation_deg {:?} penetration {:.2} mm, contacts {} {}",
@@ -75,7 +75,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let apple = ObjectModel::load(
         "contactdb+apple",
-        &sim::cli::multidex_mesh_path(&objects, "contactdb+apple"),
+        &sim::job::multidex_mesh_path(&objects, "contactdb+apple"),
         &cache,
     )?;
     let array =
@@ -95,7 +95,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rayon::current_num_threads()
     );
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let ev = Evaluator::new(protocol, 60, hand.clone())?;
+        let ev = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, hand.clone())?;
         let t = Instant::now();
         let rows = ev.evaluate(&apple, &grasps, 0);
         let secs = t.elapsed().as_secs_f64();

@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use hand::pose::axis_angle;
 use hand::{HandModel, Pose};
-use sim::cli::{load_hand, multidex_mesh_path};
+use sim::job::{load_hand, multidex_mesh_path};
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::Protocol;
 use sim::report::GraspReport;
@@ -174,7 +174,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("training", training_grasps(&hand, n)?),
     ];
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let ev = Evaluator::new(protocol, 60, hand.clone())?;
+        let ev = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, hand.clone())?;
         for (set, grasps) in &sets {
             let clock = Instant::now();
             let base = evaluate(&ev, &mesh, grasps, &Pose::IDENTITY)?;

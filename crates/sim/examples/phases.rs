@@ -7,8 +7,8 @@
 
 use std::time::{Duration, Instant};
 
-use sim::cli::{load_hand, multidex_mesh_path};
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
+use sim::job::{load_hand, multidex_mesh_path};
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::{Protocol, ProtocolParams};
 use sim::scene::Scene;
@@ -45,7 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(<[f64]>::to_vec)
         .collect();
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let ev = Evaluator::new(protocol, 60, hand.clone())?;
+        let ev = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, hand.clone())?;
         let rig = sim::rig::HandRig::new(&hand)?;
         let mut t = [Duration::ZERO; 5];
         let mut ok = 0;

@@ -1,6 +1,5 @@
 //! The physics grasp evaluator.
 
-pub mod cli;
 pub mod contact;
 mod convert;
 pub mod error;
@@ -8,8 +7,10 @@ pub mod evaluator;
 pub mod frame;
 pub mod grasp_input;
 pub mod grid;
+pub mod job;
 pub mod metrics;
 pub mod object;
+pub mod progress;
 pub mod protocol;
 pub mod report;
 pub mod rig;
@@ -21,5 +22,6 @@ pub use error::{Result, SimError};
 pub use evaluator::Evaluator;
 pub use frame::SceneFrame;
 pub use object::{ConvexDecomposition, DecompositionCache, ObjectModel};
+pub use progress::{Progress, Quiet};
 pub use protocol::{Protocol, ProtocolParams};
 pub use report::{EvalReport, GraspReport, ObjectSummary};

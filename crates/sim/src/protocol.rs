@@ -22,6 +22,17 @@ pub enum Protocol {
 }
 
 impl Protocol {
+    /// Both variants, in the order the command line lists them.
+    pub const ALL: [Protocol; 2] = [Protocol::Isaac, Protocol::Strict];
+
+    /// One line on the variant.
+    pub fn help(self) -> &'static str {
+        match self {
+            Protocol::Isaac => "GenDexGrasp's Isaac Gym test (the paper's anchor)",
+            Protocol::Strict => "The project's stricter test: real object density, friction 1, actuator torque limits, 9.81 m/s^2",
+        }
+    }
+
     /// The variant's lower-case name, as used on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {
@@ -208,6 +219,10 @@ pub struct ProtocolParams {
 /// The default depth (mm) of the hand inside the object up to which a successful grasp is clean
 /// (EVAL_PROTOCOL.md, "Clean success"; DexGraspNet and BODex hold their data under about 1 mm).
 pub const MAX_PENETRATION_MM: f64 = 2.0;
+
+/// Simulation steps per push direction by default: the GAGrasp paper's 60 (GenDexGrasp's code
+/// uses 50).
+pub const PUSH_STEPS: usize = 60;
 
 /// The six push directions in the anchor's order: +x, -x, +y, -y, +z, -z.
 pub const DIRECTIONS: [[f64; 3]; 6] = [

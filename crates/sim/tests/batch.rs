@@ -7,7 +7,7 @@ mod common;
 use std::path::PathBuf;
 
 use hand::HandModel;
-use sim::cli::{run_eval, EvalArgs};
+use sim::job::{run_eval, EvalJob};
 use sim::protocol::Protocol;
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -55,7 +55,7 @@ fn bad_grasps_are_reported_and_the_rest_evaluated() {
     let mesh_path = dir.join("box.stl");
     geom::write_binary_stl(&mesh_path, &mesh).unwrap();
     let grasps = write_inputs(&dir, &rows, None);
-    let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
+    let mut args = EvalJob::new(&grasps, Protocol::Isaac);
     args.object = Some(mesh_path);
     let report = run_eval(&args).unwrap();
     assert_eq!(report.n, 7);
@@ -92,7 +92,7 @@ fn bad_grasps_are_reported_and_the_rest_evaluated() {
 }
 
 /// The error of `run_eval(args)`, which must fail.
-fn failure(args: &EvalArgs) -> String {
+fn failure(args: &EvalJob) -> String {
     match run_eval(args) {
         Ok(report) => panic!("expected a failure, got a report of {} grasps", report.n),
         Err(e) => e.to_string(),
@@ -133,13 +133,13 @@ fn an_unusable_object_fails_the_run_naming_it() {
     ] {
         let names = vec!["test+box", other, "test+box"];
         let grasps = write_inputs(&dir, &rows[..3], Some(names));
-        let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
+        let mut args = EvalJob::new(&grasps, Protocol::Isaac);
         args.objects = Some(objects.clone());
         let e = failure(&args);
         assert!(e.contains(expect), "{other}: {e}");
     }
     let grasps = write_inputs(&dir, &rows[..3], None);
-    let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
+    let mut args = EvalJob::new(&grasps, Protocol::Isaac);
     args.object = Some(dir.join("nowhere.stl"));
     let e = failure(&args);
     assert!(e.contains("nowhere.stl"), "{e}");
@@ -152,7 +152,7 @@ fn a_run_that_scores_nothing_fails_with_the_first_reasons() {
     let dir = temp_dir("nothing");
     let mesh_path = dir.join("box.stl");
     geom::write_binary_stl(&mesh_path, &mesh).unwrap();
-    let mut args = EvalArgs::new(write_inputs(&dir, &rows[4..], None), Protocol::Isaac);
+    let mut args = EvalJob::new(write_inputs(&dir, &rows[4..], None), Protocol::Isaac);
     args.object = Some(mesh_path.clone());
     let e = failure(&args);
     assert!(
@@ -162,7 +162,7 @@ fn a_run_that_scores_nothing_fails_with_the_first_reasons() {
             && e.contains("FFJ3"),
         "{e}"
     );
-    let mut args = EvalArgs::new(write_inputs(&dir, &[], None), Protocol::Isaac);
+    let mut args = EvalJob::new(write_inputs(&dir, &[], None), Protocol::Isaac);
     args.object = Some(mesh_path);
     let e = failure(&args);
     assert!(e.contains("holds no grasps"), "{e}");
@@ -176,13 +176,13 @@ fn one_mesh_for_grasps_naming_several_objects_is_refused() {
     let mesh_path = dir.join("box.stl");
     geom::write_binary_stl(&mesh_path, &mesh).unwrap();
     let grasps = write_inputs(&dir, &rows[..2], Some(vec!["test+box", "test+cup"]));
-    let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
+    let mut args = EvalJob::new(&grasps, Protocol::Isaac);
     args.object = Some(mesh_path.clone());
     let e = failure(&args);
     assert!(e.contains("2 objects") && e.contains("--objects"), "{e}");
     // one name is fine: the rows carry it
     let grasps = write_inputs(&dir, &rows[..2], Some(vec!["test+box", "test+box"]));
-    let mut args = EvalArgs::new(&grasps, Protocol::Isaac);
+    let mut args = EvalJob::new(&grasps, Protocol::Isaac);
     args.object = Some(mesh_path);
     let report = run_eval(&args).unwrap();
     assert!(report.per_grasp.iter().all(|r| r.object == "test+box"));
@@ -201,7 +201,7 @@ fn duplicate_joint_names_are_refused() {
         serde_json::json!({"layout": "multidex33", "joint_names": names, "grasps": &rows[..2]});
     let path = dir.join("dup.json");
     std::fs::write(&path, serde_json::to_vec(&file).unwrap()).unwrap();
-    let mut args = EvalArgs::new(&path, Protocol::Isaac);
+    let mut args = EvalJob::new(&path, Protocol::Isaac);
     args.object = Some(mesh_path);
     let e = failure(&args);
     assert!(
@@ -226,9 +226,9 @@ fn clean_needs_success_within_the_penetration_bound() {
         g[0] += dx;
         rows.push(serde_json::json!(g));
     }
-    let mut args = EvalArgs::new(write_inputs(&dir, &rows, None), Protocol::Isaac);
+    let mut args = EvalJob::new(write_inputs(&dir, &rows, None), Protocol::Isaac);
     args.object = Some(mesh_path);
-    let loose = |args: &EvalArgs, bound: f64| {
+    let loose = |args: &EvalJob, bound: f64| {
         let report = run_eval(args).unwrap();
         assert_eq!(report.max_penetration_mm, bound);
         for r in &report.per_grasp {

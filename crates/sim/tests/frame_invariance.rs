@@ -93,7 +93,7 @@ fn verdicts_displacements_and_penetration_ignore_the_scene_frame() {
         return;
     };
     let hand = HandModel::shadowhand().unwrap();
-    let mesh = geom::load_mesh(sim::cli::multidex_mesh_path(
+    let mesh = geom::load_mesh(sim::job::multidex_mesh_path(
         &data.join("multidex/objects"),
         APPLE,
     ))

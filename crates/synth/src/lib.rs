@@ -4,7 +4,6 @@
 //! and a resumable, shardable job writing the MultiDex layout, the project's JSON and a manifest.
 
 pub mod accept;
-pub mod cli;
 pub mod dataset;
 pub mod energy;
 mod error;
@@ -12,6 +11,7 @@ pub mod field;
 pub mod init;
 pub mod job;
 pub mod optim;
+pub mod pipeline;
 pub mod synth_hand;
 
 pub use accept::{

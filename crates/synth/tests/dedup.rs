@@ -1,6 +1,6 @@
 //! Near-duplicates are removed, distinct grasps kept; split and shard inputs are checked.
 
-use synth::cli::{load_synth_hand, parse_shard, read_split};
+use synth::pipeline::{load_synth_hand, parse_shard, read_split};
 use synth::{dedup, DedupThresholds, SynthError};
 
 #[test]

@@ -6,8 +6,8 @@
 use geom::shared_data_dir;
 use hand::io::{GraspFile, MultiDexFile};
 use sim::{DecompositionCache, Evaluator, ObjectModel, Protocol};
-use synth::cli::load_synth_hand;
 use synth::dataset::write_dataset;
+use synth::pipeline::load_synth_hand;
 use synth::{JobConfig, ObjectTask, Optimizer, SynthJob};
 
 #[test]
@@ -66,8 +66,18 @@ fn two_objects_from_job_to_dataset_files() {
         }
     }
 
-    let isaac = Evaluator::new(Protocol::Isaac, 60, job.hand_model().clone()).unwrap();
-    let strict = Evaluator::new(Protocol::Strict, 60, job.hand_model().clone()).unwrap();
+    let isaac = Evaluator::new(
+        Protocol::Isaac,
+        sim::protocol::PUSH_STEPS,
+        job.hand_model().clone(),
+    )
+    .unwrap();
+    let strict = Evaluator::new(
+        Protocol::Strict,
+        sim::protocol::PUSH_STEPS,
+        job.hand_model().clone(),
+    )
+    .unwrap();
     let decompositions = DecompositionCache::in_memory();
     for task in &tasks {
         let object = ObjectModel::new(

@@ -4,7 +4,7 @@ use geom::vec3::{from_f32, Vec3};
 use geom::{load_mesh, sample_surface, shared_data_dir, SdfOptions, SignedDistanceField};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use synth::cli::load_synth_hand;
+use synth::pipeline::load_synth_hand;
 use synth::{EnergyWeights, GraspEnergy, InitConfig, Initializer, ObjectField};
 
 #[test]

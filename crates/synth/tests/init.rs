@@ -4,7 +4,7 @@ use geom::vec3::{dot, norm, sub};
 use geom::{load_mesh, shared_data_dir, MeshQuery};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use synth::cli::load_synth_hand;
+use synth::pipeline::load_synth_hand;
 use synth::{InitConfig, Initializer};
 
 #[test]

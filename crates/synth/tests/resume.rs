@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use geom::shared_data_dir;
-use synth::cli::load_synth_hand;
 use synth::job::ChunkRecord;
+use synth::pipeline::load_synth_hand;
 use synth::{JobConfig, ObjectTask, Optimizer, SynthError, SynthJob};
 
 fn grasps_of(dir: &Path, n: usize) -> Vec<String> {

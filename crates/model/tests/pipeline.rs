@@ -4,35 +4,29 @@
 mod common;
 
 use common::{grasp, hand, rng, rotation};
-use model::cli::{run_sample, run_train_with, ModelSize, SampleArgs, TrainArgs};
+use model::pipeline::{run_sample, run_train, SampleJob, TrainJob};
 use model::progress::Silent;
-use model::ModelError;
+use model::{ModelError, ModelSize, SamplerOptions, SamplingMethod};
 use std::path::{Path, PathBuf};
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("model-cli-{name}-{}", std::process::id()));
+    let d = std::env::temp_dir().join(format!("model-pipeline-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
 }
 
-fn args(data: &Path, out: &Path, steps: usize, resume: bool) -> TrainArgs {
-    TrainArgs {
-        data: data.to_path_buf(),
-        out: out.to_path_buf(),
+fn args(data: &Path, out: &Path, steps: usize, resume: bool) -> TrainJob {
+    TrainJob {
         seed: 2,
         resume,
         max_grasps: Some(5),
-        fraction: 1.0,
-        meshes: None,
         steps,
         size: ModelSize::Tiny,
-        keypoints: false,
-        surface: false,
-        schedule: model::cli::ScheduleKind::Linear,
         objects_per_batch: 1,
         grasps_per_object: 4,
         lr: 1e-3,
         checkpoint_every: 0,
+        ..TrainJob::new(data, out)
     }
 }
 
@@ -55,21 +49,21 @@ fn write_box_data(dir: &Path) {
 }
 
 #[test]
-fn train_resume_and_sample_through_the_cli_functions() {
+fn train_resume_and_sample_through_the_pipeline() {
     let data = tmp("data");
     write_box_data(&data);
     let out = tmp("out");
-    let first = run_train_with(&args(&data, &out, 2, false), &mut Silent).unwrap();
+    let first = run_train(&args(&data, &out, 2, false), &mut Silent).unwrap();
     assert_eq!((first.grasps, first.objects), (5, 1));
     assert_eq!(first.summary.last_step, 2);
     // a second fresh run into the same directory is refused
-    let err = run_train_with(&args(&data, &out, 2, false), &mut Silent).unwrap_err();
+    let err = run_train(&args(&data, &out, 2, false), &mut Silent).unwrap_err();
     assert!(err.to_string().contains("--resume"), "{err}");
     // a resume with another seed is refused; with the same seed it continues
     let mut other = args(&data, &out, 3, true);
     other.seed = 3;
-    assert!(run_train_with(&other, &mut Silent).is_err());
-    let more = run_train_with(&args(&data, &out, 3, true), &mut Silent).unwrap();
+    assert!(run_train(&other, &mut Silent).is_err());
+    let more = run_train(&args(&data, &out, 3, true), &mut Silent).unwrap();
     assert_eq!((more.summary.first_step, more.summary.last_step), (2, 3));
 
     // the checkpoint records the training object's size, and sampling warns outside it
@@ -84,22 +78,18 @@ fn train_resume_and_sample_through_the_cli_functions() {
     assert!(lo <= diagonal && lo > 0.97 * diagonal, "{lo} vs {diagonal}");
 
     let samples = tmp("samples");
-    let sample_args = |scale: f64| SampleArgs {
+    let sample_args = |scale: f64| SampleJob {
         checkpoint: out.clone(),
         object: Some(data.join("meshes/box.stl")),
         cloud: None,
         scale,
-        n: 3,
-        guidance: 0.0,
-        guidance_last: None,
-        guidance_clip: 0.0,
+        options: SamplerOptions {
+            batch: 2,
+            method: SamplingMethod::Ancestral,
+            ..SamplerOptions::new(3, 0)
+        },
         guidance_penetration: 0.0,
-        ddim: 0,
-        guide_at: model::GuidePoint::Mean,
-        eta: 0.0,
-        seed: 0,
         out: samples.clone(),
-        batch: 2,
     };
     for (scale, warning) in [(0.5, Some("smaller")), (1.6, Some("larger")), (1.0, None)] {
         let warnings = run_sample(&sample_args(scale)).unwrap().warnings;
@@ -111,7 +101,7 @@ fn train_resume_and_sample_through_the_cli_functions() {
             None => assert!(warnings.is_empty(), "{warnings:?}"),
         }
     }
-    let err = run_sample(&SampleArgs {
+    let err = run_sample(&SampleJob {
         guidance_penetration: -1.0,
         ..sample_args(1.0)
     })
@@ -131,18 +121,18 @@ fn train_resume_and_sample_through_the_cli_functions() {
 fn bad_data_directories_are_typed_errors() {
     let out = tmp("bad-out");
     let missing = tmp("missing");
-    let err = run_train_with(&args(&missing, &out, 1, false), &mut Silent).unwrap_err();
+    let err = run_train(&args(&missing, &out, 1, false), &mut Silent).unwrap_err();
     assert!(matches!(err, ModelError::Data { .. }), "{err}");
 
     let empty = tmp("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    let err = run_train_with(&args(&empty, &out, 1, false), &mut Silent).unwrap_err();
+    let err = run_train(&args(&empty, &out, 1, false), &mut Silent).unwrap_err();
     assert!(err.to_string().contains("no grasp JSON"), "{err}");
 
     let no_mesh = tmp("nomesh");
     write_box_data(&no_mesh);
     std::fs::remove_file(no_mesh.join("meshes/box.stl")).unwrap();
-    let err = run_train_with(&args(&no_mesh, &out, 1, false), &mut Silent).unwrap_err();
+    let err = run_train(&args(&no_mesh, &out, 1, false), &mut Silent).unwrap_err();
     assert!(
         err.to_string().contains("no mesh for object \"box\""),
         "{err}"
@@ -151,7 +141,7 @@ fn bad_data_directories_are_typed_errors() {
     let corrupt = tmp("corrupt");
     write_box_data(&corrupt);
     std::fs::write(corrupt.join("box.json"), "{\"layout\": 1").unwrap();
-    let err = run_train_with(&args(&corrupt, &out, 1, false), &mut Silent).unwrap_err();
+    let err = run_train(&args(&corrupt, &out, 1, false), &mut Silent).unwrap_err();
     assert!(matches!(err, ModelError::Hand(_)), "{err}");
     for d in [out, empty, no_mesh, corrupt] {
         let _ = std::fs::remove_dir_all(d);

@@ -3,7 +3,7 @@
 //! throughput (grasps/s) and the latency of sampling 64 grasps for one training object.
 //!
 //! ```sh
-//! MIMALLOC_PURGE_DELAY=-1 cargo run --release -p baselines --example train_baseline -- \
+//! MIMALLOC_PURGE_DELAY=-1 cargo run --release -p gagrasp --example train_baseline -- \
 //!     --data data/synth --meshes ../shared/data/multidex/objects \
 //!     --model scenediffuser-matched --steps 20 --seed 0 --out /tmp/sd-matched
 //! ```
@@ -17,7 +17,7 @@ static A: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use baselines::{BaselineTrainer, GraspGenerator, Preset};
 use clap::Parser;
 use model::data::{load_selection, DataSelection, SplitPart};
-use model::progress::ProgressBar;
+use model::progress::Silent;
 use model::{GraspDataset, TrainConfig};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -99,7 +99,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let batch = cfg.objects_per_batch.min(dataset.objects.len()) * cfg.grasps_per_object;
     let mut trainer = BaselineTrainer::new(preset.name(), &arch, cfg, dataset, &hand)?;
     println!("parameters: {}", trainer.parameter_count());
-    let summary = trainer.run(&args.out, &mut ProgressBar::default())?;
+    let summary = trainer.run(&args.out, &mut Silent)?;
     let tail = &summary.losses[summary.losses.len().saturating_sub(10)..];
     println!(
         "loss: first {:.4}, mean of the last {} {:.4}",

@@ -1,9 +1,8 @@
-//! The entry point of `gagrasp synth`: read the split, build the tasks (sharded), run or resume each
-//! object with a progress bar, and write the dataset of everything on disk.
+//! A dataset synthesis run (`gagrasp synth`): read the split, build the tasks (sharded), run or
+//! resume each object reporting to a [`Progress`], and write the dataset of everything on disk.
 
 use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::{write_dataset, Manifest};
@@ -11,63 +10,77 @@ use crate::error::{Result, SynthError};
 use crate::job::{JobConfig, ObjectProgress, ObjectTask, SynthJob};
 use crate::optim::Optimizer;
 use crate::synth_hand::SynthHand;
+use sim::job::multidex_mesh_path;
+use sim::Progress;
 
-/// Arguments of `gagrasp synth`.
-#[derive(Debug, Clone, PartialEq, clap::Args)]
-pub struct SynthArgs {
+/// A dataset synthesis run (`gagrasp synth`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DatasetRun {
     /// Folder of MultiDex meshes (`DIR/<dataset>/<name>/<name>.stl`).
-    #[arg(long)]
     pub objects: PathBuf,
     /// Split file: `{"train": [...], "validate" | "test": [...]}`.
-    #[arg(long)]
     pub split: PathBuf,
     /// Accepted unique grasps per train object.
-    #[arg(long)]
     pub per_object: usize,
-    /// Accepted unique grasps per test object (default: --per-object).
-    #[arg(long)]
+    /// Accepted unique grasps per test object (default: `per_object`).
     pub per_test_object: Option<usize>,
-    #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Output folder (chunks, shadowhand.pt, grasps.json, manifest.json).
-    #[arg(long)]
     pub out: PathBuf,
     /// `i/n`: run only the objects at positions `i, i + n, …` of the split (train then test).
-    #[arg(long)]
     pub shard: Option<String>,
-    /// Continue from the chunks already under --out (required when there are any).
-    #[arg(long)]
+    /// Continue from the chunks already under `out` (required when there are any).
     pub resume: bool,
     /// Only rebuild the dataset files from the chunks on disk (e.g. after copying shards together).
-    #[arg(long)]
     pub merge_only: bool,
     /// `anneal` (DexGraspNet) or `adam` (with restarts).
-    #[arg(long, default_value = "anneal")]
     pub optimizer: String,
     /// Optimisation steps per attempt.
-    #[arg(long, default_value_t = 800)]
     pub steps: usize,
     /// Attempts per chunk file.
-    #[arg(long, default_value_t = 8)]
     pub chunk_size: usize,
     /// Worker threads (results do not depend on it).
-    #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Only these objects (comma-separated `dataset+name`), for pilots.
-    #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
     /// Leave out split objects whose mesh is missing (recorded in the manifest) instead of failing.
-    #[arg(long)]
     pub skip_missing: bool,
     /// Hand URDF (default: the built-in ShadowHand the evaluator uses).
-    #[arg(long)]
     pub hand: Option<PathBuf>,
     /// SDF and decomposition cache (default: OUT/.cache, git-ignored).
-    #[arg(long)]
     pub cache_dir: Option<PathBuf>,
-    /// No progress bar (log lines instead).
-    #[arg(long)]
-    pub no_progress: bool,
+}
+
+impl DatasetRun {
+    /// A run of `per_object` grasps per object of `split` (meshes under `objects`) into `out`,
+    /// with the defaults: seed 0, the annealing optimiser on 800 steps, 8 attempts per chunk, one
+    /// thread, the built-in hand, every object.
+    pub fn new(
+        objects: impl Into<PathBuf>,
+        split: impl Into<PathBuf>,
+        per_object: usize,
+        out: impl Into<PathBuf>,
+    ) -> Self {
+        DatasetRun {
+            objects: objects.into(),
+            split: split.into(),
+            per_object,
+            per_test_object: None,
+            seed: 0,
+            out: out.into(),
+            shard: None,
+            resume: false,
+            merge_only: false,
+            optimizer: "anneal".into(),
+            steps: 800,
+            chunk_size: 8,
+            threads: 1,
+            only: Vec::new(),
+            skip_missing: false,
+            hand: None,
+            cache_dir: None,
+        }
+    }
 }
 
 /// What a run produced.
@@ -153,22 +166,16 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
     Ok((i, n))
 }
 
-/// The mesh of a MultiDex object name under `dir`.
-pub fn mesh_path(dir: &Path, name: &str) -> PathBuf {
-    let (dataset, object) = name.split_once('+').unwrap_or(("", name));
-    dir.join(dataset).join(object).join(format!("{object}.stl"))
-}
-
 /// Loads the hand for synthesis: a URDF `path`, or the built-in ShadowHand, whose collision
 /// primitives are the ones the evaluator (`gagrasp eval`'s default hand) simulates. The shared
 /// sr_grasp_description URDF carries only millimetre-sized finger collision boxes, so under it the
 /// simulated object falls through the fingers.
 pub fn load_synth_hand(path: Option<&Path>) -> Result<SynthHand> {
-    SynthHand::new(sim::cli::load_hand(path)?)
+    SynthHand::new(sim::job::load_hand(path)?)
 }
 
-/// Runs `gagrasp synth`.
-pub fn run_synth(args: &SynthArgs) -> Result<SynthSummary> {
+/// Runs `args`, reporting grasps accepted to `progress`.
+pub fn run_synth(args: &DatasetRun, progress: &dyn Progress) -> Result<SynthSummary> {
     if args.threads == 0 {
         return Err(SynthError::InvalidArgument(
             "--threads must be at least 1".into(),
@@ -195,7 +202,7 @@ pub fn run_synth(args: &SynthArgs) -> Result<SynthSummary> {
         if !args.only.is_empty() && !args.only.contains(&name) {
             continue;
         }
-        let mesh = mesh_path(&args.objects, &name);
+        let mesh = multidex_mesh_path(&args.objects, &name);
         if !mesh.is_file() {
             if args.skip_missing {
                 skipped.push((name, format!("mesh {} does not exist", mesh.display())));
@@ -253,44 +260,30 @@ pub fn run_synth(args: &SynthArgs) -> Result<SynthSummary> {
         .filter(|(k, _)| mine(*k))
         .map(|(_, t)| t.target)
         .sum();
-    let bar = if args.no_progress || args.merge_only {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} grasps, eta {eta} {msg}",
-        )
-        .map_err(|e| SynthError::InvalidArgument(e.to_string()))?
-        .progress_chars("=> "),
-    );
+    if !args.merge_only {
+        progress.start(total, 0);
+    }
     let mut done_before = 0usize;
-    let mut progress: Vec<ObjectProgress> = Vec::new();
+    let mut done: Vec<ObjectProgress> = Vec::new();
     pool.install(|| -> Result<()> {
         for (k, task) in tasks.iter().enumerate() {
             let compute = mine(k) && !args.merge_only;
             let outcome = job.run_object(task, compute, |p| {
                 if compute {
-                    bar.set_position((done_before + p.kept.len()) as u64);
-                    bar.set_message(format!(
-                        "{} {}/{}",
+                    progress.update(
+                        done_before + p.kept.len(),
+                        &format!("{} {}/{}", p.task.name, p.kept.len(), p.task.target),
+                    );
+                    progress.log(&format!(
+                        "{} chunk {}: {} attempts, {} pass isaac, {}/{} kept, {:.0} cpu-s",
                         p.task.name,
+                        p.chunks - 1,
+                        p.attempts,
+                        p.isaac_passed,
                         p.kept.len(),
-                        p.task.target
+                        p.task.target,
+                        p.cpu_seconds
                     ));
-                    if bar.is_hidden() && !args.merge_only {
-                        eprintln!(
-                            "{} chunk {}: {} attempts, {} pass isaac, {}/{} kept, {:.0} cpu-s",
-                            p.task.name,
-                            p.chunks - 1,
-                            p.attempts,
-                            p.isaac_passed,
-                            p.kept.len(),
-                            p.task.target,
-                            p.cpu_seconds
-                        );
-                    }
                 }
             });
             let p = match outcome {
@@ -298,7 +291,7 @@ pub fn run_synth(args: &SynthArgs) -> Result<SynthSummary> {
                 Err(SynthError::Object {
                     object, message, ..
                 }) => {
-                    bar.println(format!("skipping {object}: {message}"));
+                    progress.note(&format!("skipping {object}: {message}"));
                     skipped.push((object, message));
                     continue;
                 }
@@ -306,16 +299,16 @@ pub fn run_synth(args: &SynthArgs) -> Result<SynthSummary> {
             };
             if compute {
                 done_before += p.kept.len();
-                progress.push(p);
-                write_all(&job, &tasks, &progress, &skipped, args)?;
+                done.push(p);
+                write_all(&job, &tasks, &done, &skipped, args)?;
             } else {
-                progress.push(p);
+                done.push(p);
             }
         }
         Ok(())
     })?;
-    bar.finish();
-    let (manifest, files) = write_all(&job, &tasks, &progress, &skipped, args)?;
+    progress.finish();
+    let (manifest, files) = write_all(&job, &tasks, &done, &skipped, args)?;
     Ok(summary(&manifest, files))
 }
 
@@ -326,7 +319,7 @@ fn write_all(
     tasks: &[ObjectTask],
     progress: &[ObjectProgress],
     skipped: &[(String, String)],
-    args: &SynthArgs,
+    args: &DatasetRun,
 ) -> Result<(Manifest, Vec<PathBuf>)> {
     let mut all = Vec::with_capacity(tasks.len());
     for t in tasks {
@@ -349,7 +342,7 @@ fn write_all(
 }
 
 /// The command that reproduces `args` (`gagrasp synth …`).
-pub fn command_line(a: &SynthArgs) -> String {
+pub fn command_line(a: &DatasetRun) -> String {
     let mut s = format!(
         "gagrasp synth --objects {} --split {} --per-object {} --seed {} --out {} --optimizer {} --steps {} --chunk-size {}",
         a.objects.display(),

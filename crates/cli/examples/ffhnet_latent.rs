@@ -8,7 +8,7 @@
 //! averaged over coordinates and objects; the data's own spread is the reference.
 //!
 //! ```sh
-//! cargo run --release -p baselines --example ffhnet_latent -- \
+//! cargo run --release -p gagrasp --example ffhnet_latent -- \
 //!     --checkpoint runs/experiments/ffhnet-f1-s1800-seed0 --data data/synth --objects 8
 //! ```
 

@@ -6,7 +6,7 @@
 //! centroid by `--scale`. A network that uses the object predicts best with its own cloud; one
 //! that ignores it scores the three alike.
 //!
-//! `cargo run --release -p model --example object_sensitivity -- --checkpoint checkpoints/gagrasp`
+//! `cargo run --release -p gagrasp --example object_sensitivity -- --checkpoint checkpoints/gagrasp`
 //! (`--raw` measures the raw weights of `train_state.safetensors` instead of the EMA ones).
 
 #[global_allocator]
@@ -59,7 +59,7 @@ fn load_network(
     ckpt: &Checkpoint,
     hand: Arc<hand::HandModel>,
 ) -> anyhow::Result<GraspDenoiser> {
-    let (net, params) = model::cli::checkpoint_network(ckpt, hand)?;
+    let (net, params) = model::pipeline::checkpoint_network(ckpt, hand)?;
     if args.raw {
         let file = model::checkpoint::STATE_FILE;
         let mut state = ckpt.tensors(file)?;

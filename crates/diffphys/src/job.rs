@@ -1,4 +1,4 @@
-//! The `gagrasp refine` entry point: read a grasp file and an object mesh, refine, write the result.
+//! A refinement job (`gagrasp refine`): read a grasp file and an object mesh, refine, write the result.
 
 use std::path::PathBuf;
 
@@ -11,9 +11,9 @@ use crate::field::{FieldOptions, ObjectField};
 use crate::phys::{PhysConfig, PhysLoss};
 use crate::refine::{refine, RefineOptions};
 
-/// Arguments of `gagrasp refine` (the CLI crate maps its clap struct onto this).
+/// A refinement job (`gagrasp refine`).
 #[derive(Debug, Clone, PartialEq)]
-pub struct RefineArgs {
+pub struct RefineJob {
     /// Input grasp file (the project's JSON grasp file, [`hand::io::GraspFile`]).
     pub grasps: PathBuf,
     /// Object mesh (STL, OBJ or PLY, metres, object frame of the grasps).
@@ -50,7 +50,7 @@ pub struct RefineReport {
 /// `L_phys` plus the penetration penalty `a3 L_pen`). The output keeps the input file's objects and
 /// extra fields, with the grasps replaced (joints in the hand's order). Any grasp that cannot be
 /// evaluated fails the command with an error naming it.
-pub fn run_refine(args: &RefineArgs) -> Result<RefineReport> {
+pub fn run_refine(args: &RefineJob) -> Result<RefineReport> {
     let hand = HandModel::shadowhand()?;
     let mut file = GraspFile::read(&args.grasps)?;
     let source = args.grasps.display().to_string();

@@ -1,20 +1,16 @@
-//! Entry points of `gagrasp train` and `gagrasp sample`: clap argument structs and functions that
-//! return typed results (the binary only prints them).
+//! The train and sample pipelines behind `gagrasp train` and `gagrasp sample`: plain job structs
+//! in, typed results out (the binary parses the command line and prints).
 
 use crate::checkpoint::{sorted_params, Checkpoint};
-use crate::config::{DiffusionConfig, ModelConfig};
+use crate::config::{ModelSize, ScheduleKind};
 use crate::data::{
     cloud_diagonal, load_selection, object_cloud, DataSelection, GraspDataset, SplitPart,
 };
-use crate::ddpm::SamplingMethod;
 use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
-use crate::progress::{ProgressBar, TrainObserver};
-use crate::sampler::{
-    GuidePoint, Sampler, SamplerOptions, DEFAULT_DDIM_STEPS, DEFAULT_GUIDANCE_CLIP,
-};
-use crate::schedule::BetaSchedule;
+use crate::progress::TrainObserver;
+use crate::sampler::{Sampler, SamplerOptions};
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device, Var};
 use gatr::ParamStore;
@@ -23,166 +19,82 @@ use hand::HandModel;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Network size presets.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ModelSize {
-    /// About 5.0 M parameters ([`ModelConfig::default`]).
-    Default,
-    /// A small network ([`ModelConfig::small`]).
-    Small,
-    /// A tiny network for smoke tests ([`ModelConfig::tiny`] on 256 points).
-    Tiny,
-}
-
-impl ModelSize {
-    /// The preset's config.
-    pub fn config(self) -> ModelConfig {
-        match self {
-            ModelSize::Default => ModelConfig::default(),
-            ModelSize::Small => ModelConfig::small(),
-            ModelSize::Tiny => ModelConfig::tiny(256),
-        }
-    }
-}
-
-/// `--schedule`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum ScheduleKind {
-    /// Linear betas 1e-4 to 1e-2 (SceneDiffuser's).
-    Linear,
-    /// The cosine schedule with offset s = 0.008.
-    Cosine,
-}
-
-impl ScheduleKind {
-    /// The betas it names.
-    pub fn betas(self) -> BetaSchedule {
-        match self {
-            ScheduleKind::Linear => DiffusionConfig::default().betas,
-            ScheduleKind::Cosine => BetaSchedule::Cosine { s: 0.008 },
-        }
-    }
-    /// The kind of `betas` (a linear schedule of any range counts as linear).
-    pub fn of(betas: BetaSchedule) -> Self {
-        match betas {
-            BetaSchedule::Linear { .. } => ScheduleKind::Linear,
-            BetaSchedule::Cosine { .. } => ScheduleKind::Cosine,
-        }
-    }
-}
-
-/// `gagrasp train`.
-#[derive(Clone, Debug, clap::Args)]
-pub struct TrainArgs {
+/// A training run (`gagrasp train`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainJob {
     /// Directory of grasp JSON files with a `meshes/` directory.
-    #[arg(long)]
     pub data: PathBuf,
     /// Output directory (checkpoint, metrics.csv).
-    #[arg(long)]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Continue the run checkpointed in --out.
-    #[arg(long)]
+    /// Continue the run checkpointed in `out`.
     pub resume: bool,
     /// Use only the first N grasps.
-    #[arg(long)]
     pub max_grasps: Option<usize>,
-    /// Use the first FRACTION of each training object's grasps (data-efficiency runs), in (0, 1].
-    #[arg(long, default_value_t = 1.0)]
+    /// Use the first `fraction` of each training object's grasps, in (0, 1].
     pub fraction: f64,
-    /// Meshes directory (default DATA/meshes).
-    #[arg(long)]
+    /// Meshes directory (default `data/meshes`).
     pub meshes: Option<PathBuf>,
     /// Total optimiser updates.
-    #[arg(long, default_value_t = 20_000)]
     pub steps: usize,
-    #[arg(long, value_enum, default_value_t = ModelSize::Default)]
     pub size: ModelSize,
     /// Add hand keypoints from forward kinematics as grasp tokens.
-    #[arg(long)]
     pub keypoints: bool,
-    /// Give each keypoint token its nearest object point, offset and distance (needs --keypoints).
-    #[arg(long)]
+    /// Give each keypoint token its nearest object point, offset and distance (needs `keypoints`).
     pub surface: bool,
-    /// Noise schedule over T = 100 steps: SceneDiffuser's linear betas 1e-4 to 1e-2 (which
-    /// leave alpha_bar_T = 0.60: x_T still holds 77% of the grasp, while sampling starts from pure
-    /// noise), or Nichol & Dhariwal's cosine (alpha_bar_T = 0). Cosine is experimental: its
-    /// first reverse steps multiply the mean by up to 1 / sqrt(1 - 0.999) = 32, and a small model
-    /// after 300 updates sampled non-finite grasps with it (no x0 clipping yet).
-    #[arg(long, value_enum, default_value_t = ScheduleKind::Linear)]
+    /// The noise schedule over T = 100 steps.
     pub schedule: ScheduleKind,
-    #[arg(long, default_value_t = 4)]
     pub objects_per_batch: usize,
-    #[arg(long, default_value_t = 16)]
     pub grasps_per_object: usize,
     /// Peak learning rate.
-    #[arg(long, default_value_t = 3e-4)]
     pub lr: f64,
-    #[arg(long, default_value_t = 500)]
     pub checkpoint_every: usize,
 }
 
-/// `gagrasp sample`.
-#[derive(Clone, Debug, clap::Args)]
-pub struct SampleArgs {
+impl TrainJob {
+    /// A new run on `data` into `out` with the defaults: seed 0, all the data, 20 000 updates of
+    /// the default network on the linear schedule, 4 objects x 16 grasps per batch, peak learning
+    /// rate 3e-4, a checkpoint every 500 updates.
+    pub fn new(data: impl Into<PathBuf>, out: impl Into<PathBuf>) -> Self {
+        TrainJob {
+            data: data.into(),
+            out: out.into(),
+            seed: 0,
+            resume: false,
+            max_grasps: None,
+            fraction: 1.0,
+            meshes: None,
+            steps: 20_000,
+            size: ModelSize::Default,
+            keypoints: false,
+            surface: false,
+            schedule: ScheduleKind::Linear,
+            objects_per_batch: 4,
+            grasps_per_object: 16,
+            lr: 3e-4,
+            checkpoint_every: 500,
+        }
+    }
+}
+
+/// A sampling run (`gagrasp sample`): grasps for one object, written to `out`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleJob {
     /// A checkpoint directory or a training output directory.
-    #[arg(long)]
     pub checkpoint: PathBuf,
-    /// The object mesh (STL/OBJ/PLY, metres): the model sees 2048 points sampled from its surface,
-    /// and physics guidance uses its signed distance.
-    #[arg(long, required_unless_present = "cloud")]
+    /// The object mesh (metres): the model sees samples of its surface and guidance uses its
+    /// signed distance.
     pub object: Option<PathBuf>,
-    /// The object as a point cloud (PLY/NPY/XYZ, metres; e.g. a single depth view) for the model
-    /// to see instead of the mesh's samples. Clouds with more than 2048 points are subsampled,
-    /// clouds with 256 to 2047 points have points repeated, smaller ones are refused. Guidance
-    /// still needs --object.
-    #[arg(long)]
+    /// The object as a point cloud for the model to see instead of the mesh's samples.
     pub cloud: Option<PathBuf>,
-    /// Multiply the object's coordinates by S (0.001 for files in millimetres).
-    #[arg(long, default_value_t = 1.0)]
+    /// Multiply the object's coordinates by this factor (0.001 for files in millimetres).
     pub scale: f64,
-    #[arg(long, default_value_t = 64)]
-    pub n: usize,
-    /// Physics guidance weight lambda (0: none).
-    #[arg(long, default_value_t = 0.0)]
-    pub guidance: f64,
-    /// Guide only the last K denoising steps.
-    #[arg(long)]
-    pub guidance_last: Option<usize>,
-    /// Clip each guidance step (normalised units; 0: no clip): the translation and each rotation
-    /// column to norm <= CLIP, each joint to +-CLIP. The raw gradient of L_phys reaches 1e3 and
-    /// more where fingers sink into the object; unclipped steps throw samples out of the
-    /// network's range, and larger clips trade `isaac` success for `strict` (see
-    /// `model::DEFAULT_GUIDANCE_CLIP` for the measurement).
-    #[arg(long, default_value_t = DEFAULT_GUIDANCE_CLIP)]
-    pub guidance_clip: f64,
-    /// Weight a3 of a penetration term added to the guidance loss (0: the paper's L_phys;
-    /// `gagrasp refine` uses 0.1). The success test ignores penetration, and the paper's loss
-    /// leaves guided samples about 15 mm inside the object.
-    #[arg(long, default_value_t = 0.0)]
+    /// How to sample.
+    pub options: SamplerOptions,
+    /// Weight of the penetration term added to the guidance loss ([`guidance_loss`]).
     pub guidance_penetration: f64,
-    /// Sample with DDIM on N quadratically spaced steps of the trained T (8: about 12 times
-    /// faster than all T = 100, and as good with the shipped model); 0: the paper's ancestral
-    /// sampler on all T.
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_DDIM_STEPS)]
-    pub ddim: usize,
-    /// Where the physics gradient is taken: at the step's mean (the paper) or at the clean
-    /// estimate x0_hat.
-    #[arg(long, value_enum, default_value_t = GuidePoint::Mean)]
-    pub guide_at: GuidePoint,
-    /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T; ignored with --ddim 0).
-    /// With the shipped model and eta 1, 10 steps give 75.0% isaac success, 8 steps 76.2%, 6
-    /// steps 72.5% (ancestral on all 100: 68.8%; docs/results/ddim*).
-    #[arg(long, default_value_t = 1.0)]
-    pub eta: f64,
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
     /// Output directory (grasps.json, grasps.pt).
-    #[arg(long)]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 64)]
-    pub batch: usize,
 }
 
 /// What `train` did.
@@ -208,16 +120,11 @@ fn shadowhand() -> Result<Arc<HandModel>> {
     Ok(Arc::new(HandModel::shadowhand()?))
 }
 
-/// `gagrasp train` with a progress bar.
-pub fn run_train(args: &TrainArgs) -> Result<TrainOutcome> {
-    run_train_with(args, &mut ProgressBar::default())
-}
-
-/// `gagrasp train` reporting to `observer`.
-pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
-    let mut trainer = trainer(args)?;
+/// Trains (or resumes) `job`, reporting to `observer`.
+pub fn run_train(job: &TrainJob, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
+    let mut trainer = trainer(job)?;
     let parameters = trainer.parameter_count();
-    let summary = trainer.run(&args.out, observer)?;
+    let summary = trainer.run(&job.out, observer)?;
     let (grasps, objects) = trainer_data_size(&trainer);
     Ok(TrainOutcome {
         summary,
@@ -227,10 +134,9 @@ pub fn run_train_with(args: &TrainArgs, observer: &mut dyn TrainObserver) -> Res
     })
 }
 
-/// The trainer `gagrasp train` runs: resumed from the checkpoint in `args.out` with `--resume`,
-/// new otherwise (refusing a directory that already holds a checkpoint).
-pub fn trainer(args: &TrainArgs) -> Result<Trainer> {
-    gatr::threads::single_candle_pool();
+/// The trainer of `job`: resumed from the checkpoint in `job.out` with `job.resume`, new
+/// otherwise (refusing a directory that already holds a checkpoint).
+pub fn trainer(args: &TrainJob) -> Result<Trainer> {
     let hand = shadowhand()?;
     let selection = DataSelection {
         part: SplitPart::Train,
@@ -325,9 +231,8 @@ pub fn checkpoint_network(
     Ok((model, sorted_params(store.var_map())?))
 }
 
-/// `gagrasp sample`.
-pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
-    gatr::threads::single_candle_pool();
+/// Samples grasps for `args`'s object and writes them (`gagrasp sample`).
+pub fn run_sample(args: &SampleJob) -> Result<SampleOutcome> {
     if !(args.scale > 0.0 && args.scale.is_finite()) {
         return Err(ModelError::config(
             "--scale",
@@ -353,9 +258,9 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
             } else {
                 raw.scaled(args.scale)?
             };
-            raw.resample(points, args.seed)?
+            raw.resample(points, args.options.seed)?
         }
-        (None, Some(m)) => object_cloud(m, &name, points, args.seed),
+        (None, Some(m)) => object_cloud(m, &name, points, args.options.seed),
         (None, None) => {
             return Err(ModelError::config(
                 "--object",
@@ -363,35 +268,20 @@ pub fn run_sample(args: &SampleArgs) -> Result<SampleOutcome> {
             ))
         }
     };
-    if args.guidance > 0.0 && mesh.is_none() {
+    let opts = &args.options;
+    if opts.guidance > 0.0 && mesh.is_none() {
         return Err(ModelError::config(
             "--guidance",
             "physics guidance needs the object's surface: pass --object MESH as well",
         ));
     }
     let phys = guidance_loss(args.guidance_penetration)?;
-    let opts = SamplerOptions {
-        n: args.n,
-        seed: args.seed,
-        guidance: args.guidance,
-        guidance_last: args.guidance_last,
-        guidance_clip: (args.guidance_clip > 0.0).then_some(args.guidance_clip),
-        batch: args.batch,
-        method: match args.ddim {
-            0 => SamplingMethod::Ancestral,
-            steps => SamplingMethod::Ddim {
-                steps,
-                eta: args.eta,
-            },
-        },
-        guide_at: args.guide_at,
-    };
     let warnings: Vec<String> = ckpt
         .meta
         .size_warning(cloud_diagonal(cloud.iter().copied()))
         .into_iter()
         .collect();
-    let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), &opts, &phys)?;
+    let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), opts, &phys)?;
     Ok(SampleOutcome {
         warnings,
         ..write_grasps(&args.out, &hand, &name, &grasps)?

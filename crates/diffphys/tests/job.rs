@@ -2,12 +2,12 @@
 
 mod common;
 
-use diffphys::cli::{run_refine, RefineArgs};
+use diffphys::job::{run_refine, RefineJob};
 use diffphys::DiffPhysError;
 use hand::io::GraspFile;
 
-fn args(dir: &std::path::Path, data: &std::path::Path) -> RefineArgs {
-    RefineArgs {
+fn args(dir: &std::path::Path, data: &std::path::Path) -> RefineJob {
+    RefineJob {
         grasps: dir.join("in.json"),
         object: data.join("multidex/objects/contactdb/apple/apple.stl"),
         iters: 2,
@@ -42,19 +42,19 @@ fn refine_writes_the_same_grasps_refined_and_rejects_bad_inputs() {
     assert_eq!(out.grasps.len(), 3);
     assert!(out.grasps.iter().zip(&grasps).any(|(x, y)| x != y));
 
-    let missing = RefineArgs {
+    let missing = RefineJob {
         grasps: dir.join("nope.json"),
         ..a.clone()
     };
     let e = run_refine(&missing).expect_err("missing grasp file");
     assert!(matches!(e, DiffPhysError::Hand(_)) && e.to_string().contains("nope.json"));
-    let no_mesh = RefineArgs {
+    let no_mesh = RefineJob {
         object: dir.join("nope.stl"),
         ..a.clone()
     };
     let e = run_refine(&no_mesh).expect_err("missing mesh");
     assert!(matches!(e, DiffPhysError::Geom(_)) && e.to_string().contains("nope.stl"));
-    let bad_step = RefineArgs {
+    let bad_step = RefineJob {
         step: Some(f64::NAN),
         ..a
     };

@@ -1,4 +1,4 @@
-//! The entry point of `gagrasp eval`: read a grasp file, resolve and load each grasp's object mesh,
+//! An evaluation job (`gagrasp eval`): read a grasp file, resolve and load each grasp's object mesh,
 //! evaluate everything in parallel and build the report. A fault of a whole input (the file, an
 //! object's mesh) fails the run before any grasp is simulated; a fault of one grasp becomes its row's
 //! error.
@@ -12,12 +12,12 @@ use crate::error::{Result, SimError};
 use crate::evaluator::Evaluator;
 use crate::grasp_input::read_grasps;
 use crate::object::{DecompositionCache, ObjectModel};
-use crate::protocol::{Protocol, ProtocolParams, MAX_PENETRATION_MM};
+use crate::protocol::{Protocol, ProtocolParams, MAX_PENETRATION_MM, PUSH_STEPS};
 use crate::report::{EvalReport, GraspReport};
 
-/// The arguments of `gagrasp eval`.
+/// An evaluation job (`gagrasp eval`).
 #[derive(Debug, Clone, PartialEq)]
-pub struct EvalArgs {
+pub struct EvalJob {
     /// Grasp file (.json, .npz, .npy, .pt).
     pub grasps: PathBuf,
     /// One mesh for every grasp the file does not attribute (or for all, without `objects`).
@@ -25,7 +25,7 @@ pub struct EvalArgs {
     /// Folder of MultiDex meshes: object `dataset+name` is `DIR/dataset/name/name.stl`.
     pub objects: Option<PathBuf>,
     pub protocol: Protocol,
-    /// Steps per push direction (60 = GAGrasp; 50 = GenDexGrasp's code).
+    /// Steps per push direction ([`PUSH_STEPS`] by default).
     pub steps: usize,
     /// A hand URDF; the built-in ShadowHand when `None`.
     pub hand: Option<PathBuf>,
@@ -35,15 +35,15 @@ pub struct EvalArgs {
     pub max_penetration_mm: f64,
 }
 
-impl EvalArgs {
-    /// Arguments with the defaults (60 steps, built-in hand, no disk cache, 2 mm clean bound).
+impl EvalJob {
+    /// A job with the defaults ([`PUSH_STEPS`], built-in hand, no disk cache, 2 mm clean bound).
     pub fn new(grasps: impl Into<PathBuf>, protocol: Protocol) -> Self {
-        EvalArgs {
+        EvalJob {
             grasps: grasps.into(),
             object: None,
             objects: None,
             protocol,
-            steps: 60,
+            steps: PUSH_STEPS,
             hand: None,
             cache_dir: None,
             max_penetration_mm: MAX_PENETRATION_MM,
@@ -89,12 +89,12 @@ pub fn load_hand(path: Option<&Path>) -> Result<HandModel> {
     }
 }
 
-/// Runs the evaluation `args` describe. Every input is checked before the first grasp is
+/// Runs the evaluation `args` describes. Every input is checked before the first grasp is
 /// simulated: an unreadable grasp file or one with no grasps, grasps naming several objects with
 /// only one `--object` mesh, an object whose mesh is missing or unusable, each fails the whole run
 /// naming the input. A run in which no grasp could be evaluated fails too, with the count and the
 /// first reasons ([`EvalReport::error_summary`]).
-pub fn run_eval(args: &EvalArgs) -> Result<EvalReport> {
+pub fn run_eval(args: &EvalJob) -> Result<EvalReport> {
     if args.object.is_none() && args.objects.is_none() {
         return Err(SimError::InvalidArgument(
             "give --object MESH or --objects DIR".into(),
@@ -190,9 +190,4 @@ fn object_label(mesh: &Path) -> String {
         || mesh.display().to_string(),
         |s| s.to_string_lossy().into_owned(),
     )
-}
-
-/// The report's table (per object and overall), for the terminal.
-pub fn print_table(report: &EvalReport) -> String {
-    report.table()
 }

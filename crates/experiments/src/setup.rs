@@ -1,106 +1,125 @@
-//! `gagrasp experiment NAME`: one experiment, reproducible from its seed.
+//! An experiment job (`gagrasp experiment NAME`): its settings checked and turned into a
+//! [`Setup`], run, reproducible from its seed.
 
 use crate::error::{ExperimentError, Result};
 use crate::models::{ModelKind, ModelStore};
-use crate::run::{load_objects, run, Experiment, Setup};
+use crate::probe::Probe;
+use crate::run::{load_objects, run, Experiment, Observers, Setup};
 use crate::score::Scoring;
 use hand::HandModel;
-use model::cli::ModelSize;
+use model::ModelSize;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// Arguments of `gagrasp experiment`.
-#[derive(Clone, Debug, clap::Args)]
-pub struct ExperimentArgs {
+/// An experiment job (`gagrasp experiment`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExperimentJob {
     /// The experiment.
-    #[arg(value_enum)]
     pub experiment: Experiment,
     /// The synthesised dataset (its manifest gives the train/test split).
-    #[arg(long, default_value = "data/synth")]
     pub data: PathBuf,
     /// Object meshes (MultiDex layout); default: the shared MultiDex objects.
-    #[arg(long)]
     pub meshes: Option<PathBuf>,
     /// Where reports and plots go.
-    #[arg(long, default_value = "docs/results")]
     pub out: PathBuf,
     /// Where models trained by experiments are kept (re-used by later runs).
-    #[arg(long, default_value = "runs/experiments")]
     pub runs: PathBuf,
     /// The score ledger: every score computed, kept for later runs (committed with the reports,
     /// so a fresh clone rebuilds them without training again).
-    #[arg(long, default_value = "docs/results/scores")]
     pub scores: PathBuf,
     /// The GAGrasp checkpoint trained on all the data (default: the shipped one).
-    #[arg(long)]
     pub checkpoint: Option<PathBuf>,
     /// Models, comma-separated: gagrasp, scenediffuser, scenediffuser-matched, ffhnet,
     /// ffhnet-canonical, and the object-agnostic control training-grasps (grasps of random
     /// training objects, placed at the object's centroid).
-    #[arg(
-        long,
-        default_value = "gagrasp,scenediffuser-matched,ffhnet,training-grasps"
-    )]
     pub models: String,
     /// Grasps sampled per object.
-    #[arg(long, default_value_t = 64)]
     pub n: usize,
     /// Score on at most this many objects of the split (evenly spaced by name).
-    #[arg(long)]
     pub objects: Option<usize>,
     /// The split scored on.
-    #[arg(long, default_value = "test")]
     pub split: String,
-    #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Updates for every model an experiment trains.
-    #[arg(long, default_value_t = 300)]
     pub steps: usize,
     /// Size of the GAGrasp models an experiment trains.
-    #[arg(long, value_enum, default_value_t = ModelSize::Small)]
     pub size: ModelSize,
     /// Training-set fractions of `data-efficiency`, comma-separated.
-    #[arg(long, default_value = "0.05,0.1,0.25,0.5,1")]
     pub fractions: String,
     /// Object scale factors of `object-size`, comma-separated (1: as they are).
-    #[arg(long, default_value = "1")]
     pub scales: String,
     /// Guidance weights of `lambda-sweep`, comma-separated.
-    #[arg(long, default_value = "0,0.3,1,3,10")]
     pub lambdas: String,
     /// Guidance weight of `refinement`.
-    #[arg(long, default_value_t = 1.0)]
     pub lambda: f64,
     /// Guided denoising steps (the last K of 100).
-    #[arg(long, default_value_t = 20)]
     pub guidance_last: usize,
-    /// Clip of each guidance step (normalised units; see `gagrasp sample --guidance-clip`).
-    #[arg(long, default_value_t = model::DEFAULT_GUIDANCE_CLIP)]
+    /// Clip of each guidance step (normalised units).
     pub guidance_clip: f64,
-    /// Weight of a penetration term added to the guidance loss (see `gagrasp sample
-    /// --guidance-penetration`; 0: the paper's L_phys).
-    #[arg(long, default_value_t = 0.0)]
+    /// Weight of a penetration term added to the guidance loss (0: the paper's L_phys).
     pub guidance_penetration: f64,
-    /// Sample the diffusion models with DDIM on N steps instead of ancestral sampling.
-    #[arg(long, value_name = "N")]
+    /// Sample the diffusion models with DDIM on this many steps instead of ancestral sampling.
     pub ddim: Option<usize>,
-    /// DDIM's eta in [0, 1] (0: deterministic); only with --ddim.
-    #[arg(long, default_value_t = 0.0, requires = "ddim")]
+    /// DDIM's eta in [0, 1] (0: deterministic); only with `ddim`.
     pub eta: f64,
     /// Where guidance takes the physics gradient: the step's mean or the clean estimate x0.
-    #[arg(long, value_enum, default_value_t = model::GuidePoint::Mean)]
     pub guide_at: model::GuidePoint,
     /// Steps of standalone `refine` after sampling, in `refinement`.
-    #[arg(long, default_value_t = 100)]
     pub refine_iters: usize,
     /// Never train: build the report from the score ledger and the models already trained.
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
-    #[arg(long)]
     pub no_train: bool,
-    /// Internal: measure one model for `params` and print JSON.
-    #[arg(long, hide = true)]
+    /// Measure only this model for `params` (run in a child process by [`crate::probe::measure`]).
     pub probe: Option<String>,
+}
+
+impl ExperimentJob {
+    /// `experiment` with the defaults: the synthesised dataset in `data/synth`, reports in
+    /// `docs/results`, models in `runs/experiments`, the score ledger in `docs/results/scores`,
+    /// GAGrasp, the matched SceneDiffuser-like model, FFHNet-like and the training-grasps control,
+    /// 64 grasps per test object, small models trained for 300 updates, ancestral sampling
+    /// guided on the last 20 steps.
+    pub fn new(experiment: Experiment) -> Self {
+        ExperimentJob {
+            experiment,
+            data: "data/synth".into(),
+            meshes: None,
+            out: "docs/results".into(),
+            runs: "runs/experiments".into(),
+            scores: "docs/results/scores".into(),
+            checkpoint: None,
+            models: "gagrasp,scenediffuser-matched,ffhnet,training-grasps".into(),
+            n: 64,
+            objects: None,
+            split: "test".into(),
+            seed: 0,
+            steps: 300,
+            size: ModelSize::Small,
+            fractions: "0.05,0.1,0.25,0.5,1".into(),
+            scales: "1".into(),
+            lambdas: "0,0.3,1,3,10".into(),
+            lambda: 1.0,
+            guidance_last: 20,
+            guidance_clip: model::DEFAULT_GUIDANCE_CLIP,
+            guidance_penetration: 0.0,
+            ddim: None,
+            eta: 0.0,
+            guide_at: model::GuidePoint::Mean,
+            refine_iters: 100,
+            no_train: false,
+            probe: None,
+        }
+    }
+}
+
+/// What an experiment job produced.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExperimentOutcome {
+    /// The report's path.
+    Report(PathBuf),
+    /// One model's cost figures (a probe run).
+    Probe(Probe),
 }
 
 fn list<T>(text: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Result<Vec<T>> {
@@ -114,9 +133,9 @@ fn list<T>(text: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Result<
 }
 
 /// The command line that reproduces `a`.
-fn command_line(a: &ExperimentArgs) -> String {
+fn command_line(a: &ExperimentJob) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {:?} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}{}{}{}",
+        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}{}{}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -125,7 +144,7 @@ fn command_line(a: &ExperimentArgs) -> String {
         a.objects.map_or(String::new(), |k| format!(" --objects {k}")),
         a.seed,
         a.steps,
-        a.size,
+        a.size.name(),
         a.fractions,
         a.lambdas,
         a.lambda,
@@ -157,9 +176,12 @@ fn command_line(a: &ExperimentArgs) -> String {
             .map_or(String::new(), |c| format!(" --checkpoint {}", c.display()))
 }
 
-/// Runs `gagrasp experiment`; `shipped` is the default GAGrasp checkpoint. Returns the report's
-/// path, or `None` after a probe (which prints its JSON).
-pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<PathBuf>> {
+/// Runs `args`; `shipped` is the default GAGrasp checkpoint, `observers` receive the progress.
+pub fn run_experiment(
+    args: &ExperimentJob,
+    shipped: &Path,
+    observers: Observers,
+) -> Result<ExperimentOutcome> {
     let meshes = match &args.meshes {
         Some(m) => m.clone(),
         None => geom::shared_data_dir()
@@ -175,7 +197,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
             "--n and --steps must be at least 1".into(),
         ));
     }
-    model::cli::guidance_loss(args.guidance_penetration)?;
+    model::pipeline::guidance_loss(args.guidance_penetration)?;
     if !(args.guidance_clip > 0.0 && args.guidance_clip.is_finite()) {
         return Err(ExperimentError::Input(format!(
             "--guidance-clip {} must be a positive number",
@@ -197,11 +219,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
     };
     if let Some(name) = &args.probe {
         let probe = crate::probe::run_probe(ModelKind::parse(name)?, &store, &hand)?;
-        println!(
-            "{}",
-            serde_json::to_string(&probe).map_err(|e| ExperimentError::Input(e.to_string()))?
-        );
-        return Ok(None);
+        return Ok(ExperimentOutcome::Probe(probe));
     }
     let models = args
         .models
@@ -253,6 +271,7 @@ pub fn run_experiment(args: &ExperimentArgs, shipped: &Path) -> Result<Option<Pa
         out: args.out.clone(),
         command: command_line(args),
         hand,
+        observers,
     };
-    Ok(Some(run(args.experiment, &setup)?))
+    Ok(ExperimentOutcome::Report(run(args.experiment, &setup)?))
 }

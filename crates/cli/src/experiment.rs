@@ -1,0 +1,152 @@
+//! `gagrasp experiment`: run one of the paper's experiments and name its report.
+
+use crate::choice;
+use crate::progress::{CountBar, TrainBar};
+use experiments::{run_experiment, Experiment, ExperimentJob, ExperimentOutcome, Observers};
+use model::{GuidePoint, ModelSize};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The defaults of `gagrasp experiment`, owned by [`ExperimentJob::new`].
+fn defaults() -> ExperimentJob {
+    ExperimentJob::new(Experiment::Params)
+}
+
+/// Arguments of `gagrasp experiment`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct Args {
+    /// The experiment.
+    #[arg(value_parser = choice::parser::<Experiment>())]
+    experiment: Experiment,
+    /// The synthesised dataset (its manifest gives the train/test split).
+    #[arg(long, default_value_os_t = defaults().data)]
+    data: PathBuf,
+    /// Object meshes (MultiDex layout); default: the shared MultiDex objects.
+    #[arg(long)]
+    meshes: Option<PathBuf>,
+    /// Where reports and plots go.
+    #[arg(long, default_value_os_t = defaults().out)]
+    out: PathBuf,
+    /// Where models trained by experiments are kept (re-used by later runs).
+    #[arg(long, default_value_os_t = defaults().runs)]
+    runs: PathBuf,
+    /// The score ledger: every score computed, kept for later runs (committed with the reports,
+    /// so a fresh clone rebuilds them without training again).
+    #[arg(long, default_value_os_t = defaults().scores)]
+    scores: PathBuf,
+    /// The GAGrasp checkpoint trained on all the data (default: the shipped one).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Models, comma-separated: gagrasp, scenediffuser, scenediffuser-matched, ffhnet,
+    /// ffhnet-canonical, and the object-agnostic control training-grasps (grasps of random
+    /// training objects, placed at the object's centroid).
+    #[arg(long, default_value_t = defaults().models)]
+    models: String,
+    /// Grasps sampled per object.
+    #[arg(long, default_value_t = defaults().n)]
+    n: usize,
+    /// Score on at most this many objects of the split (evenly spaced by name).
+    #[arg(long)]
+    objects: Option<usize>,
+    /// The split scored on.
+    #[arg(long, default_value_t = defaults().split)]
+    split: String,
+    #[arg(long, default_value_t = defaults().seed)]
+    seed: u64,
+    /// Updates for every model an experiment trains.
+    #[arg(long, default_value_t = defaults().steps)]
+    steps: usize,
+    /// Size of the GAGrasp models an experiment trains.
+    #[arg(long, value_parser = choice::parser::<ModelSize>(), default_value = defaults().size.name())]
+    size: ModelSize,
+    /// Training-set fractions of `data-efficiency`, comma-separated.
+    #[arg(long, default_value_t = defaults().fractions)]
+    fractions: String,
+    /// Object scale factors of `object-size`, comma-separated (1: as they are).
+    #[arg(long, default_value_t = defaults().scales)]
+    scales: String,
+    /// Guidance weights of `lambda-sweep`, comma-separated.
+    #[arg(long, default_value_t = defaults().lambdas)]
+    lambdas: String,
+    /// Guidance weight of `refinement`.
+    #[arg(long, default_value_t = defaults().lambda)]
+    lambda: f64,
+    /// Guided denoising steps (the last K of 100).
+    #[arg(long, default_value_t = defaults().guidance_last)]
+    guidance_last: usize,
+    /// Clip of each guidance step (normalised units; see `gagrasp sample --guidance-clip`).
+    #[arg(long, default_value_t = defaults().guidance_clip)]
+    guidance_clip: f64,
+    /// Weight of a penetration term added to the guidance loss (see `gagrasp sample
+    /// --guidance-penetration`; 0: the paper's L_phys).
+    #[arg(long, default_value_t = defaults().guidance_penetration)]
+    guidance_penetration: f64,
+    /// Sample the diffusion models with DDIM on N steps instead of ancestral sampling.
+    #[arg(long, value_name = "N")]
+    ddim: Option<usize>,
+    /// DDIM's eta in [0, 1] (0: deterministic); only with --ddim.
+    #[arg(long, default_value_t = defaults().eta, requires = "ddim")]
+    eta: f64,
+    /// Where guidance takes the physics gradient: the step's mean or the clean estimate x0.
+    #[arg(long, value_parser = choice::parser::<GuidePoint>(), default_value = defaults().guide_at.name())]
+    guide_at: GuidePoint,
+    /// Steps of standalone `refine` after sampling, in `refinement`.
+    #[arg(long, default_value_t = defaults().refine_iters)]
+    refine_iters: usize,
+    /// Never train: build the report from the score ledger and the models already trained.
+    /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
+    /// error naming the first one.
+    #[arg(long)]
+    no_train: bool,
+    /// Internal: measure one model for `params` and print JSON.
+    #[arg(long, hide = true)]
+    probe: Option<String>,
+}
+
+impl Args {
+    fn job(&self) -> ExperimentJob {
+        ExperimentJob {
+            experiment: self.experiment,
+            data: self.data.clone(),
+            meshes: self.meshes.clone(),
+            out: self.out.clone(),
+            runs: self.runs.clone(),
+            scores: self.scores.clone(),
+            checkpoint: self.checkpoint.clone(),
+            models: self.models.clone(),
+            n: self.n,
+            objects: self.objects,
+            split: self.split.clone(),
+            seed: self.seed,
+            steps: self.steps,
+            size: self.size,
+            fractions: self.fractions.clone(),
+            scales: self.scales.clone(),
+            lambdas: self.lambdas.clone(),
+            lambda: self.lambda,
+            guidance_last: self.guidance_last,
+            guidance_clip: self.guidance_clip,
+            guidance_penetration: self.guidance_penetration,
+            ddim: self.ddim,
+            eta: self.eta,
+            guide_at: self.guide_at,
+            refine_iters: self.refine_iters,
+            no_train: self.no_train,
+            probe: self.probe.clone(),
+        }
+    }
+}
+
+/// Runs the experiment and names its report (a probe prints its measurement as one JSON line).
+pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    let shipped = std::path::Path::new(crate::demo::SHIPPED_CHECKPOINT);
+    let observers = Observers {
+        scoring: Box::new(CountBar::transient("objects")),
+        training: TrainBar::boxed,
+    };
+    match run_experiment(&args.job(), shipped, observers)? {
+        ExperimentOutcome::Report(report) => println!("report written to {}", report.display()),
+        ExperimentOutcome::Probe(probe) => println!("{}", serde_json::to_string(&probe)?),
+    }
+    Ok(ExitCode::SUCCESS)
+}
