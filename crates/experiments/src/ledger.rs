@@ -119,7 +119,8 @@ mod tests {
         serde_json::from_value(serde_json::json!({
             "model": "m",
             "per_object": [{"object": "a", "diagonal_m": 0.1, "n": 4, "isaac": isaac, "strict": 0.25,
-                "diversity_rad": 0.1, "sample_seconds": 1.0}],
+                "isaac_clean": isaac, "strict_clean": 0.25, "diversity_rad": 0.1,
+                "sample_seconds": 1.0}],
         }))
         .unwrap()
     }
