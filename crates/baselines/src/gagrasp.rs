@@ -92,7 +92,7 @@ impl GraspGenerator for GagraspGenerator {
     }
 
     fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
-        self.sample_guided(cloud, &SamplerOptions::new(n, seed), None)
+        self.sample_guided(cloud, &SamplerOptions::ancestral(n, seed), None)
     }
 
     fn iterative(&self) -> Option<&dyn IterativeGenerator> {

@@ -39,7 +39,7 @@ fn gagrasp_generator_samples_what_model_sampler_samples() {
         target: [0.1, 0.2, -0.1],
     };
     let sampler = Sampler::new(ga.model(), norm).unwrap();
-    let mut opts = SamplerOptions::new(5, 9);
+    let mut opts = SamplerOptions::ancestral(5, 9);
     opts.batch = 3;
     for (lambda, last, clip) in [(0.0, None, None), (1e-3, Some(40), Some(0.05))] {
         opts.guidance = lambda;
@@ -87,7 +87,7 @@ fn guidance_pulls_scene_diffuser_samples_towards_lower_loss() {
             / gs.len() as f64
     };
     let gen = m.iterative().unwrap();
-    let mut opts = SamplerOptions::new(8, 3);
+    let mut opts = SamplerOptions::ancestral(8, 3);
     let free = gen.sample_guided(&cloud, &opts, None).unwrap();
     assert_eq!(free, m.sample(&cloud, 8, 3).unwrap());
     opts.guidance = 2.0;

@@ -1,6 +1,6 @@
 //! `gagrasp bench`: the user-level figures of this build on this machine, as one table of medians —
-//! sampling latency for 64 grasps (ancestral on all 100 steps and DDIM on 10, each without and with
-//! physics guidance on the steps t < 20), the physics loss and its gradient for 64 grasps,
+//! sampling latency for 64 grasps (ancestral on all 100 steps and the default DDIM sampler, each
+//! without and with physics guidance on the default steps), the physics loss and its gradient for 64 grasps,
 //! evaluator throughput in both variants, training throughput of the checkpoint's model, and the
 //! process's peak resident memory. Runs on the built-in object and the shipped checkpoint, so it
 //! needs no data files.
@@ -75,48 +75,35 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let (mesh, name) = builtin_object()?;
     let mut rows: Vec<(String, f64, String)> = Vec::new();
 
-    let plain = SamplerOptions::new(args.n, args.seed);
+    let defaults = SamplerOptions {
+        n: args.n,
+        seed: args.seed,
+        ..SamplerOptions::default()
+    };
     let guided = SamplerOptions {
         guidance: 1.0,
-        guidance_last: Some(20),
-        guidance_clip: Some(model::DEFAULT_GUIDANCE_CLIP),
-        ..plain.clone()
+        ..defaults
     };
-    let ddim = SamplingMethod::Ddim {
-        steps: model::DEFAULT_DDIM_STEPS,
-        eta: 1.0,
+    let last = guided.guidance_last.unwrap_or(usize::MAX);
+    let method = match defaults.method {
+        SamplingMethod::Ddim { steps, .. } => format!("DDIM {steps} steps"),
+        SamplingMethod::Ancestral => "ancestral".to_string(),
     };
-    let steps = model::DEFAULT_DDIM_STEPS;
+    let ancestral = |o: &SamplerOptions| SamplerOptions {
+        method: SamplingMethod::Ancestral,
+        ..*o
+    };
     let samplers = [
-        ("no guidance".to_string(), plain.clone()),
-        ("guidance on last 20 steps".to_string(), guided.clone()),
-        (
-            format!("DDIM {steps} steps, no guidance"),
-            SamplerOptions {
-                method: ddim,
-                ..plain
-            },
-        ),
-        (
-            format!("DDIM {steps} steps, guided at t < 20"),
-            SamplerOptions {
-                method: ddim,
-                ..guided
-            },
-        ),
+        ("no guidance".to_string(), ancestral(&defaults)),
+        (format!("guidance on last {last} steps"), ancestral(&guided)),
+        (format!("{method}, no guidance"), defaults),
+        (format!("{method}, guided at t < {last}"), guided),
     ];
     // the unguided ancestral samples feed the L_phys and evaluator figures below
     let mut grasps = Vec::new();
     for (k, (label, opts)) in samplers.iter().enumerate() {
         let t = median_s(args.repeats, || {
-            let sampled = sample_for_mesh(
-                &net,
-                &ckpt,
-                &hand,
-                (&mesh, &name),
-                opts,
-                &diffphys::PhysConfig::default(),
-            )?;
+            let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), opts)?;
             if k == 0 {
                 grasps = sampled;
             }

@@ -1,12 +1,13 @@
 //! `gagrasp demo`: the whole pipeline on a built-in object, with nothing but this repository —
-//! the shipped checkpoint generates grasps for an object the project makes itself, physics
-//! guidance refines them during denoising, both evaluator variants score them, and every output a
-//! user would want is written: grasps (JSON, NPZ, .pt), evaluation reports, a PNG and an HTML viewer.
+//! the shipped checkpoint generates grasps for an object the project makes itself (physics
+//! guidance refines them during denoising with `--guidance`), both evaluator variants score
+//! them, and every output a user would want is written: grasps (JSON, NPZ, .pt), evaluation reports, a PNG and an HTML viewer.
 
+use crate::sampling::SamplingFlags;
 use anyhow::{bail, Context};
 use hand::io::GraspFile;
 use model::pipeline::{load_denoiser, sample_for_mesh, write_grasps};
-use model::{Checkpoint, SamplerOptions};
+use model::Checkpoint;
 use serde_json::json;
 use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
 use std::path::{Path, PathBuf};
@@ -37,18 +38,8 @@ pub struct Args {
     /// Output directory (created if missing; its parent must exist).
     #[arg(long, default_value = "demo_out")]
     out: PathBuf,
-    /// Grasps to generate.
-    #[arg(long, default_value_t = 32)]
-    n: usize,
-    /// Physics guidance weight lambda on the last --guidance-last denoising steps (0: none).
-    #[arg(long, default_value_t = 1.0)]
-    guidance: f64,
-    /// Denoising steps that are guided (of 100).
-    #[arg(long, default_value_t = 20)]
-    guidance_last: usize,
-    /// Random seed (object samples and diffusion noise).
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    #[command(flatten)]
+    sampling: SamplingFlags,
     /// A checkpoint other than the shipped one.
     #[arg(long)]
     checkpoint: Option<PathBuf>,
@@ -82,15 +73,7 @@ fn spinner(message: &str, quiet: bool) -> indicatif::ProgressBar {
 
 /// Runs the demo.
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
-    if args.n == 0 {
-        bail!("--n must be at least 1");
-    }
-    if !(args.guidance >= 0.0 && args.guidance.is_finite()) {
-        bail!(
-            "--guidance {} must be a finite, non-negative weight",
-            args.guidance
-        );
-    }
+    let opts = args.sampling.options()?;
     let parent = match args.out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -123,29 +106,13 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
 
     let hand = Arc::new(hand::HandModel::shadowhand()?);
     let net = load_denoiser(&ckpt, hand.clone())?;
-    let bar = spinner(
-        &format!(
-            "sampling {} grasps (guidance {} on the last {} steps)",
-            args.n, args.guidance, args.guidance_last
-        ),
-        quiet,
-    );
-    let opts = SamplerOptions {
-        n: args.n,
-        seed: args.seed,
-        guidance: args.guidance,
-        guidance_last: Some(args.guidance_last),
-        guidance_clip: Some(model::DEFAULT_GUIDANCE_CLIP),
-        ..SamplerOptions::new(args.n, args.seed)
+    let guided = match (opts.guidance > 0.0, opts.guidance_last) {
+        (false, _) => String::new(),
+        (true, Some(last)) => format!(", guidance {} on t < {last}", opts.guidance),
+        (true, None) => format!(", guidance {}", opts.guidance),
     };
-    let grasps = sample_for_mesh(
-        &net,
-        &ckpt,
-        &hand,
-        (&mesh, &name),
-        &opts,
-        &diffphys::PhysConfig::default(),
-    )?;
+    let bar = spinner(&format!("sampling {} grasps{guided}", opts.n), quiet);
+    let grasps = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &opts)?;
     bar.finish_and_clear();
     timer.lap("sample");
 
@@ -167,9 +134,9 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         "object": name,
         "checkpoint": ckpt.dir.display().to_string(),
         "n": grasps.len(),
-        "guidance": args.guidance,
-        "guidance_last": args.guidance_last,
-        "seed": args.seed,
+        "guidance": opts.guidance,
+        "guidance_last": opts.guidance_last,
+        "seed": opts.seed,
         "max_penetration_mm": reports[1].max_penetration_mm,
         "isaac_success": reports[0].success_rate,
         "isaac_clean_success": reports[0].clean_success_rate,

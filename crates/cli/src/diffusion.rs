@@ -2,8 +2,9 @@
 
 use crate::choice;
 use crate::progress::TrainBar;
+use crate::sampling::SamplingFlags;
 use model::pipeline::{run_sample, run_train, SampleJob, TrainJob};
-use model::{GuidePoint, ModelSize, SamplerOptions, SamplingMethod, ScheduleKind};
+use model::{ModelSize, ScheduleKind};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -106,70 +107,23 @@ pub struct SampleArgs {
     /// Multiply the object's coordinates by S (0.001 for files in millimetres).
     #[arg(long, default_value_t = 1.0)]
     scale: f64,
-    #[arg(long, default_value_t = 64)]
-    n: usize,
-    /// Physics guidance weight lambda (0: none).
-    #[arg(long, default_value_t = 0.0)]
-    guidance: f64,
-    /// Guide only the last K denoising steps.
-    #[arg(long)]
-    guidance_last: Option<usize>,
-    /// Clip each guidance step (normalised units; 0: no clip): the translation and each rotation
-    /// column to norm <= CLIP, each joint to +-CLIP. The raw gradient of L_phys reaches 1e3 and
-    /// more where fingers sink into the object; unclipped steps throw samples out of the
-    /// network's range.
-    #[arg(long, default_value_t = model::DEFAULT_GUIDANCE_CLIP)]
-    guidance_clip: f64,
-    /// Weight a3 of a penetration term added to the guidance loss (0: the paper's L_phys;
-    /// `gagrasp refine` uses 0.1).
-    #[arg(long, default_value_t = 0.0)]
-    guidance_penetration: f64,
-    /// Sample with DDIM on N quadratically spaced steps of the trained T; 0: the paper's
-    /// ancestral sampler on all T.
-    #[arg(long, value_name = "N", default_value_t = model::DEFAULT_DDIM_STEPS)]
-    ddim: usize,
-    /// Where the physics gradient is taken: at the step's mean (the paper) or at the clean
-    /// estimate x0_hat.
-    #[arg(long, value_parser = choice::parser::<GuidePoint>(), default_value = GuidePoint::default().name())]
-    guide_at: GuidePoint,
-    /// DDIM's stochasticity eta in [0, 1] (0: deterministic given x_T; ignored with --ddim 0).
-    #[arg(long, default_value_t = 1.0)]
-    eta: f64,
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    #[command(flatten)]
+    sampling: SamplingFlags,
     /// Output directory (grasps.json, grasps.pt).
     #[arg(long)]
     out: PathBuf,
-    #[arg(long, default_value_t = 64)]
-    batch: usize,
 }
 
 impl SampleArgs {
-    fn job(&self) -> SampleJob {
-        SampleJob {
+    fn job(&self) -> anyhow::Result<SampleJob> {
+        Ok(SampleJob {
             checkpoint: self.checkpoint.clone(),
             object: self.object.clone(),
             cloud: self.cloud.clone(),
             scale: self.scale,
-            options: SamplerOptions {
-                n: self.n,
-                seed: self.seed,
-                guidance: self.guidance,
-                guidance_last: self.guidance_last,
-                guidance_clip: (self.guidance_clip > 0.0).then_some(self.guidance_clip),
-                batch: self.batch,
-                method: match self.ddim {
-                    0 => SamplingMethod::Ancestral,
-                    steps => SamplingMethod::Ddim {
-                        steps,
-                        eta: self.eta,
-                    },
-                },
-                guide_at: self.guide_at,
-            },
-            guidance_penetration: self.guidance_penetration,
+            options: self.sampling.options()?,
             out: self.out.clone(),
-        }
+        })
     }
 }
 
@@ -195,7 +149,7 @@ pub fn train(args: &TrainArgs) -> anyhow::Result<ExitCode> {
 
 /// Samples grasps for one object and prints where they went.
 pub fn sample(args: &SampleArgs) -> anyhow::Result<ExitCode> {
-    let outcome = run_sample(&args.job())?;
+    let outcome = run_sample(&args.job()?)?;
     for w in &outcome.warnings {
         eprintln!("warning: {w}");
     }

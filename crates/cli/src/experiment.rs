@@ -2,8 +2,9 @@
 
 use crate::choice;
 use crate::progress::{CountBar, TrainBar};
+use crate::sampling::SamplingFlags;
 use experiments::{run_experiment, Experiment, ExperimentJob, ExperimentOutcome, Observers};
-use model::{GuidePoint, ModelSize};
+use model::ModelSize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -42,17 +43,14 @@ pub struct Args {
     /// training objects, placed at the object's centroid).
     #[arg(long, default_value_t = defaults().models)]
     models: String,
-    /// Grasps sampled per object.
-    #[arg(long, default_value_t = defaults().n)]
-    n: usize,
     /// Score on at most this many objects of the split (evenly spaced by name).
     #[arg(long)]
     objects: Option<usize>,
+    #[command(flatten)]
+    sampling: SamplingFlags,
     /// The split scored on.
     #[arg(long, default_value_t = defaults().split)]
     split: String,
-    #[arg(long, default_value_t = defaults().seed)]
-    seed: u64,
     /// Updates for every model an experiment trains.
     #[arg(long, default_value_t = defaults().steps)]
     steps: usize,
@@ -71,25 +69,6 @@ pub struct Args {
     /// Guidance weight of `refinement`.
     #[arg(long, default_value_t = defaults().lambda)]
     lambda: f64,
-    /// Guided denoising steps (the last K of 100).
-    #[arg(long, default_value_t = defaults().guidance_last)]
-    guidance_last: usize,
-    /// Clip of each guidance step (normalised units; see `gagrasp sample --guidance-clip`).
-    #[arg(long, default_value_t = defaults().guidance_clip)]
-    guidance_clip: f64,
-    /// Weight of a penetration term added to the guidance loss (see `gagrasp sample
-    /// --guidance-penetration`; 0: the paper's L_phys).
-    #[arg(long, default_value_t = defaults().guidance_penetration)]
-    guidance_penetration: f64,
-    /// Sample the diffusion models with DDIM on N steps instead of ancestral sampling.
-    #[arg(long, value_name = "N")]
-    ddim: Option<usize>,
-    /// DDIM's eta in [0, 1] (0: deterministic); only with --ddim.
-    #[arg(long, default_value_t = defaults().eta, requires = "ddim")]
-    eta: f64,
-    /// Where guidance takes the physics gradient: the step's mean or the clean estimate x0.
-    #[arg(long, value_parser = choice::parser::<GuidePoint>(), default_value = defaults().guide_at.name())]
-    guide_at: GuidePoint,
     /// Steps of standalone `refine` after sampling, in `refinement`.
     #[arg(long, default_value_t = defaults().refine_iters)]
     refine_iters: usize,
@@ -104,8 +83,8 @@ pub struct Args {
 }
 
 impl Args {
-    fn job(&self) -> ExperimentJob {
-        ExperimentJob {
+    fn job(&self) -> anyhow::Result<ExperimentJob> {
+        Ok(ExperimentJob {
             experiment: self.experiment,
             data: self.data.clone(),
             meshes: self.meshes.clone(),
@@ -114,26 +93,19 @@ impl Args {
             scores: self.scores.clone(),
             checkpoint: self.checkpoint.clone(),
             models: self.models.clone(),
-            n: self.n,
             objects: self.objects,
             split: self.split.clone(),
-            seed: self.seed,
             steps: self.steps,
             size: self.size,
             fractions: self.fractions.clone(),
             scales: self.scales.clone(),
             lambdas: self.lambdas.clone(),
             lambda: self.lambda,
-            guidance_last: self.guidance_last,
-            guidance_clip: self.guidance_clip,
-            guidance_penetration: self.guidance_penetration,
-            ddim: self.ddim,
-            eta: self.eta,
-            guide_at: self.guide_at,
             refine_iters: self.refine_iters,
             no_train: self.no_train,
             probe: self.probe.clone(),
-        }
+            sampling: self.sampling.options()?,
+        })
     }
 }
 
@@ -144,7 +116,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         scoring: Box::new(CountBar::transient("objects")),
         training: TrainBar::boxed,
     };
-    match run_experiment(&args.job(), shipped, observers)? {
+    match run_experiment(&args.job()?, shipped, observers)? {
         ExperimentOutcome::Report(report) => println!("report written to {}", report.display()),
         ExperimentOutcome::Probe(probe) => println!("{}", serde_json::to_string(&probe)?),
     }

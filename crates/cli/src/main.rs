@@ -13,6 +13,7 @@ mod experiment;
 mod output;
 mod progress;
 mod refine;
+mod sampling;
 mod selftest;
 mod synthesis;
 mod view;

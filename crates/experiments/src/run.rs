@@ -233,23 +233,24 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
             .map(|o| o.name.as_str())
             .collect::<Vec<_>>()
             .join(", "),
-        setup.scoring.n,
-        setup.scoring.seed,
-        match setup.scoring.method {
+        setup.scoring.sampling.n,
+        setup.scoring.sampling.seed,
+        match setup.scoring.sampling.method {
             model::SamplingMethod::Ancestral => "ancestral sampling (100 steps)".to_string(),
-            m => format!("{m:?} sampling"),
+            model::SamplingMethod::Ddim { steps, eta } => {
+                format!("DDIM sampling on {steps} steps, eta {eta}")
+            }
         },
         if guides {
+            let s = &setup.scoring.sampling;
             format!(
-                "; guidance on the steps t < {}, clip {} ({:?}){}",
-                setup.scoring.guidance_last,
-                setup.scoring.guidance_clip,
-                setup.scoring.guide_at,
-                if setup.scoring.guidance_penetration > 0.0 {
-                    format!(
-                        ", penetration term weight {}",
-                        setup.scoring.guidance_penetration
-                    )
+                "; guidance on the steps t < {}, clip {} ({}){}",
+                s.guidance_last.map_or("T".to_string(), |k| k.to_string()),
+                s.guidance_clip
+                    .map_or("none".to_string(), |c| c.to_string()),
+                s.guide_at.name(),
+                if s.guidance_penetration > 0.0 {
+                    format!(", penetration term weight {}", s.guidance_penetration)
                 } else {
                     String::new()
                 }
@@ -390,7 +391,7 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
     for &m in &setup.models {
         let canonical = cached_score(setup, m, 1.0, &setup.scoring)?;
         let posed_scoring = Scoring {
-            random_pose: Some(setup.scoring.seed ^ 0x000d_05e5),
+            random_pose: Some(setup.scoring.sampling.seed ^ 0x000d_05e5),
             ..setup.scoring
         };
         let posed = cached_score(setup, m, 1.0, &posed_scoring)?;
@@ -415,8 +416,14 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
 
 fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
     report.line(&format!(
-        "Two ways to use the refinement layer, against neither: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the last {} denoising steps (iterative generators only; the paper's L_phys), and standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`).",
-        setup.lambda, setup.scoring.guidance_last, setup.refine_iters
+        "Two ways to use the refinement layer, against neither: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the denoising steps t < {} (iterative generators only; the paper's L_phys), and standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`).",
+        setup.lambda,
+        setup
+            .scoring
+            .sampling
+            .guidance_last
+            .map_or("T".to_string(), |k| k.to_string()),
+        setup.refine_iters
     ));
     models_trained_note(setup, report, 1.0);
     let mut rows = Vec::new();
@@ -429,10 +436,7 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
         if generator.iterative().is_some() {
             runs.push((
                 format!("{} lambda={}", m.name(), setup.lambda),
-                Scoring {
-                    lambda: setup.lambda,
-                    ..setup.scoring
-                },
+                setup.scoring.guided(setup.lambda),
             ));
         } else {
             report.line(&format!(
@@ -489,10 +493,7 @@ fn lambda_sweep(
             setup,
             ModelKind::Gagrasp,
             1.0,
-            &Scoring {
-                lambda,
-                ..setup.scoring
-            },
+            &setup.scoring.guided(lambda),
         )?;
         rows.push(score_row(&format!("lambda={lambda}"), &s));
         series[0].points.push((lambda, 100.0 * s.isaac()));

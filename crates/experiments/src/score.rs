@@ -10,7 +10,7 @@ use crate::pose::RigidTransform;
 use baselines::GraspGenerator;
 use hand::HandModel;
 use model::data::{name_hash, object_cloud};
-use model::{Guidance, GuidePoint, PhysGuidance, SamplerOptions, SamplingMethod};
+use model::{Guidance, PhysGuidance, SamplerOptions};
 use rand::SeedableRng;
 use serde::Serialize;
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
@@ -20,16 +20,9 @@ use std::sync::Arc;
 /// How to score.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scoring {
-    /// Grasps per object.
-    pub n: usize,
-    pub seed: u64,
-    /// Guidance weight (0: none) on the last `guidance_last` steps, clipped per element.
-    pub lambda: f64,
-    pub guidance_last: usize,
-    pub guidance_clip: f64,
-    /// Weight of the penetration term added to the guidance loss (0: the paper's L_phys;
-    /// [`model::pipeline::guidance_loss`]).
-    pub guidance_penetration: f64,
+    /// How iterative generators sample each object's grasps (one-shot generators take only `n`
+    /// and the seed); the seed is mixed with each object's name.
+    pub sampling: SamplerOptions,
     /// Present the object in a random pose (seeded per object by this value), translations
     /// uniform in +-`reach` m; grasps are mapped back to the canonical frame to be evaluated.
     pub random_pose: Option<u64>,
@@ -41,72 +34,71 @@ pub struct Scoring {
     /// Refine the sampled grasps afterwards with `K` steps of `diffphys::refine`
     /// (`PhysConfig::refinement`, default step sizes; 0: no refinement).
     pub refine_iters: usize,
-    /// How iterative generators sample (one-shot generators ignore it).
-    pub method: SamplingMethod,
-    /// Where guidance takes the physics gradient.
-    pub guide_at: GuidePoint,
+}
+
+/// What a score's key records: every setting that changes the grasps, as JSON.
+#[derive(Serialize)]
+struct ScoringKey {
+    sampling: SamplerOptions,
+    random_pose: Option<u64>,
+    reach: f64,
+    partial_view: bool,
+    refine_iters: usize,
 }
 
 impl Scoring {
-    /// `n` grasps per object, no guidance, canonical poses.
-    pub fn new(n: usize, seed: u64) -> Self {
+    /// Sampling with `sampling`, canonical poses, whole-surface clouds, no refinement.
+    pub fn new(sampling: SamplerOptions) -> Self {
         Scoring {
-            n,
-            seed,
-            lambda: 0.0,
-            guidance_last: 20,
-            guidance_clip: model::DEFAULT_GUIDANCE_CLIP,
-            guidance_penetration: 0.0,
+            sampling,
             random_pose: None,
             reach: 0.2,
             partial_view: false,
             refine_iters: 0,
-            method: SamplingMethod::Ancestral,
-            guide_at: GuidePoint::Mean,
         }
     }
-}
 
-impl Scoring {
-    /// A stable text key of the scoring (for caches): every field that changes the grasps.
-    /// Partial views, refinement, DDIM (with its timestep spacing, [`model::ddpm::quadratic_timesteps`])
-    /// the guidance point and a guidance penetration term are marked only when on. Unguided
-    /// scorings share one key whatever the guidance settings, which do not touch them; it writes
-    /// those settings as 20 and 0.05, the values of the first cached runs, so their caches stay
-    /// valid.
+    /// The guidance weight.
+    pub fn lambda(&self) -> f64 {
+        self.sampling.guidance
+    }
+
+    /// This scoring with guidance weight `lambda`.
+    pub fn guided(&self, lambda: f64) -> Self {
+        Scoring {
+            sampling: SamplerOptions {
+                guidance: lambda,
+                ..self.sampling
+            },
+            ..*self
+        }
+    }
+
+    /// A stable key of the scoring (for the score ledger): the JSON of every setting that
+    /// changes the grasps. Unguided scorings share one key whatever their guidance settings,
+    /// which do not touch them, and DDIM's timestep spacing is part of the method
+    /// ([`model::ddpm::quadratic_timesteps`]).
     pub fn key(&self) -> String {
-        let guided = self.lambda > 0.0;
-        format!(
-            "Scoring {{ n: {:?}, seed: {:?}, lambda: {:?}, guidance_last: {:?}, guidance_clip: {:?}, random_pose: {:?}, reach: {:?} }}{}{}{}{}{}{}",
-            self.n,
-            self.seed,
-            self.lambda,
-            if guided { self.guidance_last } else { 20 },
-            if guided { self.guidance_clip } else { 0.05 },
-            self.random_pose,
-            self.reach,
-            if self.partial_view { " partial_view" } else { "" },
-            if self.refine_iters > 0 {
-                format!(" refine {}", self.refine_iters)
-            } else {
-                String::new()
-            },
-            if guided { " vector clip" } else { "" },
-            match self.method {
-                SamplingMethod::Ancestral => String::new(),
-                m => format!(" {m:?} quadratic"),
-            },
-            if guided && self.guide_at != GuidePoint::Mean {
-                format!(" at {:?}", self.guide_at)
-            } else {
-                String::new()
-            },
-            if guided && self.guidance_penetration > 0.0 {
-                format!(" penetration {:?}", self.guidance_penetration)
-            } else {
-                String::new()
+        let unguided = SamplerOptions::ancestral(0, 0);
+        let sampling = if self.sampling.guidance > 0.0 {
+            self.sampling
+        } else {
+            SamplerOptions {
+                guidance_last: unguided.guidance_last,
+                guidance_clip: unguided.guidance_clip,
+                guidance_penetration: unguided.guidance_penetration,
+                guide_at: unguided.guide_at,
+                ..self.sampling
             }
-        )
+        };
+        let key = ScoringKey {
+            sampling,
+            random_pose: self.random_pose,
+            reach: self.reach,
+            partial_view: self.partial_view,
+            refine_iters: self.refine_iters,
+        };
+        serde_json::to_string(&key).unwrap_or_default()
     }
 }
 
@@ -249,7 +241,7 @@ fn refine_grasps(
         .collect())
 }
 
-/// Samples `scoring.n` grasps per object from `generator` and scores them.
+/// Samples `scoring.sampling.n` grasps per object from `generator` and scores them.
 pub fn score(
     generator: &dyn GraspGenerator,
     hand: &Arc<HandModel>,
@@ -257,7 +249,8 @@ pub fn score(
     scoring: &Scoring,
     progress: &dyn Progress,
 ) -> Result<Score> {
-    if scoring.lambda > 0.0 && scoring.random_pose.is_some() {
+    let lambda = scoring.lambda();
+    if lambda > 0.0 && scoring.random_pose.is_some() {
         return Err(ExperimentError::Input(
             "guided sampling in random poses is not supported: score poses with lambda = 0".into(),
         ));
@@ -270,7 +263,7 @@ pub fn score(
     progress.start(objects.len(), 0);
     for (done, object) in objects.iter().enumerate() {
         progress.update(done, &format!("{}: {}", generator.name(), object.name));
-        let seed = scoring.seed ^ name_hash(&object.name);
+        let seed = scoring.sampling.seed ^ name_hash(&object.name);
         let points = generator.cloud_points();
         let mut cloud = if scoring.partial_view {
             partial_cloud(object, points, seed)?
@@ -286,29 +279,25 @@ pub fn score(
         }
         let start = std::time::Instant::now();
         let opts = SamplerOptions {
-            guidance: scoring.lambda,
-            guidance_last: Some(scoring.guidance_last),
-            guidance_clip: Some(scoring.guidance_clip),
-            method: scoring.method,
-            guide_at: scoring.guide_at,
-            ..SamplerOptions::new(scoring.n, seed)
+            seed,
+            ..scoring.sampling
         };
         let mut grasps = match generator.iterative() {
-            Some(iterative) if scoring.lambda > 0.0 => {
+            Some(iterative) if lambda > 0.0 => {
                 let field = object_field(object)?;
-                let phys = model::pipeline::guidance_loss(scoring.guidance_penetration)?;
+                let phys = model::pipeline::guidance_loss(opts.guidance_penetration)?;
                 let loss = diffphys::PhysLoss::new(&field, hand, phys).map_err(phys_error)?;
                 let guidance = PhysGuidance::new(loss)?;
                 iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?
             }
             Some(iterative) => iterative.sample_guided(&cloud, &opts, None)?,
-            None if scoring.lambda > 0.0 => {
+            None if lambda > 0.0 => {
                 return Err(ExperimentError::Input(format!(
                     "{} samples in one shot and cannot be guided",
                     generator.name()
                 )))
             }
-            None => generator.sample(&cloud, scoring.n, seed)?,
+            None => generator.sample(&cloud, opts.n, seed)?,
         };
         let sample_seconds = start.elapsed().as_secs_f64();
         if let Some(t) = &pose {
@@ -360,50 +349,38 @@ pub fn score(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use model::{GuidePoint, SamplingMethod};
 
     #[test]
     fn every_setting_that_changes_the_grasps_changes_the_key() {
-        let base = Scoring::new(64, 0);
-        // the key of the default scoring is the one earlier runs cached under, whatever the
-        // (unused) guidance settings
-        assert_eq!(
-            base.key(),
-            Scoring {
-                guidance_clip: 0.3,
-                guidance_last: 7,
-                guidance_penetration: 0.1,
-                ..base
-            }
-            .key()
-        );
-        assert_eq!(
-            base.key(),
-            "Scoring { n: 64, seed: 0, lambda: 0.0, guidance_last: 20, guidance_clip: 0.05, random_pose: None, reach: 0.2 }"
-        );
-        let guided = Scoring {
-            lambda: 1.0,
-            ..base
+        let base = Scoring::new(SamplerOptions::default());
+        // unguided scorings share a key whatever their (unused) guidance settings
+        let mut unused = base;
+        unused.sampling.guidance_clip = Some(0.3);
+        unused.sampling.guidance_last = Some(7);
+        unused.sampling.guidance_penetration = 0.1;
+        unused.sampling.guide_at = GuidePoint::PredictedX0;
+        assert_eq!(base.key(), unused.key());
+        let guided = base.guided(1.0);
+        let with = |f: &dyn Fn(&mut Scoring)| {
+            let mut s = guided;
+            f(&mut s);
+            s
         };
         let variants = [
             base,
             guided,
-            Scoring {
-                guide_at: GuidePoint::PredictedX0,
-                ..guided
-            },
-            Scoring {
-                guidance_penetration: 0.1,
-                ..guided
-            },
+            with(&|s| s.sampling.guide_at = GuidePoint::PredictedX0),
+            with(&|s| s.sampling.guidance_penetration = 0.1),
+            with(&|s| s.sampling.guidance_clip = Some(0.3)),
+            with(&|s| s.sampling.guidance_last = Some(7)),
+            with(&|s| s.sampling.n = 32),
+            with(&|s| s.sampling.seed = 1),
+            with(&|s| s.sampling.batch = 16),
+            with(&|s| s.sampling.method = SamplingMethod::Ancestral),
+            with(&|s| s.sampling.method = SamplingMethod::Ddim { steps: 8, eta: 0.0 }),
             Scoring {
                 refine_iters: 100,
-                ..base
-            },
-            Scoring {
-                method: SamplingMethod::Ddim {
-                    steps: 10,
-                    eta: 0.0,
-                },
                 ..base
             },
             Scoring {
@@ -414,6 +391,7 @@ mod tests {
                 random_pose: Some(3),
                 ..base
             },
+            Scoring { reach: 0.3, ..base },
         ];
         let keys: std::collections::HashSet<String> = variants.iter().map(Scoring::key).collect();
         assert_eq!(keys.len(), variants.len());

@@ -7,7 +7,7 @@ use crate::probe::Probe;
 use crate::run::{load_objects, run, Experiment, Observers, Setup};
 use crate::score::Scoring;
 use hand::HandModel;
-use model::ModelSize;
+use model::{ModelSize, SamplerOptions, SamplingMethod};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -33,13 +33,13 @@ pub struct ExperimentJob {
     /// ffhnet-canonical, and the object-agnostic control training-grasps (grasps of random
     /// training objects, placed at the object's centroid).
     pub models: String,
-    /// Grasps sampled per object.
-    pub n: usize,
     /// Score on at most this many objects of the split (evenly spaced by name).
     pub objects: Option<usize>,
     /// The split scored on.
     pub split: String,
-    pub seed: u64,
+    /// How every score samples (its seed also seeds the models experiments train); the guidance
+    /// weight applies to the scores that are not an experiment's own lambda.
+    pub sampling: SamplerOptions,
     /// Updates for every model an experiment trains.
     pub steps: usize,
     /// Size of the GAGrasp models an experiment trains.
@@ -52,18 +52,6 @@ pub struct ExperimentJob {
     pub lambdas: String,
     /// Guidance weight of `refinement`.
     pub lambda: f64,
-    /// Guided denoising steps (the last K of 100).
-    pub guidance_last: usize,
-    /// Clip of each guidance step (normalised units).
-    pub guidance_clip: f64,
-    /// Weight of a penetration term added to the guidance loss (0: the paper's L_phys).
-    pub guidance_penetration: f64,
-    /// Sample the diffusion models with DDIM on this many steps instead of ancestral sampling.
-    pub ddim: Option<usize>,
-    /// DDIM's eta in [0, 1] (0: deterministic); only with `ddim`.
-    pub eta: f64,
-    /// Where guidance takes the physics gradient: the step's mean or the clean estimate x0.
-    pub guide_at: model::GuidePoint,
     /// Steps of standalone `refine` after sampling, in `refinement`.
     pub refine_iters: usize,
     /// Never train: build the report from the score ledger and the models already trained.
@@ -78,8 +66,7 @@ impl ExperimentJob {
     /// `experiment` with the defaults: the synthesised dataset in `data/synth`, reports in
     /// `docs/results`, models in `runs/experiments`, the score ledger in `docs/results/scores`,
     /// GAGrasp, the matched SceneDiffuser-like model, FFHNet-like and the training-grasps control,
-    /// 64 grasps per test object, small models trained for 300 updates, ancestral sampling
-    /// guided on the last 20 steps.
+    /// small models trained for 300 updates, the default sampler ([`SamplerOptions::default`]).
     pub fn new(experiment: Experiment) -> Self {
         ExperimentJob {
             experiment,
@@ -90,22 +77,15 @@ impl ExperimentJob {
             scores: "docs/results/scores".into(),
             checkpoint: None,
             models: "gagrasp,scenediffuser-matched,ffhnet,training-grasps".into(),
-            n: 64,
             objects: None,
             split: "test".into(),
-            seed: 0,
+            sampling: SamplerOptions::default(),
             steps: 300,
             size: ModelSize::Small,
             fractions: "0.05,0.1,0.25,0.5,1".into(),
             scales: "1".into(),
             lambdas: "0,0.3,1,3,10".into(),
             lambda: 1.0,
-            guidance_last: 20,
-            guidance_clip: model::DEFAULT_GUIDANCE_CLIP,
-            guidance_penetration: 0.0,
-            ddim: None,
-            eta: 0.0,
-            guide_at: model::GuidePoint::Mean,
             refine_iters: 100,
             no_train: false,
             probe: None,
@@ -132,42 +112,50 @@ fn list<T>(text: &str, what: &str, parse: impl Fn(&str) -> Option<T>) -> Result<
         .collect()
 }
 
+/// The sampling flags that reproduce `o`.
+fn sampling_flags(o: &SamplerOptions) -> String {
+    let mut s = format!(" --n {} --seed {}", o.n, o.seed);
+    match o.method {
+        SamplingMethod::Ancestral => s += " --ddim 0",
+        SamplingMethod::Ddim { steps, eta } => s += &format!(" --ddim {steps} --eta {eta}"),
+    }
+    if o.guidance > 0.0 {
+        s += &format!(" --guidance {}", o.guidance);
+    }
+    if let Some(k) = o.guidance_last {
+        s += &format!(" --guidance-last {k}");
+    }
+    if let Some(c) = o.guidance_clip {
+        s += &format!(" --guidance-clip {c}");
+    }
+    if o.guidance_penetration > 0.0 {
+        s += &format!(" --guidance-penetration {}", o.guidance_penetration);
+    }
+    s += &format!(" --guide-at {} --batch {}", o.guide_at.name(), o.batch);
+    s
+}
+
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentJob) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --n {} --split {}{} --seed {} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --guidance-last {} --guidance-clip {} --refine-iters {}{}{}{}{}",
+        "gagrasp experiment {} --data {} --models {} --split {}{}{} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --refine-iters {}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
-        a.n,
         a.split,
         a.objects.map_or(String::new(), |k| format!(" --objects {k}")),
-        a.seed,
+        sampling_flags(&a.sampling),
         a.steps,
         a.size.name(),
         a.fractions,
         a.lambdas,
         a.lambda,
-        a.guidance_last,
-        a.guidance_clip,
         a.refine_iters,
         if a.scales.trim() == "1" {
             String::new()
         } else {
             format!(" --scales {}", a.scales)
         },
-        a.ddim
-            .map_or(String::new(), |k| format!(" --ddim {k} --eta {}", a.eta)),
-        if a.guide_at == model::GuidePoint::Mean {
-            ""
-        } else {
-            " --guide-at x0"
-        },
-        if a.guidance_penetration > 0.0 {
-            format!(" --guidance-penetration {}", a.guidance_penetration)
-        } else {
-            String::new()
-        }
     )
     .to_lowercase()
         + &a
@@ -192,18 +180,12 @@ pub fn run_experiment(
                 )
             })?,
     };
-    if args.n == 0 || args.steps == 0 {
+    if args.sampling.n == 0 || args.steps == 0 {
         return Err(ExperimentError::Input(
             "--n and --steps must be at least 1".into(),
         ));
     }
-    model::pipeline::guidance_loss(args.guidance_penetration)?;
-    if !(args.guidance_clip > 0.0 && args.guidance_clip.is_finite()) {
-        return Err(ExperimentError::Input(format!(
-            "--guidance-clip {} must be a positive number",
-            args.guidance_clip
-        )));
-    }
+    model::pipeline::guidance_loss(args.sampling.guidance_penetration)?;
     let hand = Arc::new(HandModel::shadowhand()?);
     let store = ModelStore {
         data: args.data.clone(),
@@ -213,7 +195,7 @@ pub fn run_experiment(
             .checkpoint
             .clone()
             .unwrap_or_else(|| shipped.to_path_buf()),
-        seed: args.seed,
+        seed: args.sampling.seed,
         steps: args.steps,
         gagrasp_size: args.size,
     };
@@ -246,19 +228,7 @@ pub fn run_experiment(
         store,
         models,
         objects,
-        scoring: Scoring {
-            guidance_last: args.guidance_last,
-            guidance_clip: args.guidance_clip,
-            guidance_penetration: args.guidance_penetration,
-            method: args.ddim.map_or(model::SamplingMethod::Ancestral, |steps| {
-                model::SamplingMethod::Ddim {
-                    steps,
-                    eta: args.eta,
-                }
-            }),
-            guide_at: args.guide_at,
-            ..Scoring::new(args.n, args.seed)
-        },
+        scoring: Scoring::new(args.sampling),
         fractions,
         lambdas,
         scales,

@@ -112,7 +112,10 @@ fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
     let mut setup = experiments::Setup {
         models: vec![kind],
         objects,
-        scoring: experiments::Scoring::new(2, 0),
+        scoring: experiments::Scoring::new(model::SamplerOptions {
+            n: 2,
+            ..model::SamplerOptions::default()
+        }),
         fractions: vec![0.05],
         lambdas: vec![],
         scales: vec![1.0],

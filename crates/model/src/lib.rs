@@ -41,7 +41,7 @@ pub use normalise::GraspNormaliser;
 pub use parallel::{predict_in_chunks, sum_gradients, INFERENCE_CHUNK};
 pub use sampler::{
     sample_grasps, sample_grasps_with_noise, seeded_noise, GuidePoint, NoisePredictor, NoiseSource,
-    Sampler, SamplerOptions, DEFAULT_DDIM_STEPS, DEFAULT_GUIDANCE_CLIP,
+    Sampler, SamplerOptions,
 };
 pub use schedule::{BetaSchedule, NoiseSchedule};
 pub use trainer::{TrainConfig, Trainer};

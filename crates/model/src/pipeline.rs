@@ -91,8 +91,6 @@ pub struct SampleJob {
     pub scale: f64,
     /// How to sample.
     pub options: SamplerOptions,
-    /// Weight of the penetration term added to the guidance loss ([`guidance_loss`]).
-    pub guidance_penetration: f64,
     /// Output directory (grasps.json, grasps.pt).
     pub out: PathBuf,
 }
@@ -275,13 +273,12 @@ pub fn run_sample(args: &SampleJob) -> Result<SampleOutcome> {
             "physics guidance needs the object's surface: pass --object MESH as well",
         ));
     }
-    let phys = guidance_loss(args.guidance_penetration)?;
     let warnings: Vec<String> = ckpt
         .meta
         .size_warning(cloud_diagonal(cloud.iter().copied()))
         .into_iter()
         .collect();
-    let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), opts, &phys)?;
+    let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), opts)?;
     Ok(SampleOutcome {
         warnings,
         ..write_grasps(&args.out, &hand, &name, &grasps)?
@@ -311,8 +308,8 @@ pub fn load_scaled_mesh(path: &Path, scale: f64) -> Result<geom::Mesh> {
 }
 
 /// The physics loss that guides sampling: the paper's L_phys (`diffphys::PhysConfig::default`)
-/// plus `penetration_weight` times this project's penetration term (`--guidance-penetration`,
-/// refused unless finite and >= 0).
+/// plus `penetration_weight` times this project's penetration term (refused unless finite and
+/// >= 0).
 pub fn guidance_loss(penetration_weight: f64) -> Result<diffphys::PhysConfig> {
     if !(penetration_weight.is_finite() && penetration_weight >= 0.0) {
         return Err(ModelError::config(
@@ -327,21 +324,21 @@ pub fn guidance_loss(penetration_weight: f64) -> Result<diffphys::PhysConfig> {
 }
 
 /// Grasps for `mesh` (object frame, metres): the model sees 2048 surface samples (seeded by
-/// `opts.seed`), and with `opts.guidance > 0` the mesh's physics loss `phys` guides sampling.
+/// `opts.seed`), and with `opts.guidance > 0` the mesh's physics loss guides sampling.
 pub fn sample_for_mesh(
     model: &GraspDenoiser,
     ckpt: &Checkpoint,
     hand: &Arc<HandModel>,
     (mesh, name): (&geom::Mesh, &str),
     opts: &SamplerOptions,
-    phys: &diffphys::PhysConfig,
 ) -> Result<Vec<Vec<f64>>> {
     let cloud = object_cloud(mesh, name, ckpt.meta.model.cloud_points, opts.seed);
-    sample_for_cloud(model, ckpt, hand, &cloud, Some(mesh), opts, phys)
+    sample_for_cloud(model, ckpt, hand, &cloud, Some(mesh), opts)
 }
 
 /// Grasps for an object the model sees as `cloud` (object frame, metres, the checkpoint's point
-/// count). With `opts.guidance > 0`, the loss `phys` of `mesh` guides the last steps:
+/// count). With `opts.guidance > 0`, the loss of `mesh` ([`guidance_loss`] of
+/// `opts.guidance_penetration`) guides the last steps:
 /// mu_hat = mu - lambda grad L_phys (`diffphys::PhysLoss`, paper section 4.3; descent, where the
 /// paper prints +).
 pub fn sample_for_cloud(
@@ -351,14 +348,14 @@ pub fn sample_for_cloud(
     cloud: &[[f64; 3]],
     mesh: Option<&geom::Mesh>,
     opts: &SamplerOptions,
-    phys: &diffphys::PhysConfig,
 ) -> Result<Vec<Vec<f64>>> {
+    let phys = guidance_loss(opts.guidance_penetration)?;
     let sampler = Sampler::new(model, &ckpt.meta.normaliser)?;
     match mesh {
         Some(mesh) if opts.guidance > 0.0 => {
             let field = diffphys::ObjectField::from_mesh(mesh, &diffphys::FieldOptions::default())
                 .map_err(|e| ModelError::Guidance(e.to_string()))?;
-            let loss = diffphys::PhysLoss::new(&field, hand, *phys)
+            let loss = diffphys::PhysLoss::new(&field, hand, phys)
                 .map_err(|e| ModelError::Guidance(e.to_string()))?;
             let guidance = PhysGuidance::new(loss)?;
             sampler.sample(cloud, opts, Some(&guidance as &dyn Guidance))

@@ -19,27 +19,12 @@ use crate::normalise::{centroid, grasp_len, GraspNormaliser};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
+use serde::Serialize;
 
-/// The guidance clip used by default (`gagrasp sample`, `demo`, `bench`, `experiment`), in
-/// normalised units: 0.016 moves the root at most 0.42 mm per guided step at the shipped model's
-/// length scale (0.026 m), each rotation column by 0.016 and each normalised joint by 0.016 (about
-/// 0.01 rad). The raw gradient is clipped on nearly every guided step, so the clip, not lambda,
-/// sets the step. Measured with the shipped model (session 6), lambda = 1 on the last 20 of 100
-/// steps, 10 test objects x 64 grasps, `isaac` / `strict` success: unguided 68.8 / 42.5, clip 0.002
-/// 70.8 / 44.5, 0.006 72.5 / 47.7, 0.016 75.2 / 51.1, 0.04 71.9 / 55.8 (penetration 13.9, 13.8,
-/// 14.7, 15.4 mm). Until session 5 the default was 0.002, chosen for the model of sessions 1-4,
-/// whose length scale (0.216 m) made that 0.43 mm per step; with session 5's reference-point
-/// normalisation the same clip allowed only 0.05 mm.
-pub const DEFAULT_GUIDANCE_CLIP: f64 = 0.016;
-
-/// DDIM steps of `gagrasp sample` and `gagrasp bench` by default (eta 1, quadratic spacing):
-/// the shipped model scores 76.2% / 47.2% (`isaac` / `strict`) with 8 steps, 75.0 / 45.6 with
-/// 10, 72.5 / 48.6 with 6, against 68.8 / 42.5 for the ancestral sampler on all 100 (session 6,
-/// 10 test objects x 64 grasps, unguided).
-pub const DEFAULT_DDIM_STEPS: usize = 8;
-
-/// Sampling settings.
-#[derive(Clone, Debug, PartialEq)]
+/// Sampling settings. [`SamplerOptions::default`] holds the defaults of every command that
+/// samples (`sample`, `demo`, `bench`, `experiment`); [`SamplerOptions::ancestral`] is the paper's
+/// bare sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct SamplerOptions {
     /// Grasps to draw.
     pub n: usize,
@@ -51,7 +36,10 @@ pub struct SamplerOptions {
     /// Clip `lambda (dg/dx)^T grad`: its translation and rotation columns to norm `<= clip`,
     /// each joint to `+-clip` (`None`: no clip).
     pub guidance_clip: Option<f64>,
-    /// Grasps denoised together.
+    /// Weight of the penetration term added to the guidance loss (0: the paper's `L_phys`); read
+    /// by whoever builds the loss ([`crate::pipeline::guidance_loss`]).
+    pub guidance_penetration: f64,
+    /// Grasps denoised together (each batch draws its noise in turn, so it changes the samples).
     pub batch: usize,
     /// Ancestral DDPM or DDIM.
     pub method: SamplingMethod,
@@ -59,8 +47,51 @@ pub struct SamplerOptions {
     pub guide_at: GuidePoint,
 }
 
+impl Default for SamplerOptions {
+    /// 64 grasps, seed 0, DDIM on 8 quadratically spaced steps with eta 1 (about 12 times faster
+    /// than the ancestral sampler on all T = 100 steps and at least as good with the shipped
+    /// model: docs/results/sampling.md), unguided; with a guidance weight, guidance on the steps
+    /// t < 20 with the paper's `L_phys`, each step clipped to 0.016 normalised units. The raw
+    /// gradient of `L_phys` reaches 1e3 and more where fingers sink into the object, so the clip,
+    /// not lambda, sets the step: 0.016 moves the root at most 0.42 mm per guided step at the
+    /// shipped model's length scale (0.026 m), each normalised joint by about 0.01 rad
+    /// (docs/results/sampling.md measures the clips).
+    fn default() -> Self {
+        SamplerOptions {
+            n: 64,
+            seed: 0,
+            guidance: 0.0,
+            guidance_last: Some(20),
+            guidance_clip: Some(0.016),
+            guidance_penetration: 0.0,
+            batch: 64,
+            method: SamplingMethod::Ddim { steps: 8, eta: 1.0 },
+            guide_at: GuidePoint::Mean,
+        }
+    }
+}
+
+impl SamplerOptions {
+    /// The paper's sampler: `n` grasps, seed `seed`, ancestral on every step, no guidance (with a
+    /// weight set: on every step, unclipped), batches of 64.
+    pub fn ancestral(n: usize, seed: u64) -> Self {
+        Self {
+            n,
+            seed,
+            guidance: 0.0,
+            guidance_last: None,
+            guidance_clip: None,
+            guidance_penetration: 0.0,
+            batch: 64,
+            method: SamplingMethod::Ancestral,
+            guide_at: GuidePoint::Mean,
+        }
+    }
+}
+
 /// The grasp at which guidance evaluates `grad L_phys` (the step is applied to the mean either way).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum GuidePoint {
     /// The step's mean `mu` (the paper's eq.: `mu_hat = mu - lambda grad L(mu)`).
     #[default]
@@ -90,22 +121,6 @@ impl GuidePoint {
                 "The step's mean mu (the paper's eq.: mu_hat = mu - lambda grad L(mu))"
             }
             GuidePoint::PredictedX0 => "The clean estimate x0_hat of the step",
-        }
-    }
-}
-
-impl SamplerOptions {
-    /// `n` grasps, seed `seed`, ancestral sampling, no guidance, batches of 64.
-    pub fn new(n: usize, seed: u64) -> Self {
-        Self {
-            n,
-            seed,
-            guidance: 0.0,
-            guidance_last: None,
-            guidance_clip: None,
-            batch: 64,
-            method: SamplingMethod::Ancestral,
-            guide_at: GuidePoint::Mean,
         }
     }
 }
@@ -154,12 +169,13 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
     predict: &NoisePredictor<E>,
     noise: &mut NoiseSource,
 ) -> std::result::Result<Vec<Vec<f64>>, E> {
-    if opts.batch == 0 || !opts.guidance.is_finite() || opts.guidance < 0.0 {
+    let clip_ok = opts.guidance_clip.is_none_or(|c| c > 0.0 && c.is_finite());
+    if opts.batch == 0 || !opts.guidance.is_finite() || opts.guidance < 0.0 || !clip_ok {
         return Err(ModelError::config(
             "sampler",
             format!(
-                "batch {} / guidance {} out of range",
-                opts.batch, opts.guidance
+                "batch {} / guidance {} / clip {:?} out of range",
+                opts.batch, opts.guidance, opts.guidance_clip
             ),
         )
         .into());

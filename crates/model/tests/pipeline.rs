@@ -6,7 +6,7 @@ mod common;
 use common::{grasp, hand, rng, rotation};
 use model::pipeline::{run_sample, run_train, SampleJob, TrainJob};
 use model::progress::Silent;
-use model::{ModelError, ModelSize, SamplerOptions, SamplingMethod};
+use model::{ModelError, ModelSize, SamplerOptions};
 use std::path::{Path, PathBuf};
 
 fn tmp(name: &str) -> PathBuf {
@@ -85,10 +85,8 @@ fn train_resume_and_sample_through_the_pipeline() {
         scale,
         options: SamplerOptions {
             batch: 2,
-            method: SamplingMethod::Ancestral,
-            ..SamplerOptions::new(3, 0)
+            ..SamplerOptions::ancestral(3, 0)
         },
-        guidance_penetration: 0.0,
         out: samples.clone(),
     };
     for (scale, warning) in [(0.5, Some("smaller")), (1.6, Some("larger")), (1.0, None)] {
@@ -101,11 +99,9 @@ fn train_resume_and_sample_through_the_pipeline() {
             None => assert!(warnings.is_empty(), "{warnings:?}"),
         }
     }
-    let err = run_sample(&SampleJob {
-        guidance_penetration: -1.0,
-        ..sample_args(1.0)
-    })
-    .unwrap_err();
+    let mut bad = sample_args(1.0);
+    bad.options.guidance_penetration = -1.0;
+    let err = run_sample(&bad).unwrap_err();
     assert!(err.to_string().contains("--guidance-penetration"), "{err}");
     let s = run_sample(&sample_args(1.0)).unwrap();
     let file = hand::io::GraspFile::read(&s.json).unwrap();

@@ -101,7 +101,7 @@ fn sampling_is_se3_equivariant_end_to_end() {
                 guidance_clip: Some(0.05),
                 batch: 3,
                 method,
-                ..SamplerOptions::new(4, 0)
+                ..SamplerOptions::ancestral(4, 0)
             };
             let base = sampler
                 .sample(&cl, &opts, guided.then_some(&anchor as &dyn Guidance))
@@ -145,7 +145,7 @@ fn guidance_changes_the_samples_and_a_short_noise_source_is_refused() {
         p: [0.05, 0.0, 0.0],
         w: [1.0, 0.0, 0.0],
     };
-    let mut opts = SamplerOptions::new(2, 1);
+    let mut opts = SamplerOptions::ancestral(2, 1);
     opts.method = SamplingMethod::Ddim { steps: 5, eta: 0.0 };
     let free = sampler.sample(&cl, &opts, None).unwrap();
     opts.guidance = 1e-2;

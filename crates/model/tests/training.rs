@@ -140,7 +140,7 @@ fn guidance_descends_the_loss_and_checkpoints_load() {
             .sum::<f64>()
             .sqrt()
     };
-    let mut opts = SamplerOptions::new(3, 4);
+    let mut opts = SamplerOptions::ancestral(3, 4);
     let plain = sampler.sample(&raw[0].cloud, &opts, None).unwrap();
     opts.guidance = 0.5;
     let pull = PullJoints(target.clone());
