@@ -7,6 +7,7 @@ use crate::generator::{GraspGenerator, IterativeGenerator};
 use crate::latent_prior::LatentPrior;
 use crate::scenediffuser::{SceneDiffuserConfig, SceneDiffuserLike};
 use candle_core::{Tensor, Var};
+use hand::GraspSet;
 use model::data::ObjectGrasps;
 use model::GraspNormaliser;
 use rand::Rng;
@@ -273,7 +274,7 @@ impl GraspGenerator for Baseline {
         self.generator().cloud_points()
     }
 
-    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<GraspSet> {
         self.generator().sample(cloud, n, seed)
     }
 

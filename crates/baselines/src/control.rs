@@ -6,13 +6,14 @@
 
 use crate::error::{BaselineError, Result};
 use crate::generator::GraspGenerator;
+use hand::GraspSet;
 use model::data::RawObject;
 use model::normalise::centroid;
 use rand::{Rng, SeedableRng};
 
 /// Training grasps, each relative to its own object's cloud centroid.
 pub struct TrainingGrasps {
-    grasps: Vec<Vec<f64>>,
+    grasps: GraspSet,
     cloud_points: usize,
 }
 
@@ -20,7 +21,8 @@ impl TrainingGrasps {
     /// The grasps of `objects` (each needs a cloud, from which its centroid is taken), to be
     /// placed on clouds of `cloud_points` points.
     pub fn new(objects: &[RawObject], cloud_points: usize) -> Result<Self> {
-        let mut grasps = Vec::new();
+        let dof = objects.first().map_or(0, |o| o.grasps.dof());
+        let mut grasps = GraspSet::new(dof);
         for o in objects.iter().filter(|o| !o.grasps.is_empty()) {
             if o.cloud.is_empty() {
                 return Err(BaselineError::Config {
@@ -29,13 +31,13 @@ impl TrainingGrasps {
                 });
             }
             let c = centroid(&o.cloud);
-            grasps.extend(o.grasps.iter().map(|g| {
-                let mut g = g.clone();
+            let mut moved = o.grasps.clone();
+            for g in moved.iter_mut() {
                 for k in 0..3 {
                     g[k] -= c[k];
                 }
-                g
-            }));
+            }
+            grasps.extend(&moved)?;
         }
         if grasps.is_empty() {
             return Err(BaselineError::Config {
@@ -64,7 +66,7 @@ impl GraspGenerator for TrainingGrasps {
     }
 
     /// `n` grasps drawn uniformly (with replacement) with `seed`, centred on `cloud`'s centroid.
-    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<GraspSet> {
         if cloud.is_empty() {
             return Err(BaselineError::Shape {
                 what: "object cloud".into(),
@@ -74,15 +76,15 @@ impl GraspGenerator for TrainingGrasps {
         }
         let c = centroid(cloud);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        Ok((0..n)
-            .map(|_| {
-                let mut g = self.grasps[rng.random_range(0..self.grasps.len())].clone();
-                for k in 0..3 {
-                    g[k] += c[k];
-                }
-                g
-            })
-            .collect())
+        let mut out = GraspSet::new(self.grasps.dof());
+        for _ in 0..n {
+            let mut g = self.grasps[rng.random_range(0..self.grasps.len())].to_vec();
+            for k in 0..3 {
+                g[k] += c[k];
+            }
+            out.push(&g)?;
+        }
+        Ok(out)
     }
 }
 
@@ -90,11 +92,11 @@ impl GraspGenerator for TrainingGrasps {
 mod tests {
     use super::*;
 
-    fn object(name: &str, offset: f64, grasps: Vec<Vec<f64>>) -> RawObject {
+    fn object(name: &str, offset: f64, grasps: &[Vec<f64>]) -> RawObject {
         RawObject {
             name: name.into(),
             cloud: vec![[offset - 1.0, 0.0, 0.0], [offset + 1.0, 0.0, 0.0]],
-            grasps,
+            grasps: GraspSet::from_rows(24, grasps).unwrap(),
         }
     }
 
@@ -109,10 +111,7 @@ mod tests {
             v
         };
         let control = TrainingGrasps::new(
-            &[
-                object("a", 5.0, vec![g(5.5)]),
-                object("b", -2.0, vec![g(-2.5)]),
-            ],
+            &[object("a", 5.0, &[g(5.5)]), object("b", -2.0, &[g(-2.5)])],
             2,
         )
         .unwrap();
@@ -136,7 +135,7 @@ mod tests {
     #[test]
     fn no_grasps_or_no_cloud_is_an_error() {
         assert!(TrainingGrasps::new(&[], 2).is_err());
-        let mut o = object("a", 0.0, vec![vec![0.0; 33]]);
+        let mut o = object("a", 0.0, &[vec![0.0; 33]]);
         o.cloud.clear();
         let err = TrainingGrasps::new(&[o], 2).err().expect("refused");
         assert!(err.to_string().contains("no cloud"), "{err}");

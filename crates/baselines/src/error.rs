@@ -39,6 +39,9 @@ pub enum BaselineError {
     /// A geometry routine (FPS, kNN, mesh, atomic write) failed.
     #[error(transparent)]
     Geom(#[from] geom::GeomError),
+    /// A grasp batch of the wrong shape.
+    #[error(transparent)]
+    Hand(#[from] hand::HandError),
 }
 
 impl BaselineError {

@@ -36,6 +36,7 @@ use crate::latent_prior::LatentPrior;
 use crate::layers::Norm;
 use candle_core::{DType, Device, Module, Tensor, Var, D};
 use candle_nn::{linear, Linear, VarBuilder};
+use hand::GraspSet;
 use model::data::ObjectGrasps;
 use model::normalise::grasp_len;
 use model::GraspNormaliser;
@@ -403,9 +404,7 @@ impl FfhnetLike {
                 let bps = self.net.encode(&cloud)?;
                 let x = Tensor::from_vec(grasps, (object.grasps.len(), d), &Device::Cpu)?;
                 let (mu, logvar) = self.net.encode_grasps(&bps, &x)?;
-                let rows = |t: Tensor| -> Result<Vec<Vec<f64>>> {
-                    Ok(t.to_dtype(DType::F64)?.to_vec2::<f64>()?)
-                };
+                let rows = |t: Tensor| t.to_dtype(DType::F64)?.to_vec2::<f64>();
                 means.extend(rows(mu)?);
                 variances.extend(rows(logvar.exp()?)?);
             }
@@ -484,14 +483,14 @@ impl GraspGenerator for FfhnetLike {
         self.net.cfg.cloud_points
     }
 
-    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<GraspSet> {
         check_cloud(cloud, 1)?;
         let (c, points) = normalise_cloud(&self.normaliser, cloud);
         let bps = self.net.encode(&points)?;
         let latent = self.net.cfg.latent;
         let d = grasp_len(self.net.cfg.joints);
         let mut rng = <ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
-        let mut out = Vec::with_capacity(n);
+        let mut out = GraspSet::new(self.net.cfg.joints);
         let mut left = n;
         while left > 0 {
             let b = left.min(SAMPLE_BATCH);
@@ -513,10 +512,9 @@ impl GraspGenerator for FfhnetLike {
                     format!("grasp {}, component {}", i / d, i % d),
                 ));
             }
-            out.extend(
-                x.chunks_exact(d)
-                    .map(|g| self.normaliser.decode_sample(g, c)),
-            );
+            for g in x.chunks_exact(d) {
+                out.push(&self.normaliser.decode_sample(g, c))?;
+            }
         }
         Ok(out)
     }

@@ -5,6 +5,7 @@
 use crate::error::Result;
 use crate::generator::{check_cloud, GraspGenerator, IterativeGenerator};
 use candle_core::{DType, Device};
+use hand::GraspSet;
 use hand::HandModel;
 use model::checkpoint::{sorted_params, Checkpoint, MODEL_FILE};
 use model::{GraspDenoiser, GraspNormaliser, Guidance, ModelConfig, Sampler, SamplerOptions};
@@ -91,7 +92,7 @@ impl GraspGenerator for GagraspGenerator {
         self.model.config().cloud_points
     }
 
-    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<GraspSet> {
         self.sample_guided(cloud, &SamplerOptions::ancestral(n, seed), None)
     }
 
@@ -106,7 +107,7 @@ impl IterativeGenerator for GagraspGenerator {
         cloud: &[[f64; 3]],
         opts: &SamplerOptions,
         guidance: Option<&dyn Guidance>,
-    ) -> Result<Vec<Vec<f64>>> {
+    ) -> Result<GraspSet> {
         check_cloud(cloud, 1)?;
         Ok(Sampler::new(&self.model, &self.normaliser)?.sample(cloud, opts, guidance)?)
     }

@@ -4,6 +4,7 @@
 //! `mu_hat = mu - lambda (dg/dx)^T grad_g L_phys(g(mu))` (see `model::sampler`).
 
 use crate::error::{BaselineError, Result};
+use hand::GraspSet;
 use model::{Guidance, SamplerOptions};
 
 /// A trained (or freshly built) grasp generator conditioned on an object point cloud.
@@ -20,7 +21,7 @@ pub trait GraspGenerator {
     /// `n` grasps `[t (3), r6 (6), q (joints)]` in the object frame (metres, radians) for the
     /// object cloud `cloud` (object frame, metres), deterministic in `seed`: rotation columns
     /// re-orthonormalised (MultiDex's symmetric decoding), joints clamped to their limits.
-    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<Vec<Vec<f64>>>;
+    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<GraspSet>;
 
     /// The same model as an [`IterativeGenerator`] when its sampling can be guided
     /// (`None` for one-shot generators such as the cVAE).
@@ -39,7 +40,7 @@ pub trait IterativeGenerator: GraspGenerator {
         cloud: &[[f64; 3]],
         opts: &SamplerOptions,
         guidance: Option<&dyn Guidance>,
-    ) -> Result<Vec<Vec<f64>>>;
+    ) -> Result<GraspSet>;
 }
 
 /// Checks an object cloud: at least `min_points` points, all finite.

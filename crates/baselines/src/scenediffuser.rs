@@ -23,6 +23,7 @@ use crate::layers::{timestep_embedding, zero_linear, Attention, GegluFeedForward
 use crate::pointnet::{ObjectContext, PointNetEncoder, SetAbstractionConfig};
 use candle_core::{DType, Device, Module, Tensor, Var};
 use candle_nn::{linear, Linear, VarBuilder};
+use hand::GraspSet;
 use model::normalise::grasp_len;
 use model::{DiffusionConfig, GraspNormaliser, Guidance, SamplerOptions};
 use serde::{Deserialize, Serialize};
@@ -419,7 +420,7 @@ impl GraspGenerator for SceneDiffuserLike {
         self.net.cfg.cloud_points
     }
 
-    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    fn sample(&self, cloud: &[[f64; 3]], n: usize, seed: u64) -> Result<GraspSet> {
         self.sample_guided(cloud, &SamplerOptions::ancestral(n, seed), None)
     }
 
@@ -434,7 +435,7 @@ impl IterativeGenerator for SceneDiffuserLike {
         cloud: &[[f64; 3]],
         opts: &SamplerOptions,
         guidance: Option<&dyn Guidance>,
-    ) -> Result<Vec<Vec<f64>>> {
+    ) -> Result<GraspSet> {
         check_cloud(cloud, self.net.cfg.cloud_points)?;
         let (c, points) = normalise_cloud(&self.normaliser, cloud);
         let object = self.net.encode(&points)?;

@@ -7,6 +7,7 @@ mod common;
 use baselines::{
     GagraspGenerator, GraspGenerator, IterativeGenerator, SceneDiffuserConfig, SceneDiffuserLike,
 };
+use hand::GraspSet;
 use model::{Guidance, ModelConfig, ModelError, Sampler, SamplerOptions};
 
 /// `L(g) = |t - target|^2`: gradient `2 (t - target)` on the translation only.
@@ -15,17 +16,20 @@ struct Pull {
 }
 
 impl Guidance for Pull {
-    fn grad(&self, grasps: &[[f32; 33]]) -> Result<Vec<[f32; 33]>, ModelError> {
-        Ok(grasps
-            .iter()
-            .map(|g| {
-                let mut d = [0f32; 33];
-                for a in 0..3 {
-                    d[a] = (2.0 * (f64::from(g[a]) - self.target[a])) as f32;
-                }
-                d
-            })
-            .collect())
+    fn dof(&self) -> usize {
+        24
+    }
+
+    fn grad(&self, grasps: &GraspSet) -> Result<GraspSet, ModelError> {
+        let mut out = GraspSet::new(grasps.dof());
+        for g in grasps {
+            let mut d = vec![0.0; g.len()];
+            for a in 0..3 {
+                d[a] = 2.0 * (g[a] - self.target[a]);
+            }
+            out.push(&d)?;
+        }
+        Ok(out)
     }
 }
 
@@ -75,7 +79,7 @@ fn guidance_pulls_scene_diffuser_samples_towards_lower_loss() {
     let pull = Pull {
         target: [0.3, -0.3, 0.3],
     };
-    let dist = |gs: &[Vec<f64>]| -> f64 {
+    let dist = |gs: &GraspSet| -> f64 {
         gs.iter()
             .map(|g| {
                 (0..3)

@@ -6,7 +6,7 @@
 //! needs no data files.
 
 use anyhow::{bail, Context};
-use hand::HandModel;
+use hand::{GraspSet, HandModel};
 use model::data::{object_cloud, RawObject};
 use model::pipeline::{load_denoiser, sample_for_mesh};
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
@@ -100,7 +100,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         (format!("{method}, guided at t < {last}"), guided),
     ];
     // the unguided ancestral samples feed the L_phys and evaluator figures below
-    let mut grasps = Vec::new();
+    let mut grasps = GraspSet::new(hand.dof());
     for (k, (label, opts)) in samplers.iter().enumerate() {
         let t = median_s(args.repeats, || {
             let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), opts)?;
@@ -114,9 +114,8 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
 
     let field = diffphys::ObjectField::from_mesh(&mesh, &diffphys::FieldOptions::default())?;
     let loss = diffphys::PhysLoss::new(&field, &hand, diffphys::PhysConfig::default())?;
-    let flat: Vec<f64> = grasps.iter().flatten().copied().collect();
     let t = median_s(args.repeats, || {
-        loss.loss_and_grad_flat(&flat)?;
+        loss.loss_and_grad_flat(grasps.as_flat())?;
         Ok(())
     })?;
     rows.push((

@@ -6,6 +6,7 @@
 use crate::sampling::SamplingFlags;
 use anyhow::{bail, Context};
 use hand::io::GraspFile;
+use hand::GraspSet;
 use model::pipeline::{load_denoiser, sample_for_mesh, write_grasps};
 use model::Checkpoint;
 use serde_json::json;
@@ -161,7 +162,7 @@ fn write_outputs(
     mesh: &geom::Mesh,
     hand: &hand::HandModel,
     name: &str,
-    grasps: &[Vec<f64>],
+    grasps: &GraspSet,
     reports: &[EvalReport],
 ) -> anyhow::Result<Vec<PathBuf>> {
     let out = &args.out;
@@ -172,7 +173,7 @@ fn write_outputs(
     let sampled = write_grasps(out, hand, name, grasps)?;
     files.extend([sampled.json, sampled.pt]);
     let npz = out.join("grasps.npz");
-    GraspFile::new(hand, grasps.to_vec(), vec![name.to_string(); grasps.len()]).write_npz(&npz)?;
+    GraspFile::new(hand, grasps, vec![name.to_string(); grasps.len()]).write_npz(&npz)?;
     files.push(npz);
     for r in reports {
         let path = out.join(format!("eval_{}.json", r.protocol.name()));
@@ -195,7 +196,7 @@ fn write_outputs(
         .enumerate()
         .map(|(index, (g, r))| viz::ViewerGrasp {
             index,
-            values: g.clone(),
+            values: g.to_vec(),
             info: Some(viz::GraspInfo {
                 success: Some(r.success),
                 penetration_mm: r.penetration_mm.is_finite().then_some(r.penetration_mm),
@@ -218,7 +219,7 @@ fn write_outputs(
 
 fn print_table(
     name: &str,
-    grasps: &[Vec<f64>],
+    grasps: &GraspSet,
     reports: &[EvalReport],
     timer: &Timer,
     files: &[PathBuf],

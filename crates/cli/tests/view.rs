@@ -267,7 +267,7 @@ fn a_file_of_several_objects_picks_the_mesh_by_name() {
     let names = ["ycb+pear", "test+box", "ycb+pear", "test+box", "test+box"];
     hand::io::GraspFile::new(
         &hand,
-        grasps(5),
+        &hand::GraspSet::from_rows(hand.dof(), grasps(5)).expect("grasp rows"),
         names.iter().map(|s| s.to_string()).collect(),
     )
     .write(&g)

@@ -30,7 +30,8 @@ fn refine_writes_the_same_grasps_refined_and_rejects_bad_inputs() {
         .iter()
         .map(|g| g.to_vec())
         .collect();
-    GraspFile::new(&hand, grasps.clone(), vec!["contactdb+apple".into(); 3])
+    let set = hand::GraspSet::from_rows(hand.dof(), &grasps).expect("grasp rows");
+    GraspFile::new(&hand, &set, vec!["contactdb+apple".into(); 3])
         .write(dir.join("in.json"))
         .expect("write input");
     let a = args(&dir, &data);

@@ -1,7 +1,7 @@
 //! The score ledger: every score an experiment computes, one JSON file per entry in a directory
 //! committed beside the reports (`docs/results/scores/` by default). A fresh clone rebuilds any
-//! report from its entries without training or sampling again, and a model trained in one
-//! session is paid for once, however many sessions later use its score.
+//! report from its entries without training or sampling again, and a model trained once is paid
+//! for once, however many later runs use its score.
 //!
 //! An entry is found by its key: the model's name, the [`ModelIdentity`] of its weights, the
 //! objects and the scoring. Each entry also records the fingerprint of the weights it was scored

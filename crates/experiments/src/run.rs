@@ -103,7 +103,7 @@ pub struct Setup {
     pub lambdas: Vec<f64>,
     /// Object scale factors of `object-size` (1: the objects as they are).
     pub scales: Vec<f64>,
-    /// Where scores are kept across runs and sessions.
+    /// Where scores are kept across runs.
     pub ledger: Ledger,
     /// Never train: a score that needs a model trained fails with
     /// [`ExperimentError::Untrained`] (`data-efficiency` lists it as pending instead).
@@ -171,7 +171,7 @@ const SCORE_HEADER: [&str; 9] = [
 /// Scores `kind` (trained on `fraction`; trained first if it is not yet) with `scoring`, re-using
 /// the score the ledger keeps for the same model, objects and scoring, so experiments that share a
 /// configuration (the canonical scores of `ood-poses`, `refinement`, `object-size`, the sweep's
-/// lambda = 0) pay for it once, in this session or any earlier one.
+/// lambda = 0) pay for it once, in this run or any earlier one.
 fn cached_score(setup: &Setup, kind: ModelKind, fraction: f64, scoring: &Scoring) -> Result<Score> {
     cached_score_on(setup, &setup.objects, kind, fraction, scoring)
 }

@@ -8,7 +8,7 @@ use crate::error::{ExperimentError, Result};
 use crate::objects::TestObject;
 use crate::pose::RigidTransform;
 use baselines::GraspGenerator;
-use hand::HandModel;
+use hand::{GraspSet, HandModel};
 use model::data::{name_hash, object_cloud};
 use model::{Guidance, PhysGuidance, SamplerOptions};
 use rand::SeedableRng;
@@ -218,9 +218,9 @@ fn object_field(object: &TestObject) -> Result<diffphys::ObjectField> {
 fn refine_grasps(
     hand: &HandModel,
     object: &TestObject,
-    grasps: &[Vec<f64>],
+    grasps: &GraspSet,
     iters: usize,
-) -> Result<Vec<Vec<f64>>> {
+) -> Result<GraspSet> {
     let field = object_field(object)?;
     let loss = diffphys::PhysLoss::new(&field, hand, diffphys::PhysConfig::refinement())
         .map_err(phys_error)?;
@@ -234,11 +234,14 @@ fn refine_grasps(
         ..Default::default()
     };
     let refined = diffphys::refine(&loss, &parsed, &options).map_err(phys_error)?;
-    Ok(refined
-        .into_iter()
-        .zip(grasps)
-        .map(|(r, g)| r.map_or_else(|_| g.clone(), |o| o.grasp.to_vec()))
-        .collect())
+    let mut out = GraspSet::new(grasps.dof());
+    for (r, g) in refined.into_iter().zip(grasps) {
+        match r {
+            Ok(o) => out.push(&o.grasp.to_vec())?,
+            Err(_) => out.push(g)?,
+        }
+    }
+    Ok(out)
 }
 
 /// Samples `scoring.sampling.n` grasps per object from `generator` and scores them.
@@ -287,7 +290,7 @@ pub fn score(
                 let field = object_field(object)?;
                 let phys = model::pipeline::guidance_loss(opts.guidance_penetration)?;
                 let loss = diffphys::PhysLoss::new(&field, hand, phys).map_err(phys_error)?;
-                let guidance = PhysGuidance::new(loss)?;
+                let guidance = PhysGuidance::new(loss);
                 iterative.sample_guided(&cloud, &opts, Some(&guidance as &dyn Guidance))?
             }
             Some(iterative) => iterative.sample_guided(&cloud, &opts, None)?,
@@ -302,7 +305,10 @@ pub fn score(
         let sample_seconds = start.elapsed().as_secs_f64();
         if let Some(t) = &pose {
             let back = t.inverse();
-            grasps.iter_mut().for_each(|g| *g = back.apply_grasp(g));
+            for g in grasps.iter_mut() {
+                let moved = back.apply_grasp(g);
+                g.copy_from_slice(&moved);
+            }
         }
         if scoring.refine_iters > 0 {
             grasps = refine_grasps(hand, object, &grasps, scoring.refine_iters)?;

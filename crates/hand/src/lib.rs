@@ -11,6 +11,7 @@ mod differentiable;
 mod error;
 mod geometry;
 mod grasp;
+mod grasp_set;
 mod hand_model;
 pub mod io;
 mod kinematics;
@@ -25,6 +26,7 @@ pub use differentiable::PointsJacobian;
 pub use error::{HandError, Result};
 pub use geometry::{LinkGeometry, Shape};
 pub use grasp::{Grasp, MULTIDEX_GRASP_LEN};
+pub use grasp_set::GraspSet;
 pub use hand_model::{
     HandModel, HandOptions, HandSurface, LinkPoint, MeshAxes, SurfaceBatch, DEFAULT_POINTS_PER_LINK,
 };

@@ -7,7 +7,7 @@ use common::{shared, tmp};
 use hand::io::{
     parse_npy, read_npy, GraspFile, MultiDexFile, MultiDexItem, NpyArray, Pickle, TorchFile,
 };
-use hand::{HandError, HandModel};
+use hand::{GraspSet, HandError, HandModel};
 
 fn sample_items(n: usize, ur: bool) -> Vec<MultiDexItem> {
     (0..n)
@@ -147,9 +147,10 @@ print('total', d['info']['num_total'])
 fn json_and_npz_round_trip_and_reorder_joints() {
     let hand = HandModel::shadowhand().unwrap();
     let items = sample_items(4, false);
+    let grasps = GraspSet::from_rows(24, items.iter().map(|i| &i.q)).unwrap();
     let mut file = GraspFile::new(
         &hand,
-        items.iter().map(|i| i.q.clone()).collect(),
+        &grasps,
         items.iter().map(|i| i.object.clone()).collect(),
     );
     file.extra
@@ -179,7 +180,7 @@ fn json_and_npz_round_trip_and_reorder_joints() {
     for g in &mut shuffled.grasps {
         g.swap(9, 32);
     }
-    assert_eq!(shuffled.grasps_for(&hand, "shuffled").unwrap(), file.grasps);
+    assert_eq!(shuffled.grasps_for(&hand, "shuffled").unwrap(), grasps);
 }
 
 fn assert_names(e: HandError, path: &std::path::Path, needle: &str) {
@@ -221,7 +222,8 @@ fn bad_grasp_files_give_clear_errors() {
     );
 
     let json = tmp("bad.json");
-    let mut file = GraspFile::new(&hand, vec![vec![0.0; 33]], vec!["ycb+lemon".into()]);
+    let one = GraspSet::from_flat(24, vec![0.0; 33]).unwrap();
+    let mut file = GraspFile::new(&hand, &one, vec!["ycb+lemon".into()]);
     file.joint_names[3] = "XXJ9".into();
     file.write(&json).unwrap();
     let e = GraspFile::read(&json)

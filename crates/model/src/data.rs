@@ -7,9 +7,9 @@
 //! `name/name.*`, or for MultiDex names `dataset+object` as `dataset/object/object.*`.
 
 use crate::error::{ModelError, Result};
-use crate::normalise::{centroid, grasp_len, GraspNormaliser};
+use crate::normalise::{centroid, GraspNormaliser};
 use hand::io::GraspFile;
-use hand::HandModel;
+use hand::{GraspSet, HandModel};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -21,7 +21,7 @@ const MESH_EXTENSIONS: [&str; 3] = ["stl", "obj", "ply"];
 pub struct RawObject {
     pub name: String,
     pub cloud: Vec<[f64; 3]>,
-    pub grasps: Vec<Vec<f64>>,
+    pub grasps: GraspSet,
 }
 
 /// One object's training data in the network frame.
@@ -316,17 +316,20 @@ pub fn load_selection(
     if files.is_empty() {
         return Err(ModelError::data(dir, "no grasp JSON files (*.json)"));
     }
-    let mut by_object: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
+    let mut by_object: BTreeMap<String, GraspSet> = BTreeMap::new();
     for f in &files {
         let file = GraspFile::read(f)?;
         let grasps = file.grasps_for(hand, &f.display().to_string())?;
-        for (g, o) in grasps.into_iter().zip(file.objects) {
+        for (g, o) in grasps.iter().zip(file.objects) {
             let admitted = match &splits {
                 Some(s) => s.get(&o).is_some_and(|split| selection.part.admits(split)),
                 None => true,
             };
             if admitted {
-                by_object.entry(o).or_default().push(g);
+                by_object
+                    .entry(o)
+                    .or_insert_with(|| GraspSet::new(hand.dof()))
+                    .push(g)?;
             }
         }
     }
@@ -353,11 +356,9 @@ pub fn load_selection(
             .map(|d| d.join("multidex").join("objects"))
             .unwrap_or_else(|| dir.join("meshes")),
     };
-    let d = grasp_len(hand.dof());
     by_object
         .into_iter()
         .map(|(name, grasps)| {
-            debug_assert!(grasps.iter().all(|g| g.len() == d));
             let mesh = geom::load_mesh(find_mesh(&meshes, &name)?)?;
             Ok(RawObject {
                 cloud: object_cloud(&mesh, &name, cloud_points, seed),

@@ -181,20 +181,10 @@ impl Ddpm {
 /// the ancestral sampler starts, and its fine steps at low noise are where a grasp's contacts are
 /// settled.
 ///
-/// Measured on the shipped model (10 test objects x 64 grasps, 10 steps, `isaac` / `strict` %,
-/// joint diversity; ancestral on all 100 steps: 59.8 / 34.2, 0.160 rad):
-///
-/// | timesteps | noise | isaac / strict | diversity |
-/// |---|---|---|---|
-/// | `floor(k T / n)` (90, 80, .., 0) | eta 1 | 39.7 / 24.4 | 0.175 |
-/// | evenly from 99 to 0 | eta 1 | 44.8 / 22.8 | 0.159 |
-/// | quadratic | eta 1 | 46.6 / 26.1 | 0.160 |
-/// | quadratic | eta 1.2 | 69.5 / 30.8 | 0.111 |
-/// | quadratic | eta 1.5 | 71.1 / 33.9 | 0.091 |
-/// | quadratic | DDPM's `sigma^2 = 1 - abar_t / abar_s` | 61.1 / 33.9 | 0.108 |
-///
-/// More noise than eta = 1 buys success with a third of the diversity, and eta > 1 leaves DDIM's
-/// family (the step's variance then exceeds `1 - abar_s`), so eta stays in [0, 1].
+/// The quadratic spacing gave the best `isaac` success of the unit-eta spacings tried on 10
+/// steps, at the ancestral sampler's diversity (docs/results/README.md, "Sampling"). More noise
+/// than eta = 1 buys success with a third of the diversity, and eta > 1 leaves DDIM's family (the
+/// step's variance then exceeds `1 - abar_s`), so eta stays in [0, 1].
 pub fn quadratic_timesteps(big_t: usize, n: usize) -> Vec<usize> {
     if n <= 1 {
         return vec![big_t.saturating_sub(1)];

@@ -1,14 +1,17 @@
-//! `Guidance`: the physics term of guided sampling, `grad L_phys` with respect to the 33-D grasp
+//! `Guidance`: the physics term of guided sampling, `grad L_phys` with respect to the grasps
 //! `[t, r6, q]` in the object frame (metres, radians), batched. The model depends only on this
 //! trait; [`PhysGuidance`] adapts `diffphys`'s [`PhysLoss`].
 
 use crate::error::{ModelError, Result};
 use diffphys::PhysLoss;
+use hand::GraspSet;
 
 /// A batched gradient of a loss on grasps.
 pub trait Guidance {
-    /// `dL/dg` for each grasp `g` (object frame).
-    fn grad(&self, grasps: &[[f32; 33]]) -> Result<Vec<[f32; 33]>>;
+    /// Joint coordinates of the hand whose grasps it takes.
+    fn dof(&self) -> usize;
+    /// `dL/dg` for each grasp `g` of `grasps` (object frame), in the same layout.
+    fn grad(&self, grasps: &GraspSet) -> Result<GraspSet>;
 }
 
 /// `L_phys` of `diffphys` (stability + range + joint-limit terms) as guidance.
@@ -17,45 +20,27 @@ pub struct PhysGuidance<'a> {
 }
 
 impl<'a> PhysGuidance<'a> {
-    /// Guidance by `loss` (its hand must have 24 joints).
-    pub fn new(loss: PhysLoss<'a>) -> Result<Self> {
-        if loss.hand().grasp_dim() != 33 {
-            return Err(ModelError::config(
-                "guidance",
-                format!(
-                    "needs a 33-D grasp, the hand has {}",
-                    loss.hand().grasp_dim()
-                ),
-            ));
-        }
-        Ok(Self { loss })
+    /// Guidance by `loss`.
+    pub fn new(loss: PhysLoss<'a>) -> Self {
+        Self { loss }
     }
 }
 
 impl Guidance for PhysGuidance<'_> {
-    fn grad(&self, grasps: &[[f32; 33]]) -> Result<Vec<[f32; 33]>> {
-        let flat: Vec<f64> = grasps.iter().flatten().map(|&v| f64::from(v)).collect();
+    fn dof(&self) -> usize {
+        self.loss.hand().dof()
+    }
+
+    fn grad(&self, grasps: &GraspSet) -> Result<GraspSet> {
         let evals = self
             .loss
-            .loss_and_grad_flat(&flat)
+            .loss_and_grad_flat(grasps.as_flat())
             .map_err(|e| ModelError::Guidance(e.to_string()))?;
-        evals
-            .into_iter()
-            .map(|e| {
-                let e = e.map_err(|e| ModelError::Guidance(e.to_string()))?;
-                let mut g = [0f32; 33];
-                if e.grad.len() != 33 {
-                    return Err(ModelError::shape(
-                        "physics gradient",
-                        "33 floats",
-                        e.grad.len().to_string(),
-                    ));
-                }
-                for (o, v) in g.iter_mut().zip(&e.grad) {
-                    *o = *v as f32;
-                }
-                Ok(g)
-            })
-            .collect()
+        let mut out = GraspSet::new(grasps.dof());
+        for e in evals {
+            let e = e.map_err(|e| ModelError::Guidance(e.to_string()))?;
+            out.push(&e.grad)?;
+        }
+        Ok(out)
     }
 }

@@ -15,6 +15,7 @@ use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device, Var};
 use gatr::ParamStore;
 use hand::io::{GraspFile, MultiDexFile, MultiDexItem};
+use hand::GraspSet;
 use hand::HandModel;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -107,7 +108,7 @@ pub struct TrainOutcome {
 /// What `sample` wrote.
 #[derive(Clone, Debug)]
 pub struct SampleOutcome {
-    pub grasps: Vec<Vec<f64>>,
+    pub grasps: GraspSet,
     pub json: PathBuf,
     pub pt: PathBuf,
     /// What the user should know about the result (an object outside the training sizes).
@@ -331,7 +332,7 @@ pub fn sample_for_mesh(
     hand: &Arc<HandModel>,
     (mesh, name): (&geom::Mesh, &str),
     opts: &SamplerOptions,
-) -> Result<Vec<Vec<f64>>> {
+) -> Result<GraspSet> {
     let cloud = object_cloud(mesh, name, ckpt.meta.model.cloud_points, opts.seed);
     sample_for_cloud(model, ckpt, hand, &cloud, Some(mesh), opts)
 }
@@ -348,7 +349,7 @@ pub fn sample_for_cloud(
     cloud: &[[f64; 3]],
     mesh: Option<&geom::Mesh>,
     opts: &SamplerOptions,
-) -> Result<Vec<Vec<f64>>> {
+) -> Result<GraspSet> {
     let phys = guidance_loss(opts.guidance_penetration)?;
     let sampler = Sampler::new(model, &ckpt.meta.normaliser)?;
     match mesh {
@@ -357,7 +358,7 @@ pub fn sample_for_cloud(
                 .map_err(|e| ModelError::Guidance(e.to_string()))?;
             let loss = diffphys::PhysLoss::new(&field, hand, phys)
                 .map_err(|e| ModelError::Guidance(e.to_string()))?;
-            let guidance = PhysGuidance::new(loss)?;
+            let guidance = PhysGuidance::new(loss);
             sampler.sample(cloud, opts, Some(&guidance as &dyn Guidance))
         }
         _ => sampler.sample(cloud, opts, None),
@@ -375,21 +376,16 @@ pub fn write_grasps(
     out: &Path,
     hand: &HandModel,
     object: &str,
-    grasps: &[Vec<f64>],
+    grasps: &GraspSet,
 ) -> Result<SampleOutcome> {
     std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, "cannot create", e))?;
     let json = out.join("grasps.json");
-    GraspFile::new(
-        hand,
-        grasps.to_vec(),
-        vec![object.to_string(); grasps.len()],
-    )
-    .write(&json)?;
+    GraspFile::new(hand, grasps, vec![object.to_string(); grasps.len()]).write(&json)?;
     let pt = out.join("grasps.pt");
     let items = grasps
         .iter()
         .map(|g| MultiDexItem {
-            q: g.clone(),
+            q: g.to_vec(),
             object: object.to_string(),
             robot: hand.name().to_string(),
             object_rotation: None,
@@ -397,7 +393,7 @@ pub fn write_grasps(
         .collect();
     MultiDexFile::new(hand.name(), items).write(&pt)?;
     Ok(SampleOutcome {
-        grasps: grasps.to_vec(),
+        grasps: grasps.clone(),
         json,
         pt,
         warnings: Vec::new(),

@@ -16,6 +16,7 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::Guidance;
 use crate::normalise::{centroid, grasp_len, GraspNormaliser};
+use hand::GraspSet;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Distribution;
@@ -49,13 +50,13 @@ pub struct SamplerOptions {
 
 impl Default for SamplerOptions {
     /// 64 grasps, seed 0, DDIM on 8 quadratically spaced steps with eta 1 (about 12 times faster
-    /// than the ancestral sampler on all T = 100 steps and at least as good with the shipped
-    /// model: docs/results/sampling.md), unguided; with a guidance weight, guidance on the steps
-    /// t < 20 with the paper's `L_phys`, each step clipped to 0.016 normalised units. The raw
-    /// gradient of `L_phys` reaches 1e3 and more where fingers sink into the object, so the clip,
-    /// not lambda, sets the step: 0.016 moves the root at most 0.42 mm per guided step at the
-    /// shipped model's length scale (0.026 m), each normalised joint by about 0.01 rad
-    /// (docs/results/sampling.md measures the clips).
+    /// than the ancestral sampler on all T = 100 steps, and at least as good with the shipped
+    /// model), unguided; with a guidance weight, guidance on the steps t < 20 with the paper's
+    /// `L_phys`, each step clipped to 0.016 normalised units. The raw gradient of `L_phys` reaches
+    /// 1e3 and more where fingers sink into the object, so the clip, not lambda, sets the step:
+    /// 0.016 moves the root at most 0.42 mm per guided step at the shipped model's length scale
+    /// (0.026 m), each normalised joint by about 0.01 rad. The measurements behind both choices
+    /// are in docs/results/README.md, "Sampling".
     fn default() -> Self {
         SamplerOptions {
             n: 64,
@@ -153,7 +154,7 @@ pub fn sample_grasps<E: From<ModelError>>(
     opts: &SamplerOptions,
     guidance: Option<&dyn Guidance>,
     predict: &NoisePredictor<E>,
-) -> std::result::Result<Vec<Vec<f64>>, E> {
+) -> std::result::Result<GraspSet, E> {
     let mut noise = seeded_noise(opts.seed);
     sample_grasps_with_noise(ddpm, norm, centroid, opts, guidance, predict, &mut noise)
 }
@@ -168,7 +169,7 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
     guidance: Option<&dyn Guidance>,
     predict: &NoisePredictor<E>,
     noise: &mut NoiseSource,
-) -> std::result::Result<Vec<Vec<f64>>, E> {
+) -> std::result::Result<GraspSet, E> {
     let clip_ok = opts.guidance_clip.is_none_or(|c| c > 0.0 && c.is_finite());
     if opts.batch == 0 || !opts.guidance.is_finite() || opts.guidance < 0.0 || !clip_ok {
         return Err(ModelError::config(
@@ -188,11 +189,19 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
         }
     };
     let d = grasp_len(norm.joints());
-    if guide.is_some() && d != 33 {
-        return Err(ModelError::config("sampler", "guidance needs 33-D grasps").into());
+    if let Some(g) = guide.filter(|g| g.dof() != norm.joints()) {
+        return Err(ModelError::config(
+            "sampler",
+            format!(
+                "guidance takes grasps of {} joints, the model samples {}",
+                g.dof(),
+                norm.joints()
+            ),
+        )
+        .into());
     }
     let timesteps = ddpm.timesteps(opts.method)?;
-    let mut out = Vec::with_capacity(opts.n);
+    let mut out = GraspSet::new(norm.joints());
     let mut left = opts.n;
     while left > 0 {
         let b = left.min(opts.batch);
@@ -219,7 +228,7 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
                         guidance_steps(&x0, g, norm, centroid, opts)?
                     }
                 };
-                for (m, s) in step.mean.chunks_exact_mut(33).zip(steps) {
+                for (m, s) in step.mean.chunks_exact_mut(d).zip(steps) {
                     for (m, s) in m.iter_mut().zip(s.iter().flatten()) {
                         *m -= *s as f32;
                     }
@@ -236,7 +245,10 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
                 .into());
             }
         }
-        out.extend(x.chunks_exact(d).map(|g| norm.decode_sample(g, centroid)));
+        for g in x.chunks_exact(d) {
+            out.push(&norm.decode_sample(g, centroid))
+                .map_err(|e| E::from(ModelError::from(e)))?;
+        }
     }
     Ok(out)
 }
@@ -265,29 +277,34 @@ fn guidance_steps(
     norm: &GraspNormaliser,
     c: [f64; 3],
     opts: &SamplerOptions,
-) -> Result<Vec<Option<[f64; 33]>>> {
-    let grasps: Vec<[f32; 33]> = at
-        .chunks_exact(33)
-        .map(|x| {
-            let g = norm.denormalise(x, c);
-            core::array::from_fn(|i| g[i] as f32)
-        })
-        .collect();
+) -> Result<Vec<Option<Vec<f64>>>> {
+    let d = grasp_len(norm.joints());
+    // the gradient is taken at the f32 grasp the network works with
+    let mut grasps = GraspSet::new(norm.joints());
+    for x in at.chunks_exact(d) {
+        let g: Vec<f64> = norm
+            .denormalise(x, c)
+            .iter()
+            .map(|&v| f64::from(v as f32))
+            .collect();
+        grasps.push(&g)?;
+    }
     let grads = guidance.grad(&grasps)?;
-    if grads.len() != grasps.len() {
+    if grads.len() != grasps.len() || grads.dof() != grasps.dof() {
         return Err(ModelError::shape(
             "guidance gradients",
-            format!("{} grasps", grasps.len()),
-            grads.len().to_string(),
+            format!("{} grasps of {} floats", grasps.len(), d),
+            format!("{} of {}", grads.len(), grads.width()),
         ));
     }
     Ok(grads
         .iter()
-        .zip(at.chunks_exact(33))
+        .zip(at.chunks_exact(d))
         .map(|(g, x)| {
             g.iter().all(|v| v.is_finite()).then(|| {
-                let pulled = norm.pullback(x, &g.map(f64::from));
-                let mut step: [f64; 33] = core::array::from_fn(|i| opts.guidance * pulled[i]);
+                let g32: Vec<f64> = g.iter().map(|&v| f64::from(v as f32)).collect();
+                let pulled = norm.pullback(x, &g32);
+                let mut step: Vec<f64> = pulled.iter().map(|p| opts.guidance * p).collect();
                 if let Some(clip) = opts.guidance_clip {
                     clip_step(&mut step, clip);
                 }
@@ -301,7 +318,7 @@ fn guidance_steps(
 /// two rotation columns (vectors under SO(3)) are scaled down to norm `<= clip`, each joint
 /// (an invariant scalar) is clamped to `+-clip`. Clipping the vector parts element by element
 /// would depend on the object's orientation and break the sampler's equivariance.
-fn clip_step(step: &mut [f64; 33], clip: f64) {
+fn clip_step(step: &mut [f64], clip: f64) {
     for v in step[..9].chunks_exact_mut(3) {
         let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
         if n > clip {
@@ -337,7 +354,7 @@ impl<'a> Sampler<'a> {
         cloud: &[[f64; 3]],
         opts: &SamplerOptions,
         guidance: Option<&dyn Guidance>,
-    ) -> Result<Vec<Vec<f64>>> {
+    ) -> Result<GraspSet> {
         let mut noise = seeded_noise(opts.seed);
         self.sample_with_noise(cloud, opts, guidance, &mut noise)
     }
@@ -350,7 +367,7 @@ impl<'a> Sampler<'a> {
         opts: &SamplerOptions,
         guidance: Option<&dyn Guidance>,
         noise: &mut NoiseSource,
-    ) -> Result<Vec<Vec<f64>>> {
+    ) -> Result<GraspSet> {
         let c = centroid(cloud);
         let points: Vec<[f32; 3]> = cloud
             .iter()

@@ -43,7 +43,8 @@ fn write_box_data(dir: &Path) {
         })
         .collect();
     let n = grasps.len();
-    hand::io::GraspFile::new(&hand(), grasps, vec!["box".into(); n])
+    let set = hand::GraspSet::from_rows(24, &grasps).unwrap();
+    hand::io::GraspFile::new(&hand(), &set, vec!["box".into(); n])
         .write(dir.join("box.json"))
         .unwrap();
 }

@@ -10,6 +10,7 @@ mod common;
 use candle_core::{DType, Device};
 use common::{cloud, hand, move_grasp, normaliser, rel_err, rng};
 use gatr::ParamStore;
+use hand::GraspSet;
 use model::{
     seeded_noise, GraspDenoiser, Guidance, ModelConfig, ModelError, Sampler, SamplerOptions,
     SamplingMethod,
@@ -24,21 +25,24 @@ struct Anchor {
 }
 
 impl Guidance for Anchor {
-    fn grad(&self, grasps: &[[f32; 33]]) -> Result<Vec<[f32; 33]>, ModelError> {
-        Ok(grasps
-            .iter()
-            .map(|g| {
-                let mut d = [0f32; 33];
-                for a in 0..3 {
-                    d[a] = (2.0 * (f64::from(g[a]) - self.p[a])) as f32;
-                    d[3 + a] = -self.w[a] as f32;
-                }
-                for (o, &q) in d[9..].iter_mut().zip(&g[9..]) {
-                    *o = 2.0 * (q - 0.1);
-                }
-                d
-            })
-            .collect())
+    fn dof(&self) -> usize {
+        24
+    }
+
+    fn grad(&self, grasps: &GraspSet) -> Result<GraspSet, ModelError> {
+        let mut out = GraspSet::new(grasps.dof());
+        for g in grasps {
+            let mut d = vec![0.0; g.len()];
+            for a in 0..3 {
+                d[a] = 2.0 * (g[a] - self.p[a]);
+                d[3 + a] = -self.w[a];
+            }
+            for (o, &q) in d[9..].iter_mut().zip(&g[9..]) {
+                *o = 2.0 * (q - 0.1);
+            }
+            out.push(&d)?;
+        }
+        Ok(out)
     }
 }
 

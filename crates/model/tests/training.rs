@@ -3,6 +3,7 @@
 mod common;
 
 use common::{hand, tiny_raw};
+use hand::GraspSet;
 use model::checkpoint::{Checkpoint, MODEL_FILE};
 use model::pipeline::load_denoiser;
 use model::progress::Silent;
@@ -102,11 +103,25 @@ fn tiny_model_overfits_tiny_dataset() {
 struct PullJoints(Vec<f32>);
 
 impl Guidance for PullJoints {
-    fn grad(&self, grasps: &[[f32; 33]]) -> model::Result<Vec<[f32; 33]>> {
-        Ok(grasps
-            .iter()
-            .map(|g| core::array::from_fn(|i| if i >= 9 { g[i] - self.0[i - 9] } else { 0.0 }))
-            .collect())
+    fn dof(&self) -> usize {
+        self.0.len()
+    }
+
+    fn grad(&self, grasps: &GraspSet) -> model::Result<GraspSet> {
+        let mut out = GraspSet::new(grasps.dof());
+        for g in grasps {
+            let d: Vec<f64> = (0..g.len())
+                .map(|i| {
+                    if i >= 9 {
+                        g[i] - f64::from(self.0[i - 9])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            out.push(&d)?;
+        }
+        Ok(out)
     }
 }
 
@@ -128,7 +143,7 @@ fn guidance_descends_the_loss_and_checkpoints_load() {
         .zip(&norm.joint_upper)
         .map(|(lo, hi)| (lo + 0.3 * (hi - lo)) as f32)
         .collect();
-    let dist = |g: &[Vec<f64>]| {
+    let dist = |g: &GraspSet| {
         g.iter()
             .map(|g| {
                 g[9..]
@@ -175,8 +190,15 @@ fn guidance_descends_the_loss_and_checkpoints_load() {
 struct NanGradient;
 
 impl Guidance for NanGradient {
-    fn grad(&self, grasps: &[[f32; 33]]) -> model::Result<Vec<[f32; 33]>> {
-        Ok(vec![[f32::NAN; 33]; grasps.len()])
+    fn dof(&self) -> usize {
+        24
+    }
+
+    fn grad(&self, grasps: &GraspSet) -> model::Result<GraspSet> {
+        Ok(GraspSet::from_flat(
+            grasps.dof(),
+            vec![f64::NAN; grasps.as_flat().len()],
+        )?)
     }
 }
 

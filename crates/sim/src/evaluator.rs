@@ -183,17 +183,19 @@ impl Evaluator {
         }
     }
 
-    /// Evaluates `grasps` (indexed from `first_index`) on `object` in parallel, in input order.
-    pub fn evaluate(
+    /// Evaluates `grasps` (a [`hand::GraspSet`], or raw rows of any length, each checked by
+    /// [`Evaluator::evaluate_one`]; indexed from `first_index`) on `object` in parallel, in input
+    /// order.
+    pub fn evaluate<G: AsRef<[f64]> + Sync>(
         &self,
         object: &ObjectModel,
-        grasps: &[Vec<f64>],
+        grasps: impl IntoIterator<Item = G>,
         first_index: usize,
     ) -> Vec<GraspReport> {
-        grasps
-            .par_iter()
+        let rows: Vec<G> = grasps.into_iter().collect();
+        rows.par_iter()
             .enumerate()
-            .map(|(k, g)| self.evaluate_one(object, first_index + k, g))
+            .map(|(k, g)| self.evaluate_one(object, first_index + k, g.as_ref()))
             .collect()
     }
 }

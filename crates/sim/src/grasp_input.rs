@@ -13,9 +13,10 @@ use serde_json::Value;
 
 use crate::error::{Result, SimError};
 
-/// Grasps as read, with the object each names (when the file names them).
+/// Grasps as read, with the object each names (when the file names them). The rows are not yet
+/// checked: one may be short or hold NaN, and the evaluator turns it into that grasp's error.
 #[derive(Debug, Clone, PartialEq)]
-pub struct GraspSet {
+pub struct GraspInput {
     pub grasps: Vec<Vec<f64>>,
     pub objects: Vec<Option<String>>,
 }
@@ -28,7 +29,7 @@ fn file_error(path: &Path, message: impl Into<String>) -> SimError {
 }
 
 /// Reads `path` by its extension (`.json`, `.npz`, `.npy`, `.pt`) for `hand`.
-pub fn read_grasps(path: &Path, hand: &HandModel) -> Result<GraspSet> {
+pub fn read_grasps(path: &Path, hand: &HandModel) -> Result<GraspInput> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -39,17 +40,12 @@ pub fn read_grasps(path: &Path, hand: &HandModel) -> Result<GraspSet> {
         "npz" => read_npz_set(path, hand),
         "npy" => {
             let array = read_npy(path).map_err(|e| file_error(path, e.to_string()))?;
-            let (grasps, _) = rows(path, array)?;
-            let n = grasps.len();
-            Ok(GraspSet {
-                grasps,
-                objects: vec![None; n],
-            })
+            rows(path, array)
         }
         "pt" => {
             let file = MultiDexFile::read(path, hand.grasp_dim())
                 .map_err(|e| file_error(path, e.to_string()))?;
-            Ok(GraspSet {
+            Ok(GraspInput {
                 objects: file.items.iter().map(|i| Some(i.object.clone())).collect(),
                 grasps: file.items.into_iter().map(|i| i.q).collect(),
             })
@@ -63,11 +59,16 @@ pub fn read_grasps(path: &Path, hand: &HandModel) -> Result<GraspSet> {
     }
 }
 
-fn rows(path: &Path, array: NpyArray) -> Result<(Vec<Vec<f64>>, usize)> {
+/// The rows of a numeric array `[..., N, D]`, naming no objects.
+fn rows(path: &Path, array: NpyArray) -> Result<GraspInput> {
     match array {
         NpyArray::Numeric { shape, data } if shape.len() >= 2 && shape[shape.len() - 1] > 0 => {
             let d = shape[shape.len() - 1];
-            Ok((data.chunks(d).map(<[f64]>::to_vec).collect(), d))
+            let grasps: Vec<_> = data.chunks(d).map(<[f64]>::to_vec).collect();
+            Ok(GraspInput {
+                objects: vec![None; grasps.len()],
+                grasps,
+            })
         }
         NpyArray::Numeric { shape, .. } => Err(file_error(
             path,
@@ -79,12 +80,7 @@ fn rows(path: &Path, array: NpyArray) -> Result<(Vec<Vec<f64>>, usize)> {
 
 /// Reorders each row's joints from the file's `names` to the hand's order; rows of the wrong length are
 /// kept as they are (the evaluator rejects them).
-fn reorder(
-    path: &Path,
-    hand: &HandModel,
-    names: &[String],
-    grasps: Vec<Vec<f64>>,
-) -> Result<Vec<Vec<f64>>> {
+fn reorder(path: &Path, hand: &HandModel, names: &[String], grasps: &mut [Vec<f64>]) -> Result<()> {
     let hand_names = hand.joint_names();
     let perm: Vec<usize> = names
         .iter()
@@ -118,19 +114,13 @@ fn reorder(
             ),
         ));
     }
-    Ok(grasps
-        .into_iter()
-        .map(|g| {
-            if g.len() != 9 + perm.len() {
-                return g;
-            }
-            let mut out = g.clone();
-            for (k, &j) in perm.iter().enumerate() {
-                out[9 + j] = g[9 + k];
-            }
-            out
-        })
-        .collect())
+    for g in grasps.iter_mut().filter(|g| g.len() == 9 + perm.len()) {
+        let file_order = g.clone();
+        for (k, &j) in perm.iter().enumerate() {
+            g[9 + j] = file_order[9 + k];
+        }
+    }
+    Ok(())
 }
 
 fn number(v: &Value) -> f64 {
@@ -145,7 +135,7 @@ fn number(v: &Value) -> f64 {
     }
 }
 
-fn read_json(path: &Path, hand: &HandModel) -> Result<GraspSet> {
+fn read_json(path: &Path, hand: &HandModel) -> Result<GraspInput> {
     let text = std::fs::read_to_string(path).map_err(|e| SimError::Io {
         path: path.to_path_buf(),
         action: "cannot read",
@@ -165,7 +155,7 @@ fn read_json(path: &Path, hand: &HandModel) -> Result<GraspSet> {
         .get("grasps")
         .and_then(Value::as_array)
         .ok_or_else(|| file_error(path, "no \"grasps\" array"))?;
-    let grasps: Vec<Vec<f64>> = rows
+    let mut grasps: Vec<_> = rows
         .iter()
         .map(|r| {
             r.as_array()
@@ -173,16 +163,13 @@ fn read_json(path: &Path, hand: &HandModel) -> Result<GraspSet> {
                 .unwrap_or_default()
         })
         .collect();
-    let grasps = match root.get("joint_names").and_then(Value::as_array) {
-        Some(names) => {
-            let names: Vec<String> = names
-                .iter()
-                .map(|n| n.as_str().unwrap_or("").to_string())
-                .collect();
-            reorder(path, hand, &names, grasps)?
-        }
-        None => grasps,
-    };
+    if let Some(names) = root.get("joint_names").and_then(Value::as_array) {
+        let names: Vec<String> = names
+            .iter()
+            .map(|n| n.as_str().unwrap_or("").to_string())
+            .collect();
+        reorder(path, hand, &names, &mut grasps)?;
+    }
     let objects = match root.get("objects").and_then(Value::as_array) {
         Some(o) if o.len() == grasps.len() => {
             o.iter().map(|v| v.as_str().map(str::to_string)).collect()
@@ -195,26 +182,25 @@ fn read_json(path: &Path, hand: &HandModel) -> Result<GraspSet> {
         }
         None => vec![None; grasps.len()],
     };
-    Ok(GraspSet { grasps, objects })
+    Ok(GraspInput { grasps, objects })
 }
 
-fn read_npz_set(path: &Path, hand: &HandModel) -> Result<GraspSet> {
+fn read_npz_set(path: &Path, hand: &HandModel) -> Result<GraspInput> {
     let mut grasps = None;
     let mut objects = None;
     let mut names = None;
     for (name, array) in read_npz(path).map_err(|e| file_error(path, e.to_string()))? {
         match (name.as_str(), array) {
-            ("grasps", a) => grasps = Some(rows(path, a)?.0),
+            ("grasps", a) => grasps = Some(rows(path, a)?.grasps),
             ("objects", NpyArray::Strings { data, .. }) => objects = Some(data),
             ("joint_names", NpyArray::Strings { data, .. }) => names = Some(data),
             _ => {}
         }
     }
-    let grasps = grasps.ok_or_else(|| file_error(path, "no \"grasps\" array"))?;
-    let grasps = match names {
-        Some(n) => reorder(path, hand, &n, grasps)?,
-        None => grasps,
-    };
+    let mut grasps = grasps.ok_or_else(|| file_error(path, "no \"grasps\" array"))?;
+    if let Some(n) = names {
+        reorder(path, hand, &n, &mut grasps)?;
+    }
     let objects = match objects {
         Some(o) if o.len() == grasps.len() => o.into_iter().map(Some).collect(),
         Some(o) => {
@@ -225,5 +211,5 @@ fn read_npz_set(path: &Path, hand: &HandModel) -> Result<GraspSet> {
         }
         None => vec![None; grasps.len()],
     };
-    Ok(GraspSet { grasps, objects })
+    Ok(GraspInput { grasps, objects })
 }

@@ -168,8 +168,8 @@ pub fn run_eval(args: &EvalJob) -> Result<EvalReport> {
         .collect::<Result<Vec<_>>>()?;
     let mut rows: Vec<GraspReport> = Vec::with_capacity(set.grasps.len());
     for (object, indices) in &objects {
-        let grasps: Vec<Vec<f64>> = indices.iter().map(|&i| set.grasps[i].clone()).collect();
-        let mut out = evaluator.evaluate(object, &grasps, 0);
+        let grasps = indices.iter().map(|&i| set.grasps[i].as_slice());
+        let mut out = evaluator.evaluate(object, grasps, 0);
         for (row, &i) in out.iter_mut().zip(indices.iter()) {
             row.index = i;
         }

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use hand::io::{GraspFile, MultiDexFile, MultiDexItem};
+use hand::GraspSet;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SynthError};
@@ -95,7 +96,7 @@ pub fn write_dataset(
     command: &str,
     out: &Path,
 ) -> Result<(Manifest, Vec<PathBuf>)> {
-    let mut grasps = Vec::new();
+    let mut grasps = GraspSet::new(hand.dof());
     let mut names = Vec::new();
     let mut entries = Vec::new();
     let mut objects = Vec::new();
@@ -127,7 +128,7 @@ pub fn write_dataset(
             diversity_rad: sim::metrics::diversity(&joints),
         });
         for (g, a, c) in kept {
-            grasps.push(g.to_vec());
+            grasps.push(g)?;
             names.push(p.task.name.clone());
             let strict = a.strict.as_ref();
             entries.push(GraspEntry {
@@ -183,7 +184,7 @@ pub fn write_dataset(
         .iter()
         .zip(&names)
         .map(|(g, n)| MultiDexItem {
-            q: g.clone(),
+            q: g.to_vec(),
             object: n.clone(),
             robot: "shadowhand".into(),
             object_rotation: None,
@@ -191,7 +192,7 @@ pub fn write_dataset(
         .collect();
     MultiDexFile::new("shadowhand", items).write(&pt)?;
     let json = out.join("grasps.json");
-    let file = GraspFile::new(hand, grasps, names);
+    let file = GraspFile::new(hand, &grasps, names);
     write_json(&json, &file)?;
     let man = out.join("manifest.json");
     write_json(&man, &manifest)?;

@@ -11,6 +11,7 @@ use std::time::Instant;
 
 use geom::vec3::{from_f32, Vec3};
 use geom::{load_mesh, sample_surface, SdfCache, SdfOptions};
+use hand::GraspSet;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -381,7 +382,7 @@ impl SynthJob {
         };
         let max_attempts = self.config.max_attempts_per_grasp * task.target;
         let mut prepared: Option<PreparedObject> = None;
-        let mut unique: Vec<Vec<f64>> = Vec::new();
+        let mut unique = GraspSet::new(self.hand.model.dof());
         while !p.complete {
             let rec = match self.read_chunk(&task.name, p.chunks)? {
                 Some(r) => r,
@@ -404,15 +405,17 @@ impl SynthJob {
             for a in rec.attempts {
                 p.attempts += 1;
                 p.prefiltered += a.prefilter as usize;
-                let Some(g) = a.grasp.clone() else { continue };
+                let Some(g) = a.grasp.as_deref() else {
+                    continue;
+                };
                 p.isaac_passed += 1;
                 if unique
                     .iter()
-                    .any(|u| near_duplicate(&self.hand.model, u, &g, &self.config.dedup))
+                    .any(|u| near_duplicate(&self.hand.model, u, g, &self.config.dedup))
                 {
                     continue;
                 }
-                unique.push(g);
+                unique.push(g)?;
                 if p.kept.len() < task.target {
                     p.kept.push((rec.chunk, a));
                 }

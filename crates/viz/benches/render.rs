@@ -29,7 +29,8 @@ fn bench(c: &mut Criterion) {
     c.bench_function("render_grasp 1024x768 ss2", |b| {
         b.iter(|| render_grasp_with(&object, &hand, &meshes, &g[0], View::Auto, &options))
     });
-    let viewer = ViewerGrasp::numbered(&g);
+    let set = hand::GraspSet::from_rows(hand.dof(), &g).expect("grasp rows");
+    let viewer = ViewerGrasp::numbered(&set);
     c.bench_function("viewer page 64 grasps", |b| {
         b.iter(|| viewer_html("bench", &object, &hand, &viewer))
     });

@@ -46,11 +46,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let max_objects: usize = args.get(4).map_or(Ok(12), |s| s.parse())?;
     let columns: usize = args.get(5).map_or(Ok(8), |s| s.parse())?;
     let hand = HandModel::shadowhand()?;
-    let mut grasps = Vec::new();
+    let mut grasps = hand::GraspSet::new(hand.dof());
     let mut objects = Vec::new();
     for path in args[0].split(',') {
         let file = GraspFile::read(path)?;
-        grasps.extend(file.grasps_for(&hand, path)?);
+        grasps.extend(&file.grasps_for(&hand, path)?)?;
         objects.extend(file.objects);
     }
     let mut by_object: BTreeMap<&str, Vec<usize>> = BTreeMap::new();

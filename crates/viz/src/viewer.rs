@@ -69,13 +69,13 @@ pub struct ViewerGrasp {
 
 impl ViewerGrasp {
     /// Grasps numbered by position, without evaluation results.
-    pub fn numbered(grasps: &[Vec<f64>]) -> Vec<ViewerGrasp> {
+    pub fn numbered(grasps: &hand::GraspSet) -> Vec<ViewerGrasp> {
         grasps
             .iter()
             .enumerate()
             .map(|(index, g)| ViewerGrasp {
                 index,
-                values: g.clone(),
+                values: g.to_vec(),
                 info: None,
             })
             .collect()

@@ -68,7 +68,13 @@ pub fn tiny_raw(seed: u64, objects: usize, grasps: usize, points: usize) -> Vec<
             RawObject {
                 name: format!("object{i}"),
                 cloud: cloud(&mut r, points, centre),
-                grasps: (0..grasps).map(|_| grasp(&mut r, centre)).collect(),
+                grasps: hand::GraspSet::from_rows(
+                    24,
+                    (0..grasps)
+                        .map(|_| grasp(&mut r, centre))
+                        .collect::<Vec<_>>(),
+                )
+                .expect("grasp rows"),
             }
         })
         .collect()

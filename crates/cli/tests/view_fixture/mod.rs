@@ -61,7 +61,8 @@ pub fn write_grasps(dir: &Path, grasps: Vec<Vec<f64>>, name: &str) -> PathBuf {
     let hand = hand::HandModel::shadowhand().expect("hand");
     let path = dir.join("grasps.json");
     let objects = vec![name.to_string(); grasps.len()];
-    hand::io::GraspFile::new(&hand, grasps, objects)
+    let set = hand::GraspSet::from_rows(hand.dof(), &grasps).expect("grasp rows");
+    hand::io::GraspFile::new(&hand, &set, objects)
         .write(&path)
         .expect("grasp file");
     path

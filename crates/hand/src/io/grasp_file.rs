@@ -7,6 +7,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{HandError, Result};
+use crate::grasp_set::GraspSet;
 use crate::hand_model::HandModel;
 use geom::npy::{npy_f64, npy_strings, read_npz, write_npz, NpyArray};
 
@@ -26,12 +27,13 @@ pub struct GraspFile {
 }
 
 impl GraspFile {
-    /// A file for `hand` (joint names in its coordinate order).
-    pub fn new(hand: &HandModel, grasps: Vec<Vec<f64>>, objects: Vec<String>) -> Self {
+    /// A file of `grasps` of `hand` (joint names in its coordinate order), `objects[i]` the
+    /// object of grasp `i`.
+    pub fn new(hand: &HandModel, grasps: &GraspSet, objects: Vec<String>) -> Self {
         GraspFile {
             layout: LAYOUT_MULTIDEX33.into(),
             joint_names: hand.joint_names().iter().map(|s| s.to_string()).collect(),
-            grasps,
+            grasps: grasps.iter().map(<[f64]>::to_vec).collect(),
             objects,
             extra: Default::default(),
         }
@@ -84,9 +86,9 @@ impl GraspFile {
         Ok(())
     }
 
-    /// The grasps as flat `[t, r6, q]` vectors in `hand`'s joint order: the file's joints may come in any
-    /// order but must be exactly the hand's (an unknown or missing name is an error).
-    pub fn grasps_for(&self, hand: &HandModel, source: &str) -> Result<Vec<Vec<f64>>> {
+    /// The grasps in `hand`'s joint order: the file's joints may come in any order but must be
+    /// exactly the hand's (an unknown or missing name is an error).
+    pub fn grasps_for(&self, hand: &HandModel, source: &str) -> Result<GraspSet> {
         let names = hand.joint_names();
         let known = || names.join(", ");
         let mut perm = Vec::with_capacity(names.len());
@@ -108,18 +110,16 @@ impl GraspFile {
                 "none".to_string(),
             ));
         }
-        Ok(self
-            .grasps
-            .iter()
-            .map(|g| {
-                let mut out = g[..9].to_vec();
-                out.resize(9 + names.len(), 0.0);
-                for (k, &j) in perm.iter().enumerate() {
-                    out[9 + j] = g[9 + k];
-                }
-                out
-            })
-            .collect())
+        let mut set = GraspSet::new(names.len());
+        let mut out = vec![0.0; 9 + names.len()];
+        for g in &self.grasps {
+            out[..9].copy_from_slice(&g[..9]);
+            for (k, &j) in perm.iter().enumerate() {
+                out[9 + j] = g[9 + k];
+            }
+            set.push(&out)?;
+        }
+        Ok(set)
     }
 
     /// Writes the grasps as `.npz`: `grasps` (`<f8`, `[N, 9 + n]`), `objects` and `joint_names` (`<U`).

@@ -72,7 +72,7 @@ pub fn tiny_raw(seed: u64, objects: usize, grasps: usize, points: usize) -> Vec<
         .map(|i| {
             let centre = [0.01 * i as f64, -0.02, 0.03];
             let cloud = cloud(&mut r, points, centre);
-            let grasps = (0..grasps)
+            let rows: Vec<Vec<f64>> = (0..grasps)
                 .map(|_| {
                     let mut g = grasp(&mut r, centre);
                     let m = rotation(&mut r);
@@ -80,6 +80,7 @@ pub fn tiny_raw(seed: u64, objects: usize, grasps: usize, points: usize) -> Vec<
                     g
                 })
                 .collect();
+            let grasps = hand::GraspSet::from_rows(24, &rows).expect("grasp rows");
             RawObject {
                 name: format!("object{i}"),
                 cloud,
