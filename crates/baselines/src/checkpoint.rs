@@ -5,16 +5,15 @@
 //! * `model.safetensors`: the (EMA) weights under the network's parameter names;
 //! * `train_state.safetensors` (written by training): what an exact resume needs besides.
 //!
-//! Writing is atomic: both files go to `OUT/.checkpoint.tmp/`, the old directory is renamed to
-//! `OUT/.checkpoint.old/`, the new one into place, and the old one removed; a reader that finds
-//! only `.checkpoint.old` (a kill between the two renames) uses it. (GAGrasp's own checkpoints,
-//! `model::Checkpoint`, have the same layout; opening one here is refused with a message saying
-//! so.)
+//! The directory is written and found as GAGrasp's own checkpoints are
+//! (`model::checkpoint::write_dir`, atomic); opening a GAGrasp checkpoint here is refused with a
+//! message saying so. The training state holds the raw parameters (`param.NAME`), AdamW moments
+//! (`adam_m.NAME`, `adam_v.NAME`) and `meta.step`, for an exact resume.
 
 use crate::baseline::{Baseline, BaselineConfig};
 use crate::error::{BaselineError, Result};
 use crate::latent_prior::LatentPrior;
-use candle_core::{DType, Device, Tensor, Var};
+use candle_core::{DType, Tensor, Var};
 use model::{GraspNormaliser, TrainConfig};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -22,17 +21,7 @@ use std::path::{Path, PathBuf};
 
 /// The checkpoint format version.
 pub const FORMAT: u32 = 1;
-/// The checkpoint directory's name inside the output directory.
-pub const DIR: &str = "checkpoint";
-const TMP: &str = ".checkpoint.tmp";
-const OLD: &str = ".checkpoint.old";
-/// The JSON config's file name.
-pub const CONFIG_FILE: &str = "config.json";
-/// The weights' file name.
-pub const MODEL_FILE: &str = "model.safetensors";
-/// The training state's file name: raw parameters (`param.NAME`), AdamW moments (`adam_m.NAME`,
-/// `adam_v.NAME`) and `meta.step`, for an exact resume.
-pub const STATE_FILE: &str = "train_state.safetensors";
+pub use model::checkpoint::{CONFIG_FILE, DIR, MODEL_FILE, STATE_FILE};
 
 /// What `config.json` holds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -74,13 +63,6 @@ impl BaselineMeta {
     }
 }
 
-fn io<'a>(
-    path: &'a Path,
-    action: &'static str,
-) -> impl FnOnce(std::io::Error) -> BaselineError + 'a {
-    move |e| BaselineError::io(path, action, e)
-}
-
 /// Writes `meta` and `weights` (parameter name, tensor) into `out/checkpoint` atomically;
 /// returns the checkpoint directory.
 pub fn save(out: &Path, meta: &BaselineMeta, weights: &[(String, Tensor)]) -> Result<PathBuf> {
@@ -95,55 +77,21 @@ pub fn save_with_state(
     weights: &[(String, Tensor)],
     state: &[(String, Tensor)],
 ) -> Result<PathBuf> {
-    std::fs::create_dir_all(out).map_err(io(out, "cannot create"))?;
-    let tmp = out.join(TMP);
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(io(&tmp, "cannot remove"))?;
-    }
-    std::fs::create_dir_all(&tmp).map_err(io(&tmp, "cannot create"))?;
-    let map: HashMap<String, Tensor> = weights.iter().cloned().collect();
-    let model = tmp.join(MODEL_FILE);
-    candle_core::safetensors::save(&map, &model)
-        .map_err(|e| BaselineError::checkpoint(&model, format!("cannot write: {e}")))?;
-    if !state.is_empty() {
-        let map: HashMap<String, Tensor> = state.iter().cloned().collect();
-        let file = tmp.join(STATE_FILE);
-        candle_core::safetensors::save(&map, &file)
-            .map_err(|e| BaselineError::checkpoint(&file, format!("cannot write: {e}")))?;
-    }
     let json = serde_json::to_string_pretty(meta)
         .map_err(|e| BaselineError::config("checkpoint config", e.to_string()))?;
-    geom::write_atomic(&tmp.join(CONFIG_FILE), json.as_bytes())?;
-    let (dir, old) = (out.join(DIR), out.join(OLD));
-    if old.exists() {
-        std::fs::remove_dir_all(&old).map_err(io(&old, "cannot remove"))?;
+    let mut files = vec![(MODEL_FILE, weights.iter().cloned().collect())];
+    if !state.is_empty() {
+        files.push((STATE_FILE, state.iter().cloned().collect()));
     }
-    if dir.exists() {
-        std::fs::rename(&dir, &old).map_err(io(&dir, "cannot move aside"))?;
-    }
-    std::fs::rename(&tmp, &dir).map_err(io(&tmp, "cannot move into place"))?;
-    if old.exists() {
-        std::fs::remove_dir_all(&old).map_err(io(&old, "cannot remove"))?;
-    }
-    Ok(dir)
-}
-
-/// The checkpoint directory at `path`: a checkpoint directory itself or an output directory
-/// holding one.
-pub fn find(path: &Path) -> Result<PathBuf> {
-    [path.to_path_buf(), path.join(DIR), path.join(OLD)]
-        .into_iter()
-        .find(|d| d.join(CONFIG_FILE).is_file())
-        .ok_or_else(|| {
-            BaselineError::checkpoint(path, format!("no {CONFIG_FILE} here or in {DIR}/"))
-        })
+    Ok(model::checkpoint::write_dir(out, &json, &files)?)
 }
 
 /// Reads the checkpoint's `config.json`.
 pub fn read_meta(path: &Path) -> Result<(PathBuf, BaselineMeta)> {
-    let dir = find(path)?;
+    let dir = model::checkpoint::find_dir(path)?;
     let cfg = dir.join(CONFIG_FILE);
-    let text = std::fs::read_to_string(&cfg).map_err(io(&cfg, "cannot read"))?;
+    let text =
+        std::fs::read_to_string(&cfg).map_err(|e| BaselineError::io(&cfg, "cannot read", e))?;
     let value: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| BaselineError::checkpoint(&cfg, format!("invalid JSON: {e}")))?;
     if value.get("baseline").is_none() && value.get("model").is_some() {
@@ -164,15 +112,6 @@ pub fn read_meta(path: &Path) -> Result<(PathBuf, BaselineMeta)> {
     Ok((dir, meta))
 }
 
-/// The tensors of `file` (a safetensors file of a checkpoint directory).
-pub fn read_tensors(file: &Path) -> Result<HashMap<String, Tensor>> {
-    if !file.is_file() {
-        return Err(BaselineError::checkpoint(file, "file missing"));
-    }
-    candle_core::safetensors::load(file, &Device::Cpu)
-        .map_err(|e| BaselineError::checkpoint(file, format!("corrupt safetensors: {e}")))
-}
-
 /// Takes `prefix + name` for each of `targets` from `tensors` (read from `file`), each checked for
 /// presence, shape and finiteness, as f32; `kind` names the model in the errors.
 pub fn take(
@@ -182,40 +121,14 @@ pub fn take(
     targets: &[(String, Var)],
     kind: &str,
 ) -> Result<Vec<Tensor>> {
-    targets
-        .iter()
-        .map(|(name, var)| {
-            let key = format!("{prefix}{name}");
-            let t = tensors.remove(&key).ok_or_else(|| {
-                BaselineError::checkpoint(
-                    file,
-                    format!("tensor {key} of the {kind} model is missing"),
-                )
-            })?;
-            if t.dims() != var.dims() {
-                return Err(BaselineError::checkpoint(
-                    file,
-                    format!(
-                        "tensor {key} has shape {:?}, the {kind} config expects {:?}",
-                        t.dims(),
-                        var.dims()
-                    ),
-                ));
-            }
-            let t = t.to_dtype(DType::F32)?;
-            if t.flatten_all()?
-                .to_vec1::<f32>()?
-                .iter()
-                .any(|v| !v.is_finite())
-            {
-                return Err(BaselineError::checkpoint(
-                    file,
-                    format!("tensor {key} holds NaN or infinite values"),
-                ));
-            }
-            Ok(t)
-        })
-        .collect()
+    Ok(model::checkpoint::take_tensors(
+        file,
+        tensors,
+        prefix,
+        targets,
+        DType::F32,
+        &format!("{kind} model"),
+    )?)
 }
 
 /// Loads the baseline checkpointed at `path` for a hand with joints `joint_names`: the
@@ -228,18 +141,12 @@ pub fn load(path: &Path, joint_names: &[String]) -> Result<Baseline> {
     model
         .set_latent_prior(meta.latent_prior.clone())
         .map_err(|e| BaselineError::checkpoint(dir.join(CONFIG_FILE), e.to_string()))?;
-    let file = dir.join(MODEL_FILE);
-    let mut tensors = read_tensors(&file)?;
     let kind = meta.baseline.kind();
-    let weights = take(&file, &mut tensors, "", model.params(), kind)?;
-    if let Some(extra) = tensors.keys().min() {
-        return Err(BaselineError::checkpoint(
-            &file,
-            format!("tensor {extra} is not a parameter of the {kind} model"),
-        ));
-    }
-    for ((_, var), t) in model.params().iter().zip(weights) {
-        var.set(&t)?;
-    }
+    model::checkpoint::load_params(
+        &dir.join(MODEL_FILE),
+        model.params(),
+        DType::F32,
+        &format!("{kind} model"),
+    )?;
     Ok(model)
 }

@@ -1,4 +1,4 @@
-//! `FfhnetLike`: FFHNet's grasp generator (Mayer et al. 2022, FFHGenerator; PEERS.md section 4), a
+//! `FfhnetLike`: FFHNet's grasp generator (Mayer et al. 2022, FFHGenerator; Mayer et al. 2022), a
 //! conditional VAE on basis-point-set features of the object cloud, for the project's 33-D grasp
 //! in GAGrasp's normalised centroid frame.
 //!
@@ -83,7 +83,7 @@ pub struct FfhnetConfig {
 }
 
 impl FfhnetConfig {
-    /// FFHNet's sizes (PEERS.md 4): 4096 basis points, latent 5, blocks 256 -> 512, its loss
+    /// FFHNet's sizes (Mayer et al. 2022): 4096 basis points, latent 5, blocks 256 -> 512, its loss
     /// weights, random-pose augmentation on; 13.99 M parameters. The basis ball has radius
     /// 0.15 m about the cloud centroid: 51 of the 56 MultiDex objects lie inside it (largest
     /// vertex distance from the vertex mean: median 0.071 m, hammer 0.233 m).

@@ -1,5 +1,5 @@
 //! A PointNet++ single-scale-grouping encoder of the object cloud (Qi et al. 2017, "PointNet++",
-//! section 3.2), as SceneDiffuser's scene model uses it (PEERS.md section 1.2).
+//! section 3.2), as SceneDiffuser's scene model uses it (Huang et al. 2023).
 //!
 //! Each set-abstraction level keeps `M` centres by farthest point sampling, groups `k` neighbours
 //! of each centre (ball query of radius `r`), runs a shared MLP on `[p_j - c_i, f_j]` and

@@ -1,6 +1,6 @@
 //! `SceneDiffuserLike`: a non-equivariant conditional DDPM over the 33-D grasp in GAGrasp's
 //! normalised centroid frame (same schedule, T = 100, epsilon prediction, same normaliser), after
-//! SceneDiffuser's grasp model (PEERS.md section 1.2):
+//! SceneDiffuser's grasp model (Huang et al. 2023):
 //!
 //! * object: a PointNet++ SSG encoder ([`crate::pointnet`]) whose last-level tokens are the
 //!   cross-attention context;
@@ -56,7 +56,7 @@ pub struct SceneDiffuserConfig {
 }
 
 impl SceneDiffuserConfig {
-    /// SceneDiffuser's sizes (PEERS.md 1.2): PointNet++ 2048/512/128/16 centres, radii
+    /// SceneDiffuser's sizes (Huang et al. 2023): PointNet++ 2048/512/128/16 centres, radii
     /// 0.02/0.04/0.06/0.08 m, 32/32/16/16 neighbours, MLPs [32,32,64] [64,64,128]
     /// [128,128,256] [256,256,512]; d_model 512, 4 blocks, 8 heads x 64, time 1024, GEGLU x2,
     /// GroupNorm(32). About 23.0 M parameters.

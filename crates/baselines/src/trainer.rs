@@ -54,28 +54,6 @@ pub struct BaselineTrainer {
     rows: Vec<String>,
 }
 
-fn validate(cfg: &TrainConfig) -> Result<()> {
-    if cfg.steps == 0 || cfg.objects_per_batch == 0 || cfg.grasps_per_object == 0 {
-        return Err(BaselineError::config(
-            "training config",
-            "steps, objects_per_batch and grasps_per_object must be positive",
-        ));
-    }
-    if !(cfg.lr.peak > 0.0 && cfg.lr.peak.is_finite() && cfg.clip >= 0.0) {
-        return Err(BaselineError::config(
-            "training config",
-            format!("lr {} / clip {} out of range", cfg.lr.peak, cfg.clip),
-        ));
-    }
-    if !(0.0..1.0).contains(&cfg.ema_decay) {
-        return Err(BaselineError::config(
-            "training config",
-            format!("ema_decay {} must be in [0, 1)", cfg.ema_decay),
-        ));
-    }
-    Ok(())
-}
-
 impl BaselineTrainer {
     /// A fresh run of architecture `arch` named `name` on `dataset` (normalised with its own
     /// normaliser), parameters from `cfg.seed`.
@@ -86,7 +64,7 @@ impl BaselineTrainer {
         dataset: GraspDataset,
         hand: &HandModel,
     ) -> Result<Self> {
-        validate(&cfg)?;
+        cfg.validate()?;
         if dataset.normaliser.joints() != arch.joints() || hand.dof() != arch.joints() {
             return Err(BaselineError::config(
                 "training",
@@ -146,7 +124,7 @@ impl BaselineTrainer {
         let kind = meta.baseline.kind();
         let params = t.opt.params().to_vec();
         let state_file = dir.join(checkpoint::STATE_FILE);
-        let mut state = checkpoint::read_tensors(&state_file)?;
+        let mut state = model::checkpoint::read_tensors(&state_file)?;
         let raw = checkpoint::take(&state_file, &mut state, "param.", &params, kind)?;
         let m = checkpoint::take(&state_file, &mut state, "adam_m.", &params, kind)?;
         let v = checkpoint::take(&state_file, &mut state, "adam_v.", &params, kind)?;
@@ -161,7 +139,7 @@ impl BaselineTrainer {
             ));
         }
         let model_file = dir.join(checkpoint::MODEL_FILE);
-        let mut weights = checkpoint::read_tensors(&model_file)?;
+        let mut weights = model::checkpoint::read_tensors(&model_file)?;
         let ema = checkpoint::take(&model_file, &mut weights, "", &params, kind)?;
         for ((_, p), r) in params.iter().zip(raw) {
             p.set(&r)?;

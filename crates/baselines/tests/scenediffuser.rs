@@ -1,4 +1,5 @@
-//! The SceneDiffuser-like DDPM: shapes, determinism by seed, parameter counts against PEERS.md
+//! The SceneDiffuser-like DDPM: shapes, determinism by seed, parameter counts against the published
+//! sizes
 //! and GAGrasp, and the symmetry it has (translations, through the shared centroid frame) and
 //! the one it lacks (rotations: why the paper's out-of-distribution poses hurt it).
 
@@ -62,7 +63,7 @@ fn samples_do_not_depend_on_the_thread_count() {
     assert_eq!(one, on(3));
 }
 
-/// Parameter counts by building the networks. PEERS.md 1.2: SceneDiffuser's denoiser about
+/// Parameter counts by building the networks. Huang et al. 2023: SceneDiffuser's denoiser about
 /// 22.62 M and PointNet++ about 0.35 M (23.0 M); the matched model within 10 % of GAGrasp's
 /// default network, the small one within 10 % of the shipped network (small, with keypoint tokens
 /// and surface features).

@@ -4,7 +4,8 @@
 //! # Why a B-spline (the grid analogue of Fast-Grasp'D's Phong normals)
 //! The trilinear interpolant's gradient is piecewise constant along each axis inside a cell and jumps
 //! across cell faces, so contact normals computed from it are faceted, just like the face normals of a
-//! flat-shaded mesh. Fast-Grasp'D (PEERS.md §3) blends the closest point with a Phong-style point built
+//! flat-shaded mesh. Fast-Grasp'D (Turpin et al. 2023) blends the closest point with a Phong-style
+//! point built
 //! from interpolated vertex normals to get normals that vary continuously over a face. On a grid the same
 //! role is played by a smoother interpolant: with the uniform cubic B-spline
 //! `d(x) = Σ_{a,b,e=0..3} B_a(f_x) B_b(f_y) B_e(f_z) D[c_x - 1 + a, c_y - 1 + b, c_z - 1 + e]`

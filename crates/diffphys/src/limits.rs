@@ -40,7 +40,8 @@ impl JointLimitLoss {
 
 /// `L_range`: keeps the grasp in a sane range (GAGrasp §4.3's `L_range`, weight `a1 = 0.01`).
 ///
-/// The paper does not spell the term out; it follows Fast-Grasp'D (PEERS.md §3), whose matching term is
+/// The paper does not spell the term out; it follows Fast-Grasp'D (Turpin et al. 2023), whose
+/// matching term is
 /// the mid-range joint L2. This implements that plus a band on the root position:
 ///
 /// `L_range = Σ_j (q_j − m_j)² + max(‖t − c‖ − D_max, 0)² / ℓ² + max(D_min − ‖t − c‖, 0)² / ℓ²`

@@ -1,4 +1,5 @@
-//! Fast-Grasp'D's contact-padding schedule (PEERS.md §3): the contact offset `δ` starts large, so that
+//! Fast-Grasp'D's contact-padding schedule (Turpin et al. 2023): the contact offset `δ` starts
+//! large, so that
 //! points near but outside the surface already count as touching (coarse-to-fine, like Grasp'D's level
 //! sets), and decays linearly to its final value.
 

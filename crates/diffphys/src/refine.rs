@@ -1,5 +1,5 @@
 //! Standalone refinement: gradient descent on `L_phys` with Fast-Grasp'D's per-group step scales and
-//! contact-padding schedule (PEERS.md §3).
+//! contact-padding schedule (Turpin et al. 2023).
 //!
 //! Iteration `i`: `δ = padding.at(i)`, `g ← g − η S ∇L_phys(g; δ)` with `S` the per-group scale
 //! (translation, 6D rotation, joints), each element's update clipped to `max_update` times its scale,

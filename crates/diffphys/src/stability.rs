@@ -1,6 +1,6 @@
 //! `L_stability`: the object, released with each of `M` initial velocities, is simulated for `T_sim`
 //! steps against the static hand's contact points, and the final velocities are penalised (GAGrasp §4.3;
-//! Fast-Grasp'D's base loss `‖v‖² + (‖ω‖ ρ)²`, PEERS.md §3).
+//! Fast-Grasp'D's base loss `‖v‖² + (‖ω‖ ρ)²`, Turpin et al. 2023).
 //!
 //! # Model (object frame, unit mass, hand static)
 //! Each candidate hand point `i` carries its penetration `φ_i = δ − d(p_i)` (`δ` the contact padding),
@@ -35,7 +35,7 @@
 //! Points are visited in order of decreasing `φ_i`, and a step stops at the first point with
 //! `φ_i ≤ −(|x| + |θ| max_i |r_i|)`, which bounds `−n_i · u_i`: no later point can touch.
 //!
-//! # Leaky gradient (Fast-Grasp'D, PEERS.md §3)
+//! # Leaky gradient (Fast-Grasp'D, Turpin et al. 2023)
 //! A point out of contact exerts no force, so its exact gradient is zero and a sparse contact set never
 //! grows. Fast-Grasp'D's custom adjoint passes a fraction `r` of a negative upstream gradient on the
 //! penetration of such points. Here the upstream gradient of a point `i` with `φ_i ≤ 0` is that of a

@@ -5,7 +5,6 @@
 
 use crate::error::{ExperimentError, Result};
 use crate::models::{ModelKind, ModelStore};
-use crate::run::Setup;
 use baselines::BaselineTrainer;
 use hand::HandModel;
 use model::{GraspDataset, TrainConfig, Trainer};
@@ -101,11 +100,11 @@ fn dataset(store: &ModelStore, hand: &Arc<HandModel>, points: usize) -> Result<G
     Ok(GraspDataset::new(&raw, normaliser)?)
 }
 
-/// Measures `kind` in a child process of the running executable.
-pub fn measure(kind: ModelKind, setup: &Setup) -> Result<Probe> {
+/// Measures `kind` of the models of `store` in a child process of the running executable.
+pub fn measure(kind: ModelKind, store: &ModelStore) -> Result<Probe> {
     let exe = std::env::current_exe()
         .map_err(|e| ExperimentError::Input(format!("cannot find this executable: {e}")))?;
-    let s = &setup.store;
+    let s = store;
     let size = s.gagrasp_size.name();
     let output = std::process::Command::new(exe)
         .args([

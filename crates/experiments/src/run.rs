@@ -542,7 +542,7 @@ fn params(setup: &Setup, report: &mut Report) -> Result<()> {
         .iter()
         .filter(|&&m| m != ModelKind::TrainingGrasps)
     {
-        let probe = crate::probe::measure(m, setup)?;
+        let probe = crate::probe::measure(m, &setup.store)?;
         rows.push(vec![
             m.name().to_string(),
             format!("{:.3}", probe.parameters as f64 / 1e6),

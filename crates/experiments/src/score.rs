@@ -2,7 +2,8 @@
 //! both evaluator variants, diversity, penetration, contacts, and the grasp type.
 //!
 //! Grasp type (the lambda sweep's "precision vs power"): a grasp is *fingertip-only* when every
-//! hand link within 5 mm of the object (EVAL_PROTOCOL.md's contact distance) is a distal phalanx.
+//! hand link within 5 mm of the object (the protocol's contact distance, docs/protocol.md) is a
+//! distal phalanx.
 
 use crate::error::{ExperimentError, Result};
 use crate::objects::TestObject;

@@ -1,4 +1,4 @@
-//! GATr's geometric attention, self and cross (GATR_NOTES.md 5).
+//! GATr's geometric attention, self and cross (GATr reference code: `gatr/layers/attention/`).
 //!
 //! Multi-query: queries `EquiLinear(C -> H Hc, S -> H Hs)` (flat channel `c H + h`), keys and
 //! values `EquiLinear(C -> Hc, S -> Hs)` shared by the heads. Per head, query `i`, key `j`:
@@ -25,7 +25,8 @@ use candle_nn::{Init, VarBuilder};
 /// The 7 inner-product components used by attention (the non-ideal blades but e123).
 const IP_COMPONENTS: [u32; 7] = [0, 2, 3, 4, 8, 9, 10];
 
-/// Distance features of `x [..., 16]`: `(phi [..., 5], psi [..., 5])` (GATR_NOTES.md 5.2), from the
+/// Distance features of `x [..., 16]`: `(phi [..., 5], psi [..., 5])` (GATr reference code:
+/// `gatr/primitives/attention.py`), from the
 /// trivector `t = (e012, e013, e023, e123)` normalised as `t~ = t t3 / (t3^2 + eps)`:
 /// `phi = (|t~_012|^2, t~3^2, t~_012 t~3)`, `psi = (-t~3^2, -|t~_012|^2, 2 t~_012 t~3)`.
 pub fn distance_features(x: &Tensor, eps: f64, query: bool) -> Result<Tensor> {

@@ -1,4 +1,5 @@
-//! `GeometricBilinear`: GATr's first MLP layer (GATR_NOTES.md 4).
+//! `GeometricBilinear`: GATr's first MLP layer (GATr reference code:
+//! `gatr/layers/mlp/geometric_bilinears.py`).
 //!
 //! Four projections of the input, `l, r, jl, jr = EquiLinear_{left, right, join_left, join_right}
 //! (x, s)` (each `in_mv -> hidden_mv / 2`, computed in one fused sparse op), then

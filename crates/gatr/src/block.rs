@@ -1,4 +1,4 @@
-//! The pre-norm blocks (GATR_NOTES.md 6.4):
+//! The pre-norm blocks (GATr reference code: `gatr/layers/gatr_block.py`):
 //!
 //! `GatrBlock`: `x += SelfAttention(LN(x))`, `x += GeoMlp(LN(x), ref)`.
 //! `CrossAttentionBlock`: `x += CrossAttention(LN(x), LN(kv))`, `x += GeoMlp(LN(x), ref)`.

@@ -5,7 +5,7 @@
 //! `e0123 = 1` (the pseudoscalar) to every token breaks exactly that symmetry: the pseudoscalar
 //! is invariant under rotations and translations (even versors commute with it), so the network
 //! stays SE(3)-equivariant, but a reflection would have to flip its sign (grade 4 of the twisted
-//! sandwich, GATR_NOTES.md 1.6) and the channel does not follow. The network can read the sign,
+//! sandwich) and the channel does not follow. The network can read the sign,
 //! e.g. `join(c e0123, y) = ref[e123] c y^` carries `c` into every grade.
 
 use candle_core::{Result, Tensor, D};

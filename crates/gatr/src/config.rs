@@ -1,4 +1,5 @@
-//! Hyper-parameters of the GATr layers (GATR_NOTES.md 5.1, 6).
+//! Hyper-parameters of the GATr layers (GATr reference code: `gatr/layers/attention/config.py`,
+//! `gatr/layers/`).
 
 /// Widths and attention settings shared by [`crate::GatrBlock`], [`crate::CrossAttentionBlock`]
 /// and [`crate::Gatr`].

@@ -1,4 +1,5 @@
-//! GATr's equivariant layers on candle tensors with autograd (GATR_NOTES.md sections 3 to 7).
+//! GATr's equivariant layers on candle tensors with autograd (Brehmer et al. 2023; GATr reference
+//! code: `gatr/layers/`).
 //!
 //! Multivectors are tensors `[..., channels, 16]` in GATr's blade order; every layer also carries
 //! auxiliary scalars `[..., scalar_channels]`, which meet the multivectors only through their

@@ -1,5 +1,5 @@
 //! `EquiLinear`: GATr's equivariant linear layer on multivector and scalar channels
-//! (GATR_NOTES.md 3).
+//! (GATr reference code: `gatr/layers/linear.py`).
 //!
 //! `out_mv[y] = sum_x sum_a w[y, x, a] B_a(x_mv[x])`, `out_mv[y][0] += s2mvs(s)[y]` (or `+= bias[y]`
 //! without scalar inputs), `out_s = mvs2s(x_mv[.., 0]) + s2s(s)`. Scalars meet multivectors only
@@ -10,7 +10,8 @@
 //! `s2mvs.weight [out_mv, in_s]`, `s2mvs.bias [out_mv]`, `mvs2s.weight [out_s, in_mv]`,
 //! `mvs2s.bias [out_s]`, `s2s.weight [out_s, in_s]`.
 //!
-//! Initialisation (GATR_NOTES.md 3.3): `weight[.., a]` is stored divided by GATr's per-map factor
+//! Initialisation (GATr reference code: `gatr/layers/linear.py`, initialisation): `weight[.., a]`
+//! is stored divided by GATr's per-map factor
 //! `f_a` (times `1/sqrt(2)` for map 0 with scalar inputs) and multiplied back in the forward pass,
 //! so one uniform draw `U(+-mv_factor / sqrt(in_mv))` gives GATr's per-map bounds. To load a GATr
 //! checkpoint, divide its `weight[.., a]` by that factor ([`EquiLinear::map_factors`]).
@@ -33,7 +34,7 @@ pub struct LinearDims {
     pub out_s: usize,
 }
 
-/// GATr's initialisation schemes (GATR_NOTES.md 3.3).
+/// GATr's initialisation schemes (GATr reference code: `gatr/layers/linear.py`, initialisation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LinearInit {
     /// Output variance about 1/3 per component for unit-variance inputs.
@@ -58,7 +59,7 @@ impl LinearInit {
     }
 }
 
-/// GATr's per-map init factors `f_a` (GATR_NOTES.md 3.1).
+/// GATr's per-map init factors `f_a` (GATr reference code: `gatr/layers/linear.py`).
 const MAP_INIT: [f64; 9] = [1.0, 4.0, 6.0, 2.0, 0.5, 0.5, 1.5, 1.5, 0.5];
 
 /// The equivariant linear layer.
@@ -155,7 +156,8 @@ impl EquiLinear {
     }
 
     /// The factor each map's stored weight is multiplied by in the forward pass:
-    /// `sqrt(f_a)` from GATR_NOTES.md 3.1, with map 0 divided by `sqrt(2)` when the layer has
+    /// `sqrt(f_a)` (GATr reference code: `gatr/layers/linear.py`), with map 0 divided by `sqrt(2)`
+    /// when the layer has
     /// scalar inputs.
     pub fn map_factors(has_scalar_inputs: bool) -> [f64; 9] {
         let mut f = MAP_INIT.map(f64::sqrt);

@@ -1,4 +1,5 @@
-//! `GeoMlp` (GATR_NOTES.md 6.3): `GeometricBilinear(C -> 2C, S -> 2S)`, gated GELU,
+//! `GeoMlp` (GATr reference code: `gatr/layers/mlp/mlp.py`): `GeometricBilinear(C -> 2C, S -> 2S)`,
+//! gated GELU,
 //! `EquiLinear(2C -> C, 2S -> S)`. Parameter prefixes: `bilinear`, `linear`.
 
 use crate::bilinear::{BilinearDims, GeometricBilinear};

@@ -1,4 +1,5 @@
-//! `Gatr`: the network of GATR_NOTES.md 6.5: `EquiLinear` in, `N` blocks, `EquiLinear` out, with
+//! `Gatr`: the network of the GATr reference code (`gatr/nets/gatr.py`): `EquiLinear` in, `N`
+//! blocks, `EquiLinear` out, with
 //! the join reference computed once from the raw input multivectors. Optional symmetry breaking
 //! ([`crate::chirality`]) appends the pseudoscalar channel before the input layer.
 //!

@@ -1,4 +1,5 @@
-//! The scalar-gated nonlinearity (GATR_NOTES.md 6.2): `y_c = GELU_tanh(x_c[0]) x_c` for every
+//! The scalar-gated nonlinearity (GATr reference code: `gatr/primitives/nonlinearities.py`): `y_c =
+//! GELU_tanh(x_c[0]) x_c` for every
 //! multivector channel (the gate is the channel's own invariant scalar component, so the map is
 //! equivariant), and the exact erf GELU on the auxiliary scalars.
 

@@ -1,4 +1,5 @@
-//! `EquiLayerNorm`: GATr's parameter-free equivariant layer norm (GATR_NOTES.md 6.1).
+//! `EquiLayerNorm`: GATr's parameter-free equivariant layer norm (GATr reference code:
+//! `gatr/layers/layer_norm.py`).
 //!
 //! Multivectors: `y_c = x_c / sqrt(max(mean_c <x_c, x_c>, eps))` over the channels of a token,
 //! `eps = 0.01` a clamp, `<., .>` the invariant inner product (the 8 blades without e0).

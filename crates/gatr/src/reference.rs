@@ -1,4 +1,5 @@
-//! The join's reference multivector (GATR_NOTES.md 1.5): GATr's `"data"` choice, the mean of the
+//! The join's reference multivector (GATr reference code: `gatr/primitives/dual.py`, equivariant
+//! join): GATr's `"data"` choice, the mean of the
 //! raw network input multivectors over every axis but the first (batch) and the last. Its e123
 //! component is a pseudoscalar invariant that transforms with the data, which makes the join
 //! E(3)- rather than only SE(3)-equivariant.

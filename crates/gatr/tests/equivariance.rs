@@ -85,7 +85,8 @@ fn equi_linear_is_pin_equivariant_with_and_without_scalars() {
 
 #[test]
 fn a_non_equivariant_map_fails_the_check() {
-    // The check itself can fail: the dual J is not equivariant (GATR_NOTES.md 1.4).
+    // The check itself can fail: the dual J is not equivariant (GATr reference code:
+    // `gatr/primitives/dual.py`).
     let mut r = rng(14);
     let x = randn(&mut r, &[3, 16], DType::F64);
     let dual = |m: &[Tensor]| {
@@ -209,7 +210,7 @@ fn self_and_cross_attention_are_pin_equivariant() {
 #[test]
 fn attention_prefers_the_near_key() {
     // A query point at the origin attends to a key at distance 1 rather than one at distance 100
-    // (GATR_NOTES.md 7): the distance term dominates with unit projections.
+    // (as GATr's own tests do): the distance term dominates with unit projections.
     let q = pga::embed::point([0.0f64, 0.0, 0.0]);
     let near = pga::embed::point([1.0f64, 0.0, 0.0]);
     let far = pga::embed::point([100.0f64, 0.0, 0.0]);

@@ -10,10 +10,9 @@
 //! `OUT/.checkpoint.old/`, the new one into place, and the old one removed; a reader that finds
 //! only `.checkpoint.old` (a kill between the two renames) uses it.
 
-use crate::config::ModelConfig;
+use crate::config::{ModelConfig, TrainConfig};
 use crate::error::{ModelError, Result};
 use crate::normalise::GraspNormaliser;
-use crate::trainer::TrainConfig;
 use candle_core::{DType, Device, Tensor, Var};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -99,15 +98,119 @@ fn dir_io<'a>(
     move |e| ModelError::io(path, action, e)
 }
 
+/// Writes a checkpoint's files into `out/checkpoint` in one atomic move (the module doc's
+/// protocol): `config` as [`CONFIG_FILE`] and each `(file name, tensors)` as safetensors; returns
+/// the checkpoint directory.
+pub fn write_dir(
+    out: &Path,
+    config: &str,
+    files: &[(&str, HashMap<String, Tensor>)],
+) -> Result<PathBuf> {
+    std::fs::create_dir_all(out).map_err(dir_io(out, "cannot create"))?;
+    let tmp = out.join(TMP);
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).map_err(dir_io(&tmp, "cannot remove"))?;
+    }
+    std::fs::create_dir_all(&tmp).map_err(dir_io(&tmp, "cannot create"))?;
+    for (name, map) in files {
+        let path = tmp.join(name);
+        candle_core::safetensors::save(map, &path)
+            .map_err(|e| ModelError::checkpoint(&path, format!("cannot write: {e}")))?;
+    }
+    let cfg = tmp.join(CONFIG_FILE);
+    std::fs::write(&cfg, config).map_err(dir_io(&cfg, "cannot write"))?;
+    let (dir, old) = (out.join(DIR), out.join(OLD));
+    if old.exists() {
+        std::fs::remove_dir_all(&old).map_err(dir_io(&old, "cannot remove"))?;
+    }
+    if dir.exists() {
+        std::fs::rename(&dir, &old).map_err(dir_io(&dir, "cannot move aside"))?;
+    }
+    std::fs::rename(&tmp, &dir).map_err(dir_io(&tmp, "cannot move into place"))?;
+    if old.exists() {
+        std::fs::remove_dir_all(&old).map_err(dir_io(&old, "cannot remove"))?;
+    }
+    Ok(dir)
+}
+
+/// The checkpoint directory at `path`: a checkpoint directory itself, an output directory
+/// holding one, or the `.checkpoint.old` a kill between the two renames left.
+pub fn find_dir(path: &Path) -> Result<PathBuf> {
+    [path.to_path_buf(), path.join(DIR), path.join(OLD)]
+        .into_iter()
+        .find(|d| d.join(CONFIG_FILE).is_file())
+        .ok_or_else(|| ModelError::checkpoint(path, format!("no {CONFIG_FILE} here or in {DIR}/")))
+}
+
+/// Every tensor of the safetensors file `file`.
+pub fn read_tensors(file: &Path) -> Result<HashMap<String, Tensor>> {
+    if !file.is_file() {
+        return Err(ModelError::checkpoint(file, "file missing"));
+    }
+    candle_core::safetensors::load(file, &Device::Cpu)
+        .map_err(|e| ModelError::checkpoint(file, format!("corrupt safetensors: {e}")))
+}
+
+/// Takes `prefix + name` for each target from `tensors` (read from `file`), each checked for
+/// presence, shape and finiteness, converted to `dtype`; `what` names the model in the errors
+/// (`"model"`, `"ffhnet model"`).
+pub fn take_tensors(
+    file: &Path,
+    tensors: &mut HashMap<String, Tensor>,
+    prefix: &str,
+    targets: &[(String, Var)],
+    dtype: DType,
+    what: &str,
+) -> Result<Vec<Tensor>> {
+    targets
+        .iter()
+        .map(|(n, v)| {
+            let key = format!("{prefix}{n}");
+            let t = tensors.remove(&key).ok_or_else(|| {
+                ModelError::checkpoint(file, format!("tensor {key} of the {what} is missing"))
+            })?;
+            if t.dims() != v.dims() {
+                return Err(ModelError::checkpoint(
+                    file,
+                    format!(
+                        "tensor {key} has shape {:?}, the {what} expects {:?}",
+                        t.dims(),
+                        v.dims()
+                    ),
+                ));
+            }
+            let values = t.to_dtype(DType::F64)?.flatten_all()?.to_vec1::<f64>()?;
+            if values.iter().any(|x| !x.is_finite()) {
+                return Err(ModelError::checkpoint(
+                    file,
+                    format!("tensor {key} holds NaN or infinite values"),
+                ));
+            }
+            Ok(t.to_dtype(dtype)?)
+        })
+        .collect()
+}
+
+/// Sets `params` from `file`'s tensors (converted to `dtype`); a missing, mis-shaped or
+/// non-finite tensor, or one that is no parameter, is an error naming it.
+pub fn load_params(file: &Path, params: &[(String, Var)], dtype: DType, what: &str) -> Result<()> {
+    let mut tensors = read_tensors(file)?;
+    let values = take_tensors(file, &mut tensors, "", params, dtype, what)?;
+    if let Some(extra) = tensors.keys().min() {
+        return Err(ModelError::checkpoint(
+            file,
+            format!("tensor {extra} is not a parameter of the {what}"),
+        ));
+    }
+    for ((_, p), v) in params.iter().zip(values) {
+        p.set(&v)?;
+    }
+    Ok(())
+}
+
 impl Checkpoint {
     /// Writes a checkpoint into `out` atomically; returns its directory.
     pub fn save(out: &Path, meta: &CheckpointMeta, state: &TrainingState) -> Result<PathBuf> {
-        std::fs::create_dir_all(out).map_err(dir_io(out, "cannot create"))?;
-        let tmp = out.join(TMP);
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).map_err(dir_io(&tmp, "cannot remove"))?;
-        }
-        std::fs::create_dir_all(&tmp).map_err(dir_io(&tmp, "cannot create"))?;
         let model: HashMap<String, Tensor> = state
             .params
             .iter()
@@ -121,46 +224,15 @@ impl Checkpoint {
             train.insert(format!("adam_v.{n}"), state.adam_v[i].clone());
         }
         train.insert(STEP_KEY.into(), step_tensor(meta.step)?);
-        let save = |map: &HashMap<String, Tensor>, name: &str| -> Result<()> {
-            let path = tmp.join(name);
-            candle_core::safetensors::save(map, &path)
-                .map_err(|e| ModelError::checkpoint(&path, format!("cannot write: {e}")))
-        };
-        save(&model, MODEL_FILE)?;
-        save(&train, STATE_FILE)?;
         let json = serde_json::to_string_pretty(meta)
             .map_err(|e| ModelError::config("checkpoint config", e.to_string()))?;
-        let cfg = tmp.join(CONFIG_FILE);
-        std::fs::write(&cfg, json).map_err(dir_io(&cfg, "cannot write"))?;
-        let (dir, old) = (out.join(DIR), out.join(OLD));
-        if old.exists() {
-            std::fs::remove_dir_all(&old).map_err(dir_io(&old, "cannot remove"))?;
-        }
-        if dir.exists() {
-            std::fs::rename(&dir, &old).map_err(dir_io(&dir, "cannot move aside"))?;
-        }
-        std::fs::rename(&tmp, &dir).map_err(dir_io(&tmp, "cannot move into place"))?;
-        if old.exists() {
-            std::fs::remove_dir_all(&old).map_err(dir_io(&old, "cannot remove"))?;
-        }
-        Ok(dir)
+        write_dir(out, &json, &[(MODEL_FILE, model), (STATE_FILE, train)])
     }
 
     /// Opens the checkpoint at `path`: a checkpoint directory itself or a training output
     /// directory holding one.
     pub fn open(path: &Path) -> Result<Self> {
-        let dir = if path.join(CONFIG_FILE).is_file() {
-            path.to_path_buf()
-        } else if path.join(DIR).join(CONFIG_FILE).is_file() {
-            path.join(DIR)
-        } else if path.join(OLD).join(CONFIG_FILE).is_file() {
-            path.join(OLD)
-        } else {
-            return Err(ModelError::checkpoint(
-                path,
-                format!("no {CONFIG_FILE} here or in {DIR}/"),
-            ));
-        };
+        let dir = find_dir(path)?;
         let cfg = dir.join(CONFIG_FILE);
         let text = std::fs::read_to_string(&cfg).map_err(dir_io(&cfg, "cannot read"))?;
         let meta: CheckpointMeta = serde_json::from_str(&text)
@@ -177,16 +249,11 @@ impl Checkpoint {
 
     /// Reads every tensor of one of the checkpoint's safetensors files.
     pub fn tensors(&self, file: &str) -> Result<HashMap<String, Tensor>> {
-        let path = self.dir.join(file);
-        if !path.is_file() {
-            return Err(ModelError::checkpoint(&path, "file missing"));
-        }
-        candle_core::safetensors::load(&path, &Device::Cpu)
-            .map_err(|e| ModelError::checkpoint(&path, format!("corrupt safetensors: {e}")))
+        read_tensors(&self.dir.join(file))
     }
 
-    /// Takes `prefix + name` for each target from `tensors` (read from `file`), checking shapes,
-    /// and converts to `dtype`. A missing or mis-shaped tensor is an error naming both.
+    /// Takes `prefix + name` for each target from `tensors` (read from `file`)
+    /// ([`take_tensors`]).
     pub fn take(
         &self,
         file: &str,
@@ -195,50 +262,19 @@ impl Checkpoint {
         targets: &[(String, Var)],
         dtype: DType,
     ) -> Result<Vec<Tensor>> {
-        let path = self.dir.join(file);
-        targets
-            .iter()
-            .map(|(n, v)| {
-                let key = format!("{prefix}{n}");
-                let t = tensors.remove(&key).ok_or_else(|| {
-                    ModelError::checkpoint(&path, format!("tensor {key} is missing"))
-                })?;
-                if t.dims() != v.dims() {
-                    return Err(ModelError::checkpoint(
-                        &path,
-                        format!(
-                            "tensor {key} has shape {:?}, the model expects {:?}",
-                            t.dims(),
-                            v.dims()
-                        ),
-                    ));
-                }
-                let values = t.to_dtype(DType::F64)?.flatten_all()?.to_vec1::<f64>()?;
-                if values.iter().any(|x| !x.is_finite()) {
-                    return Err(ModelError::checkpoint(
-                        &path,
-                        format!("tensor {key} holds NaN or infinite values"),
-                    ));
-                }
-                Ok(t.to_dtype(dtype)?)
-            })
-            .collect()
+        take_tensors(
+            &self.dir.join(file),
+            tensors,
+            prefix,
+            targets,
+            dtype,
+            "model",
+        )
     }
 
     /// Loads the EMA weights into `params` (for sampling); every tensor must match.
     pub fn load_model(&self, params: &[(String, Var)], dtype: DType) -> Result<()> {
-        let mut tensors = self.tensors(MODEL_FILE)?;
-        let values = self.take(MODEL_FILE, &mut tensors, "", params, dtype)?;
-        if let Some(extra) = tensors.keys().min() {
-            return Err(ModelError::checkpoint(
-                self.dir.join(MODEL_FILE),
-                format!("tensor {extra} is not a parameter of this model"),
-            ));
-        }
-        for ((_, p), v) in params.iter().zip(values) {
-            p.set(&v)?;
-        }
-        Ok(())
+        load_params(&self.dir.join(MODEL_FILE), params, dtype, "model")
     }
 }
 

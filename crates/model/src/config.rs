@@ -3,6 +3,7 @@
 
 use crate::ddpm::{Ddpm, ReverseVariance};
 use crate::error::{ModelError, Result};
+use crate::optim::{AdamWConfig, LrSchedule};
 use crate::schedule::{BetaSchedule, NoiseSchedule};
 use serde::{Deserialize, Serialize};
 
@@ -258,5 +259,69 @@ impl ScheduleKind {
             ScheduleKind::Linear => "Linear betas 1e-4 to 1e-2 (SceneDiffuser's)",
             ScheduleKind::Cosine => "The cosine schedule with offset s = 0.008",
         }
+    }
+}
+
+/// Training hyper-parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    pub seed: u64,
+    /// Total optimiser updates.
+    pub steps: usize,
+    pub objects_per_batch: usize,
+    pub grasps_per_object: usize,
+    pub lr: LrSchedule,
+    pub adamw: AdamWConfig,
+    /// Global gradient-norm clip (0: none).
+    pub clip: f64,
+    pub ema_decay: f64,
+    /// Updates between checkpoints (0: only at the end).
+    pub checkpoint_every: usize,
+}
+
+impl TrainConfig {
+    /// Defaults for `steps` updates: 4 objects x 16 grasps, peak lr 3e-4 after a warm-up of 5 %
+    /// (at most 500 updates), cosine to 5 %, clip 1, EMA 0.999, a checkpoint every 500 updates.
+    pub fn new(seed: u64, steps: usize) -> Self {
+        Self {
+            seed,
+            steps,
+            objects_per_batch: 4,
+            grasps_per_object: 16,
+            lr: LrSchedule {
+                peak: 3e-4,
+                warmup: (steps / 20).clamp(1, 500),
+                total: steps,
+                min_ratio: 0.05,
+            },
+            adamw: AdamWConfig::default(),
+            clip: 1.0,
+            ema_decay: 0.999,
+            checkpoint_every: 500,
+        }
+    }
+
+    /// Refuses an empty run, a learning rate that is not positive and finite, a negative clip
+    /// or an EMA decay outside [0, 1) (every trainer, GAGrasp's and the baselines', checks it).
+    pub fn validate(&self) -> Result<()> {
+        if self.steps == 0 || self.objects_per_batch == 0 || self.grasps_per_object == 0 {
+            return Err(ModelError::config(
+                "training config",
+                "steps, objects_per_batch and grasps_per_object must be positive",
+            ));
+        }
+        if !(self.lr.peak > 0.0 && self.lr.peak.is_finite()) || self.clip < 0.0 {
+            return Err(ModelError::config(
+                "training config",
+                format!("lr {} / clip {} out of range", self.lr.peak, self.clip),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.ema_decay) {
+            return Err(ModelError::config(
+                "training config",
+                format!("ema_decay {} must be in [0, 1)", self.ema_decay),
+            ));
+        }
+        Ok(())
     }
 }

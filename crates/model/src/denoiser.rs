@@ -3,7 +3,7 @@
 //! the object tokens, then self-attention among a grasp's tokens when it has keypoint tokens) ->
 //! `EquiLinear` to three multivector channels and `n` scalars on the root token.
 //!
-//! The noise estimate is read in the equivariant form of DESIGN.md's contract: `eps_t`, `eps_a`,
+//! The noise estimate is read in an equivariant form: `eps_t`, `eps_a`,
 //! `eps_b` are the vector parts (e1, e2, e3: translation-invariant, rotating) of output channels
 //! 0, 1, 2, and `eps_q` the `n` invariant output scalars. For a rotation `R` applied to the cloud
 //! and the grasp (translations drop out in the centroid frame), `eps_t, eps_a, eps_b -> R eps`

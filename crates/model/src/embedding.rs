@@ -1,5 +1,5 @@
-//! `GraspEmbedding`: the noisy grasp `x_t` and the time `t` as GATr tokens (DESIGN.md
-//! "Embedding"), in the normalised centroid frame of [`crate::normalise`].
+//! `GraspEmbedding`: the noisy grasp `x_t` and the time `t` as GATr tokens, in the
+//! normalised centroid frame of [`crate::normalise`].
 //!
 //! The root token carries seven multivector channels: the position `p` as the PGA point `P(p)`,
 //! the two rotation columns `a`, `b` and their cross product `a x b` as oriented planes through `p`

@@ -54,26 +54,28 @@ pub struct TrainJob {
 
 impl TrainJob {
     /// A new run on `data` into `out` with the defaults: seed 0, all the data, 20 000 updates of
-    /// the default network on the linear schedule, 4 objects x 16 grasps per batch, peak learning
-    /// rate 3e-4, a checkpoint every 500 updates.
+    /// the default network on the linear schedule, and [`TrainConfig::new`]'s batch, learning
+    /// rate and checkpoint interval.
     pub fn new(data: impl Into<PathBuf>, out: impl Into<PathBuf>) -> Self {
+        let steps = 20_000;
+        let train = TrainConfig::new(0, steps);
         TrainJob {
             data: data.into(),
             out: out.into(),
-            seed: 0,
+            seed: train.seed,
             resume: false,
             max_grasps: None,
             fraction: 1.0,
             meshes: None,
-            steps: 20_000,
+            steps,
             size: ModelSize::Default,
             keypoints: false,
             surface: false,
             schedule: ScheduleKind::Linear,
-            objects_per_batch: 4,
-            grasps_per_object: 16,
-            lr: 3e-4,
-            checkpoint_every: 500,
+            objects_per_batch: train.objects_per_batch,
+            grasps_per_object: train.grasps_per_object,
+            lr: train.lr.peak,
+            checkpoint_every: train.checkpoint_every,
         }
     }
 }

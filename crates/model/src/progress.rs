@@ -1,8 +1,6 @@
 //! Reporting of training progress: the crate prints nothing itself; callers pass a
 //! [`TrainObserver`] (the binary's progress bar, [`Silent`] for tests and scripts).
 
-use crate::trainer::StepReport;
-
 /// Receives training progress.
 pub trait TrainObserver {
     /// Training runs from update `first` to `total`.
@@ -24,4 +22,17 @@ impl TrainObserver for Silent {
     fn step(&mut self, _: &StepReport) {}
     fn checkpoint(&mut self, _: usize, _: &std::path::Path) {}
     fn finish(&mut self) {}
+}
+
+/// One update's figures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Updates done after this one (1-based).
+    pub step: usize,
+    pub loss: f64,
+    pub lr: f64,
+    /// Before clipping.
+    pub grad_norm: f64,
+    /// Wall time of the update.
+    pub seconds: f64,
 }

@@ -13,20 +13,21 @@
 
 use crate::checkpoint::{self, sorted_params, Checkpoint, CheckpointMeta, TrainingState};
 use crate::config::ModelConfig;
+pub use crate::config::TrainConfig;
 use crate::data::GraspDataset;
 use crate::ddpm::Ddpm;
 use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::normalise::grasp_len;
-use crate::optim::{AdamW, AdamWConfig, Ema, LrSchedule};
+use crate::optim::{AdamW, Ema};
 use crate::parallel::sum_gradients;
+pub use crate::progress::StepReport;
 use crate::progress::TrainObserver;
 use candle_core::{DType, Device, Tensor};
 use gatr::ParamStore;
 use hand::HandModel;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -34,68 +35,6 @@ use std::time::Instant;
 /// The metrics CSV's name in the output directory.
 pub const METRICS_FILE: &str = "metrics.csv";
 const METRICS_HEADER: &str = "step,loss,lr,grad_norm,seconds";
-
-/// Training hyper-parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrainConfig {
-    pub seed: u64,
-    /// Total optimiser updates.
-    pub steps: usize,
-    pub objects_per_batch: usize,
-    pub grasps_per_object: usize,
-    pub lr: LrSchedule,
-    pub adamw: AdamWConfig,
-    /// Global gradient-norm clip (0: none).
-    pub clip: f64,
-    pub ema_decay: f64,
-    /// Updates between checkpoints (0: only at the end).
-    pub checkpoint_every: usize,
-}
-
-impl TrainConfig {
-    /// Defaults for `steps` updates: 4 objects x 16 grasps, peak lr 3e-4 after a warm-up of 5 %
-    /// (at most 500 updates), cosine to 5 %, clip 1, EMA 0.999, a checkpoint every 500 updates.
-    pub fn new(seed: u64, steps: usize) -> Self {
-        Self {
-            seed,
-            steps,
-            objects_per_batch: 4,
-            grasps_per_object: 16,
-            lr: LrSchedule {
-                peak: 3e-4,
-                warmup: (steps / 20).clamp(1, 500),
-                total: steps,
-                min_ratio: 0.05,
-            },
-            adamw: AdamWConfig::default(),
-            clip: 1.0,
-            ema_decay: 0.999,
-            checkpoint_every: 500,
-        }
-    }
-
-    fn validate(&self) -> Result<()> {
-        if self.steps == 0 || self.objects_per_batch == 0 || self.grasps_per_object == 0 {
-            return Err(ModelError::config(
-                "training config",
-                "steps, objects_per_batch and grasps_per_object must be positive",
-            ));
-        }
-        if !(self.lr.peak > 0.0 && self.lr.peak.is_finite()) || self.clip < 0.0 {
-            return Err(ModelError::config(
-                "training config",
-                format!("lr {} / clip {} out of range", self.lr.peak, self.clip),
-            ));
-        }
-        if !(0.0..1.0).contains(&self.ema_decay) {
-            return Err(ModelError::config(
-                "training config",
-                format!("ema_decay {} must be in [0, 1)", self.ema_decay),
-            ));
-        }
-        Ok(())
-    }
-}
 
 /// The random generator of update `k` (ChaCha8 seeded with `cfg.seed`, stream `k + 1`) and the
 /// batch's `min(objects_per_batch, n_objects)` distinct objects, drawn from it by a partial
@@ -123,19 +62,6 @@ struct ObjectDraw {
     eps: Vec<f32>,
     /// Their steps.
     t: Vec<usize>,
-}
-
-/// One update's figures.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StepReport {
-    /// Updates done after this one (1-based).
-    pub step: usize,
-    pub loss: f64,
-    pub lr: f64,
-    /// Before clipping.
-    pub grad_norm: f64,
-    /// Wall time of the update.
-    pub seconds: f64,
 }
 
 /// What a run did.

@@ -1,4 +1,4 @@
-//! The epsilon network is SE(3)-equivariant (DESIGN.md "Equivariance contract"): for a random
+//! The epsilon network is SE(3)-equivariant (the contract of `model::denoiser`): for a random
 //! screw motion applied to the object cloud and the noisy grasp, eps_t, eps_a, eps_b rotate by its
 //! rotation and eps_q stays, to relative error <= 1e-4 in f32 (untrained, randomly initialised
 //! network), with and without keypoint tokens and their surface features. The same test fails for

@@ -1,4 +1,4 @@
-//! The 16 basis blades of G(3,0,1) in GATr's order (GATR_NOTES.md section 1.1).
+//! The 16 basis blades of G(3,0,1) in GATr's order (GATr reference code: `gatr/primitives/`).
 //!
 //! Blades are grouped by grade and sorted lexicographically inside a grade:
 //! `1, e0, e1, e2, e3, e01, e02, e03, e12, e13, e23, e012, e013, e023, e123, e0123`.
@@ -34,7 +34,8 @@ pub const E0123: usize = 15;
 /// Index ranges of the five grades.
 pub const GRADE_RANGES: [core::ops::Range<usize>; 5] = [0..1, 1..5, 5..11, 11..15, 15..16];
 
-/// The blades without `e0`: the support of the invariant inner product (GATR_NOTES.md 1.3).
+/// The blades without `e0`: the support of the invariant inner product (GATr reference code:
+/// `gatr/primitives/invariants.py`).
 pub const NON_IDEAL: [usize; 8] = [0, 2, 3, 4, 8, 9, 10, 14];
 
 /// Grade of a blade index.

@@ -1,4 +1,5 @@
-//! Embeddings of geometric objects into multivectors, and their extraction (GATR_NOTES.md section 2).
+//! Embeddings of geometric objects into multivectors, and their extraction (GATr reference code:
+//! `gatr/interface/`).
 //!
 //! Plane-based convention: planes are vectors, lines bivectors, points trivectors. Quaternions are
 //! `(x, y, z, w)` in Hamilton convention (`ijk = -1`).

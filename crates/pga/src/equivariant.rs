@@ -1,5 +1,6 @@
 //! Equivariant building blocks with a closed form in the algebra, used by GATr's layers
-//! (GATR_NOTES.md sections 3.1, 5.2 and 6.1). The tensor layers implement the same maps for
+//! (GATr reference code: `gatr/layers/linear.py`, `gatr/primitives/attention.py`,
+//! `gatr/layers/layer_norm.py`). The tensor layers implement the same maps for
 //! batches; these plain versions are their reference.
 
 use crate::blade::{self, DIM};
@@ -54,7 +55,7 @@ fn normalised_trivector<T: Real>(x: &Multivector<T>, eps: T) -> [T; 4] {
 }
 
 /// GATr's query distance features `phi = (|t~|^2, t~3^2, t~0 t~3, t~1 t~3, t~2 t~3)` with
-/// `t~` the normalised trivector part (GATR_NOTES.md 5.2).
+/// `t~` the normalised trivector part (GATr reference code: `gatr/primitives/attention.py`).
 pub fn query_distance_features<T: Real>(x: &Multivector<T>, eps: T) -> [T; 5] {
     let t = normalised_trivector(x, eps);
     [

@@ -81,7 +81,7 @@ impl<T: Real> Multivector<T> {
     }
 
     /// GATr's invariant inner product `<~x y>_0`: the plain dot product over the 8 blades
-    /// without e0, all signs `+` (GATR_NOTES.md 1.3).
+    /// without e0, all signs `+` (GATr reference code: `gatr/primitives/invariants.py`).
     pub fn inner(&self, other: &Self) -> T {
         let mut s = T::ZERO;
         for &i in &blade::NON_IDEAL {
@@ -135,7 +135,8 @@ impl<T: Real> Multivector<T> {
         self.dual().involute()
     }
 
-    /// GATr's equivariant join `ref_e123 * J(J(x) ^ J(y))` (GATR_NOTES.md 1.5). The factor is the
+    /// GATr's equivariant join `ref_e123 * J(J(x) ^ J(y))` (GATr reference code:
+    /// `gatr/primitives/dual.py`, equivariant join). The factor is the
     /// e123 component of a reference multivector that transforms with the data, which turns the
     /// sign picked up under reflections into full Pin(3,0,1) equivariance.
     pub fn join(&self, other: &Self, reference: &Self) -> Self {

@@ -69,7 +69,8 @@ pub const OUTER_PRODUCT: [Term; OUTER_PRODUCT_TERMS] = product_table(true);
 
 /// Signs of GATr's dual, the right complement: `J(x)[i] = DUAL_SIGN[i] * x[15 - i]`.
 ///
-/// Defined by `B ^ J(B) = +e0123` for every basis blade `B` (GATR_NOTES.md 1.4). Because the blade
+/// Defined by `B ^ J(B) = +e0123` for every basis blade `B` (GATr reference code:
+/// `gatr/primitives/dual.py`). Because the blade
 /// order lists complements at mirrored positions, `J(e_j) = DUAL_SIGN[15 - j] e_(15 - j)` and the
 /// sign is the outer-product sign of `e_j ^ e_(15-j)`.
 pub const DUAL_SIGN: [i8; DIM] = {
@@ -89,7 +90,8 @@ pub const DUAL_SIGN: [i8; DIM] = {
 };
 
 /// The join kernel `K(x, y) = J(J(x) ^ J(y))`, 81 terms; GATr's equivariant join multiplies it by
-/// the reference's e123 component (GATR_NOTES.md 1.5).
+/// the reference's e123 component (GATr reference code: `gatr/primitives/dual.py`, equivariant
+/// join).
 ///
 /// With `J(e_j) = d_j e_(15-j)` (`d_j = DUAL_SIGN[15 - j]`), `J(e_j) ^ J(e_k)` is the outer product
 /// term `s e_m` of blades `15-j` and `15-k`, and `J(s e_m) = s DUAL_SIGN[15 - m] e_(15-m)`.

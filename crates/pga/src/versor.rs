@@ -1,4 +1,4 @@
-//! [`Versor`]s (elements of Pin(3,0,1)) and their action on multivectors (GATR_NOTES.md 1.6).
+//! [`Versor`]s (elements of Pin(3,0,1)) and their action on multivectors (the sandwich product).
 //!
 //! A versor is a product of `k` vectors (planes), `u = v1 v2 ... vk`; it is even or odd with `k`.
 //! It acts by the twisted sandwich

@@ -1,4 +1,5 @@
-//! Every numeric example of GATR_NOTES.md (sections 1.2 and 10) reproduced in f64 to 1e-12
+//! The numeric examples of the GATr reference code (products and cross-check vectors) reproduced in
+//! f64 to 1e-12
 //! (1e-6 where the notes print six decimals).
 
 use pga::blade::{self, NAMES};

@@ -13,7 +13,7 @@ use crate::error::Result;
 use crate::frame::SceneGrasp;
 use crate::object::ObjectModel;
 
-/// Distance (m) under which a link counts as in contact (EVAL_PROTOCOL.md, "contact").
+/// Distance (m) under which a link counts as in contact (docs/protocol.md, "Other metrics").
 pub const CONTACT_DISTANCE: f64 = 0.005;
 
 /// The hand's surface samples at one grasp, in the object's scene frame.

@@ -1,5 +1,5 @@
 //! The frame every test is simulated in, so that a verdict does not depend on where the input
-//! scene sits (EVAL_PROTOCOL.md, "Invariance").
+//! scene sits (docs/protocol.md, "Invariance and stability").
 //!
 //! The scene frame of an object mesh has its origin at the solid's centre of mass and its axes
 //! along the principal axes of its second moment (largest spread first), turned to a right-handed

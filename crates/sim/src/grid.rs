@@ -1,5 +1,5 @@
-//! The evaluation grid: the resolution at which a grasp is tested (EVAL_PROTOCOL.md,
-//! "Stability").
+//! The evaluation grid: the resolution at which a grasp is tested (docs/protocol.md,
+//! "Invariance and stability").
 //!
 //! The test is chaotic below a tenth of a millimetre: a contact that appears or vanishes in one
 //! step of the settle can move the object by millimetres, so two inputs a rounding error apart
@@ -10,7 +10,7 @@
 //! `2 * 2^-24 |x| / step` per coordinate, largest for joints near 1.5 rad (about 2e-4 each).
 //!
 //! The grid is finer than a robot can position a hand (0.1 mm, about 0.06 degree); neighbouring
-//! grid points are still independent draws of a chaotic test, which is what `--repeats` measures.
+//! grid points are still independent draws of a chaotic test.
 //! Penetration and contacts are reported for the rounded grasp.
 
 /// Grid of the root translation in the scene frame (m).

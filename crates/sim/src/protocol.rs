@@ -1,4 +1,4 @@
-//! The two pinned variants of the success test (../shared/docs/EVAL_PROTOCOL.md) as data.
+//! The two pinned variants of the success test (docs/protocol.md) as data.
 //!
 //! `isaac` reproduces GenDexGrasp's Isaac Gym test with GAGrasp's 60 push steps; `strict` is this
 //! project's own: water-density object, rubber-on-plastic friction, no damping during the load, the
@@ -217,7 +217,7 @@ pub struct ProtocolParams {
 }
 
 /// The default depth (mm) of the hand inside the object up to which a successful grasp is clean
-/// (EVAL_PROTOCOL.md, "Clean success"; DexGraspNet and BODex hold their data under about 1 mm).
+/// (docs/protocol.md, "Clean success"; DexGraspNet and BODex hold their data under about 1 mm).
 pub const MAX_PENETRATION_MM: f64 = 2.0;
 
 /// Simulation steps per push direction by default: the GAGrasp paper's 60 (GenDexGrasp's code

@@ -55,7 +55,7 @@ use crate::rig::{is_wrist_joint, HandRig, RigJointKind};
 /// masses of the URDF's order (proximal 13 g, palm 0.35 kg). Gravity is off, so only inertia matters.
 pub const HAND_DENSITY: f32 = 5000.0;
 /// Rapier's speculative-contact distance (m): the default 2 cm lets friction act across gaps
-/// (STACK_NOTES.md section 3); 0.5 mm does not.
+/// the hand never closes; 0.5 mm does not.
 pub const PREDICTION_DISTANCE: f32 = 5e-4;
 /// Rapier substeps per step (`num_solver_iterations`: each is a full substep of its TGS-soft solver,
 /// multibody dynamics included). The anchor's PhysX runs TGS with 4 position iterations, but 4 Rapier

@@ -24,7 +24,7 @@ use hand::LinkPoint;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SynthError};
-use crate::field::ObjectField;
+use crate::field::TrilinearField;
 use crate::synth_hand::{SynthHand, KEYPOINT_CLEARANCE};
 
 /// Term weights (DexGraspNet's defaults: 100, 100, 10, 1 for dis, pen, spen, joints).
@@ -68,7 +68,7 @@ pub struct EnergyTerms {
 #[derive(Debug, Clone, Copy)]
 pub struct GraspEnergy<'a> {
     pub hand: &'a SynthHand,
-    pub field: &'a ObjectField,
+    pub field: &'a TrilinearField,
     /// Object surface points for the hand-primitive penetration term.
     pub object_points: &'a [Vec3],
     pub weights: EnergyWeights,

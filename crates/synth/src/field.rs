@@ -1,6 +1,8 @@
-//! The object's signed distance as a twice-differentiable field for the energy.
+//! The object's signed distance as a twice-differentiable field for the synthesis energy: the
+//! trilinear interpolant of the grid nodes (the grasp energy of DexGraspNet samples its SDF this
+//! way), where `diffphys::ObjectField` is the C² cubic B-spline the physics loss needs.
 //!
-//! [`ObjectField`] re-interpolates the nodes of a [`geom::SignedDistanceField`] trilinearly in `f64`:
+//! [`TrilinearField`] re-interpolates the nodes of a [`geom::SignedDistanceField`] trilinearly in `f64`:
 //! with `u = (x - o) / h`, cell `c = ⌊u⌋`, `f = u - c`,
 //! `d(x) = Σ_{a,b,e ∈ {0,1}} d_{c+(a,b,e)} w_a(f_x) w_b(f_y) w_e(f_z)`, `w_0 = 1 - t`, `w_1 = t`,
 //! so the gradient `∇d` and the Hessian `∇²d` (zero diagonal, mixed terms from `w'_0 = -1`, `w'_1 = 1`)
@@ -46,17 +48,17 @@ impl FieldSample {
 
 /// A trilinear signed distance field with exact first and second derivatives.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ObjectField {
+pub struct TrilinearField {
     origin: Vec3,
     spacing: f64,
     dims: [usize; 3],
     values: Vec<f64>,
 }
 
-impl ObjectField {
+impl TrilinearField {
     /// The field of a sampled grid (same nodes, `f64` interpolation).
     pub fn from_grid(grid: &SignedDistanceField) -> Self {
-        ObjectField {
+        TrilinearField {
             origin: grid.origin(),
             spacing: grid.spacing(),
             dims: grid.dims(),

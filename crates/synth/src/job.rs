@@ -24,7 +24,7 @@ use crate::accept::{
 };
 use crate::energy::{EnergyTerms, EnergyWeights, GraspEnergy};
 use crate::error::{Result, SynthError};
-use crate::field::ObjectField;
+use crate::field::TrilinearField;
 use crate::init::{InitConfig, Initializer};
 use crate::optim::Optimizer;
 use crate::synth_hand::SynthHand;
@@ -144,7 +144,7 @@ pub struct ChunkRecord {
 
 /// An object prepared for synthesis.
 pub struct PreparedObject {
-    pub field: ObjectField,
+    pub field: TrilinearField,
     pub vertices: Vec<Vec3>,
     pub surface: Vec<Vec3>,
     pub model: ObjectModel,
@@ -241,7 +241,7 @@ impl SynthJob {
         let model = ObjectModel::new(task.name.clone(), mesh.clone(), &decomposition)
             .map_err(|e| fault(e.to_string()))?;
         Ok(PreparedObject {
-            field: ObjectField::from_grid(&grid),
+            field: TrilinearField::from_grid(&grid),
             vertices: mesh.vertices().to_vec(),
             surface: samples.points_f32().into_iter().map(from_f32).collect(),
             model,

@@ -20,7 +20,7 @@ pub use accept::{
 pub use dataset::{Manifest, ObjectEntry};
 pub use energy::{EnergyTerms, EnergyWeights, GraspEnergy};
 pub use error::{Result, SynthError};
-pub use field::ObjectField;
+pub use field::TrilinearField;
 pub use init::{InitConfig, Initializer};
 pub use job::{JobConfig, ObjectTask, SynthJob};
 pub use optim::{AdamOptimizer, Annealer, Optimizer};

@@ -5,7 +5,7 @@ use geom::{load_mesh, sample_surface, shared_data_dir, SdfOptions, SignedDistanc
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use synth::pipeline::load_synth_hand;
-use synth::{EnergyWeights, GraspEnergy, InitConfig, Initializer, ObjectField};
+use synth::{EnergyWeights, GraspEnergy, InitConfig, Initializer, TrilinearField};
 
 #[test]
 fn gradient_matches_finite_differences() {
@@ -23,7 +23,7 @@ fn gradient_matches_finite_differences() {
         },
     )
     .unwrap();
-    let field = ObjectField::from_grid(&grid);
+    let field = TrilinearField::from_grid(&grid);
     let surface: Vec<Vec3> = sample_surface(&mesh, 256, 1)
         .points_f32()
         .into_iter()

@@ -1,4 +1,5 @@
-//! Fused scaled-dot-product attention with a memory-streaming backward (GATR_NOTES.md 5.2, 8).
+//! Fused scaled-dot-product attention with a memory-streaming backward (GATr reference code:
+//! `gatr/primitives/attention.py`, its attention kernel).
 //!
 //! For every group `g` (batch x head), `O = softmax(s Q K^T) V` with `Q [n_q, d]`, `K [n_k, d]`,
 //! `V [n_k, d_v]`. The forward keeps nothing but its output; the backward recomputes the

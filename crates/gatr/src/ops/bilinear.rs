@@ -1,5 +1,6 @@
 //! The geometric product and the join kernel as custom ops with hand-written backward passes
-//! (GATR_NOTES.md 1.2, 1.5 and 4).
+//! (GATr reference code: `gatr/primitives/bilinear.py`, `gatr/primitives/dual.py`, equivariant
+//! join, `gatr/layers/mlp/geometric_bilinears.py`).
 //!
 //! A sparse bilinear map `out[o] = sum_t s_t x[l_t] y[r_t]` has the gradients
 //! `dL/dx[l] = sum_t s_t g[o_t] y[r_t]` and `dL/dy[r] = sum_t s_t x[l_t] g[o_t]`: the same terms with
@@ -289,7 +290,8 @@ pub fn geometric_product(x: &Tensor, y: &Tensor) -> Result<Tensor> {
 }
 
 /// Channel-wise join kernel `J(J(x) ^ J(y))` of two `[..., 16]` tensors (differentiable); GATr's
-/// equivariant join multiplies it by the reference's e123 component (GATR_NOTES.md 1.5).
+/// equivariant join multiplies it by the reference's e123 component (GATr reference code:
+/// `gatr/primitives/dual.py`, equivariant join).
 pub fn join_kernel(x: &Tensor, y: &Tensor) -> Result<Tensor> {
     apply(BilinearOp(Product::JoinKernel), x, y)
 }

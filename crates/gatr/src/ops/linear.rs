@@ -1,4 +1,5 @@
-//! The equivariant linear map on multivector channels as one sparse custom op (GATR_NOTES.md 3).
+//! The equivariant linear map on multivector channels as one sparse custom op (GATr reference code:
+//! `gatr/layers/linear.py`).
 //!
 //! `out[y, i] = sum_x sum_a w[y, x, a] B_a[i, j] x[x, j]` with the 9 normalised basis maps `B_a`.
 //! Every `B_a` has at most one non-zero per output component: the grade projections are diagonal
@@ -12,7 +13,7 @@
 //! (two 16-lane FMAs) instead of the 256 of a dense `16 x 16` block; GATr's einsum does the
 //! dense form. `M` is applied by an ordinary (differentiable) matmul on the small weight tensor;
 //! this op takes the expanded `[D, E]` weights and an additive term for the scalar component
-//! (the scalar-channel contribution and bias, GATR_NOTES.md 3.2).
+//! (the scalar-channel contribution and bias, GATr reference code: `gatr/layers/linear.py`).
 
 use super::scalar::{check_float, slice, storage};
 use super::simd::{fma, simd_dispatch};
