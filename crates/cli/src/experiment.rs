@@ -3,7 +3,11 @@
 use crate::choice;
 use crate::progress::{CountBar, TrainBar};
 use crate::sampling::SamplingFlags;
-use experiments::{run_experiment, Experiment, ExperimentJob, ExperimentOutcome, Observers};
+use experiments::models::{ModelKind, ModelStore};
+use experiments::probe::Probe;
+use experiments::{
+    run_experiment, Experiment, ExperimentError, ExperimentJob, ExperimentOutcome, Hooks,
+};
 use model::ModelSize;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -112,13 +116,53 @@ impl Args {
 /// Runs the experiment and names its report (a probe prints its measurement as one JSON line).
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let shipped = std::path::Path::new(crate::demo::SHIPPED_CHECKPOINT);
-    let observers = Observers {
+    let hooks = Hooks {
         scoring: Box::new(CountBar::transient("objects")),
         training: TrainBar::boxed,
+        probe: probe_in_child,
     };
-    match run_experiment(&args.job()?, shipped, observers)? {
+    match run_experiment(&args.job()?, shipped, hooks)? {
         ExperimentOutcome::Report(report) => println!("report written to {}", report.display()),
         ExperimentOutcome::Probe(probe) => println!("{}", serde_json::to_string(&probe)?),
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Measures `kind` in a child process of this executable (`experiment params --probe MODEL`), so
+/// that its peak memory is its own, and reads the child's one JSON line.
+fn probe_in_child(kind: ModelKind, store: &ModelStore) -> experiments::Result<Probe> {
+    let fail = |message: String| ExperimentError::Input(message);
+    let exe =
+        std::env::current_exe().map_err(|e| fail(format!("cannot find this executable: {e}")))?;
+    let output = std::process::Command::new(exe)
+        .args(["experiment", "params", "--probe", kind.name()])
+        .args(["--size", store.gagrasp_size.name()])
+        .arg("--data")
+        .arg(&store.data)
+        .arg("--meshes")
+        .arg(&store.meshes)
+        .arg("--checkpoint")
+        .arg(&store.gagrasp_checkpoint)
+        .args(["--seed", &store.seed.to_string()])
+        .output()
+        .map_err(|e| fail(format!("cannot run the probe of {}: {e}", kind.name())))?;
+    if !output.status.success() {
+        return Err(fail(format!(
+            "the probe of {} failed: {}",
+            kind.name(),
+            String::from_utf8_lossy(&output.stderr).trim()
+        )));
+    }
+    let text = String::from_utf8_lossy(&output.stdout);
+    let line = text
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .unwrap_or("");
+    serde_json::from_str(line).map_err(|e| {
+        fail(format!(
+            "the probe of {} printed no result ({e}): {text}",
+            kind.name()
+        ))
+    })
 }

@@ -15,6 +15,6 @@ pub mod score;
 pub mod setup;
 
 pub use error::{ExperimentError, Result};
-pub use run::{run, Experiment, Observers, Setup};
+pub use run::{run, Experiment, Hooks, Setup};
 pub use score::{score, ObjectScore, Score, Scoring};
 pub use setup::{run_experiment, ExperimentJob, ExperimentOutcome};

@@ -1,7 +1,7 @@
-//! Per-model cost figures (parameters, time per training update, peak memory), each measured in
-//! a fresh process so that one model's peak resident memory is not another's: the parent re-runs
-//! its own executable with `experiment params --probe MODEL`, which trains a few updates and prints
-//! one JSON line.
+//! Per-model cost figures (parameters, time per training update, peak memory). `params` measures
+//! each model in a fresh process so that one model's peak resident memory is not another's: the
+//! binary re-runs itself for one model ([`crate::Hooks::probe`]), and the child calls
+//! [`run_probe`].
 
 use crate::error::{ExperimentError, Result};
 use crate::models::{ModelKind, ModelStore};
@@ -100,48 +100,8 @@ fn dataset(store: &ModelStore, hand: &Arc<HandModel>, points: usize) -> Result<G
     Ok(GraspDataset::new(&raw, normaliser)?)
 }
 
-/// Measures `kind` of the models of `store` in a child process of the running executable.
-pub fn measure(kind: ModelKind, store: &ModelStore) -> Result<Probe> {
-    let exe = std::env::current_exe()
-        .map_err(|e| ExperimentError::Input(format!("cannot find this executable: {e}")))?;
-    let s = store;
-    let size = s.gagrasp_size.name();
-    let output = std::process::Command::new(exe)
-        .args([
-            "experiment",
-            "params",
-            "--probe",
-            kind.name(),
-            "--size",
-            size,
-        ])
-        .arg("--data")
-        .arg(&s.data)
-        .arg("--meshes")
-        .arg(&s.meshes)
-        .arg("--seed")
-        .arg(s.seed.to_string())
-        .output()
-        .map_err(|e| {
-            ExperimentError::Input(format!("cannot run the probe of {}: {e}", kind.name()))
-        })?;
-    if !output.status.success() {
-        return Err(ExperimentError::Input(format!(
-            "the probe of {} failed: {}",
-            kind.name(),
-            String::from_utf8_lossy(&output.stderr).trim()
-        )));
-    }
-    let text = String::from_utf8_lossy(&output.stdout);
-    let line = text
-        .lines()
-        .rev()
-        .find(|l| l.starts_with('{'))
-        .unwrap_or("");
-    serde_json::from_str(line).map_err(|e| {
-        ExperimentError::Input(format!(
-            "the probe of {} printed no result ({e}): {text}",
-            kind.name()
-        ))
-    })
+/// [`run_probe`] with the built-in hand: the measurement in this process (the peak memory is then
+/// the process's, not the model's alone).
+pub fn in_process(kind: ModelKind, store: &ModelStore) -> Result<Probe> {
+    run_probe(kind, store, &Arc::new(HandModel::shadowhand()?))
 }

@@ -13,6 +13,7 @@ use crate::ledger::{score_key, Ledger};
 use crate::models::{ModelKind, ModelStore};
 use crate::objects::{split_diagonal_range, split_objects, TestObject};
 use crate::plot::{Chart, Series};
+use crate::probe::Probe;
 use crate::report::Report;
 use crate::score::{score, Score, Scoring};
 use hand::HandModel;
@@ -72,23 +73,28 @@ impl Experiment {
     }
 }
 
-/// Where an experiment reports its progress: the binary's bars, or [`Observers::quiet`].
-pub struct Observers {
+/// What the caller lends an experiment: the progress displays (the binary's bars, or none) and the
+/// way to measure a model's cost in a fresh process (the binary re-runs itself; see
+/// [`crate::probe`]).
+pub struct Hooks {
     /// Scoring, object by object.
     pub scoring: Box<dyn Progress + Send>,
     /// A fresh observer for each model the experiment trains.
     pub training: fn() -> Box<dyn TrainObserver>,
+    /// Measures one model for `params`.
+    pub probe: fn(ModelKind, &ModelStore) -> Result<Probe>,
 }
 
-impl Observers {
-    /// Observers that report nothing.
+impl Hooks {
+    /// Hooks that report nothing and measure in this process.
     pub fn quiet() -> Self {
         fn silent() -> Box<dyn TrainObserver> {
             Box::new(Silent)
         }
-        Observers {
+        Hooks {
             scoring: Box::new(Quiet),
             training: silent,
+            probe: crate::probe::in_process,
         }
     }
 }
@@ -115,7 +121,7 @@ pub struct Setup {
     pub out: PathBuf,
     pub command: String,
     pub hand: Arc<HandModel>,
-    pub observers: Observers,
+    pub hooks: Hooks,
 }
 
 /// Loads the objects of `part` for `setup`-style runs.
@@ -202,14 +208,14 @@ fn cached_score_on(
         kind,
         fraction,
         &setup.hand,
-        (setup.observers.training)().as_mut(),
+        (setup.hooks.training)().as_mut(),
     )?;
     let s = score(
         generator.as_ref(),
         &setup.hand,
         objects,
         scoring,
-        setup.observers.scoring.as_ref(),
+        setup.hooks.scoring.as_ref(),
     )?;
     setup
         .ledger
@@ -431,7 +437,7 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
         let generator =
             setup
                 .store
-                .generator(m, 1.0, &setup.hand, (setup.observers.training)().as_mut())?;
+                .generator(m, 1.0, &setup.hand, (setup.hooks.training)().as_mut())?;
         let mut runs = vec![(format!("{} lambda=0", m.name()), setup.scoring)];
         if generator.iterative().is_some() {
             runs.push((
@@ -542,7 +548,7 @@ fn params(setup: &Setup, report: &mut Report) -> Result<()> {
         .iter()
         .filter(|&&m| m != ModelKind::TrainingGrasps)
     {
-        let probe = crate::probe::measure(m, &setup.store)?;
+        let probe = (setup.hooks.probe)(m, &setup.store)?;
         rows.push(vec![
             m.name().to_string(),
             format!("{:.3}", probe.parameters as f64 / 1e6),

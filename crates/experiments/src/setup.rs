@@ -4,7 +4,7 @@
 use crate::error::{ExperimentError, Result};
 use crate::models::{ModelKind, ModelStore};
 use crate::probe::Probe;
-use crate::run::{load_objects, run, Experiment, Observers, Setup};
+use crate::run::{load_objects, run, Experiment, Hooks, Setup};
 use crate::score::Scoring;
 use hand::HandModel;
 use model::{ModelSize, SamplerOptions, SamplingMethod};
@@ -58,7 +58,7 @@ pub struct ExperimentJob {
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
     pub no_train: bool,
-    /// Measure only this model for `params` (run in a child process by [`crate::probe::measure`]).
+    /// Measure only this model for `params` (the child side of [`crate::Hooks::probe`]).
     pub probe: Option<String>,
 }
 
@@ -164,11 +164,11 @@ fn command_line(a: &ExperimentJob) -> String {
             .map_or(String::new(), |c| format!(" --checkpoint {}", c.display()))
 }
 
-/// Runs `args`; `shipped` is the default GAGrasp checkpoint, `observers` receive the progress.
+/// Runs `args`; `shipped` is the default GAGrasp checkpoint, `hooks` receive the progress.
 pub fn run_experiment(
     args: &ExperimentJob,
     shipped: &Path,
-    observers: Observers,
+    hooks: Hooks,
 ) -> Result<ExperimentOutcome> {
     let meshes = match &args.meshes {
         Some(m) => m.clone(),
@@ -241,7 +241,7 @@ pub fn run_experiment(
         out: args.out.clone(),
         command: command_line(args),
         hand,
-        observers,
+        hooks,
     };
     Ok(ExperimentOutcome::Report(run(args.experiment, &setup)?))
 }

@@ -128,7 +128,7 @@ fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
         out: out.clone(),
         command: "test".into(),
         hand: Arc::new(hand::HandModel::shadowhand().unwrap()),
-        observers: experiments::Observers::quiet(),
+        hooks: experiments::Hooks::quiet(),
         store,
     };
     let report = experiments::Experiment::DataEfficiency;
