@@ -41,6 +41,6 @@ pub use config::GatrConfig;
 pub use init::ParamStore;
 pub use linear::{EquiLinear, LinearDims, LinearInit};
 pub use mlp::GeoMlp;
-pub use net::{Gatr, NetDims};
+pub use net::{Gatr, GatrInput, NetDims};
 pub use nonlinearity::gated_gelu;
 pub use norm::EquiLayerNorm;

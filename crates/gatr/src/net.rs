@@ -3,7 +3,8 @@
 //! the join reference computed once from the raw input multivectors. Optional symmetry breaking
 //! ([`crate::chirality`]) appends the pseudoscalar channel before the input layer.
 //!
-//! Parameter prefixes: `linear_in`, `blocks.{i}`, `linear_out`.
+//! Parameter prefixes: `linear_in`, `blocks.{i}`, `linear_out`. [`GatrInput`] is the front that
+//! GAGrasp's object encoder and grasp decoder share with it.
 
 use crate::block::GatrBlock;
 use crate::chirality::append_pseudoscalar;
@@ -26,14 +27,64 @@ pub struct NetDims {
     pub out_s: usize,
 }
 
+/// The front of every GATr network: the join reference computed from the raw input
+/// multivectors, the optional pseudoscalar channel ([`crate::chirality`]), and the equivariant input
+/// layer to the hidden width (parameter prefix `linear_in`).
+#[derive(Clone, Debug)]
+pub struct GatrInput {
+    linear_in: EquiLinear,
+    symmetry_breaking: bool,
+}
+
+impl GatrInput {
+    /// From `in_mv` multivector and `in_s` scalar input channels to `cfg`'s width;
+    /// `symmetry_breaking` adds the pseudoscalar input channel.
+    pub fn new(
+        vb: VarBuilder,
+        cfg: GatrConfig,
+        in_mv: usize,
+        in_s: usize,
+        symmetry_breaking: bool,
+    ) -> Result<Self> {
+        let linear_in = EquiLinear::new(
+            vb.pp("linear_in"),
+            LinearDims {
+                in_mv: in_mv + usize::from(symmetry_breaking),
+                out_mv: cfg.mv_channels,
+                in_s,
+                out_s: cfg.s_channels,
+            },
+            LinearInit::Default,
+        )?;
+        Ok(Self {
+            linear_in,
+            symmetry_breaking,
+        })
+    }
+
+    /// `mv [..., in_mv, 16]`, `s [..., in_s]` (absent iff `in_s == 0`) to the hidden
+    /// `(mv, s)` and the join reference of the raw input.
+    pub fn forward(&self, mv: &Tensor, s: Option<&Tensor>) -> Result<(Tensor, Tensor, Tensor)> {
+        let reference = data_reference(mv)?;
+        let input = if self.symmetry_breaking {
+            append_pseudoscalar(mv)?
+        } else {
+            mv.clone()
+        };
+        let (x, hs) = self.linear_in.forward(&input, s)?;
+        let hs =
+            hs.ok_or_else(|| candle_core::Error::Msg("GATr input: no hidden scalars".into()))?;
+        Ok((x, hs, reference))
+    }
+}
+
 /// A stack of GATr blocks between equivariant input and output layers.
 #[derive(Clone, Debug)]
 pub struct Gatr {
     dims: NetDims,
-    linear_in: EquiLinear,
+    input: GatrInput,
     blocks: Vec<GatrBlock>,
     linear_out: EquiLinear,
-    symmetry_breaking: bool,
 }
 
 impl Gatr {
@@ -46,17 +97,7 @@ impl Gatr {
         symmetry_breaking: bool,
     ) -> Result<Self> {
         cfg.check("Gatr")?;
-        let extra = usize::from(symmetry_breaking);
-        let linear_in = EquiLinear::new(
-            vb.pp("linear_in"),
-            LinearDims {
-                in_mv: dims.in_mv + extra,
-                out_mv: cfg.mv_channels,
-                in_s: dims.in_s,
-                out_s: cfg.s_channels,
-            },
-            LinearInit::Default,
-        )?;
+        let input = GatrInput::new(vb.clone(), cfg, dims.in_mv, dims.in_s, symmetry_breaking)?;
         let blocks = (0..blocks)
             .map(|i| GatrBlock::new(vb.pp(format!("blocks.{i}")), cfg))
             .collect::<Result<Vec<_>>>()?;
@@ -72,10 +113,9 @@ impl Gatr {
         )?;
         Ok(Self {
             dims,
-            linear_in,
+            input,
             blocks,
             linear_out,
-            symmetry_breaking,
         })
     }
 
@@ -90,14 +130,7 @@ impl Gatr {
             );
         }
         crate::shape::mv_lead("Gatr", mv, self.dims.in_mv)?;
-        let reference = data_reference(mv)?;
-        let input = if self.symmetry_breaking {
-            append_pseudoscalar(mv)?
-        } else {
-            mv.clone()
-        };
-        let (mut x, hs) = self.linear_in.forward(&input, s)?;
-        let mut hs = hs.ok_or_else(|| candle_core::Error::Msg("Gatr: no hidden scalars".into()))?;
+        let (mut x, mut hs, reference) = self.input.forward(mv, s)?;
         for block in &self.blocks {
             (x, hs) = block.forward(&x, &hs, &reference)?;
         }

@@ -17,9 +17,9 @@ use crate::normalise::GraspNormaliser;
 use crate::parallel::predict_in_chunks;
 use candle_core::{DType, Device, Tensor, D};
 use candle_nn::VarBuilder;
-use gatr::chirality::append_pseudoscalar;
-use gatr::reference::data_reference;
-use gatr::{CrossAttentionBlock, EquiLinear, GatrBlock, GatrConfig, LinearDims, LinearInit};
+use gatr::{
+    CrossAttentionBlock, EquiLinear, GatrBlock, GatrConfig, GatrInput, LinearDims, LinearInit,
+};
 use hand::HandModel;
 use std::sync::Arc;
 
@@ -39,7 +39,7 @@ pub struct GraspDenoiser {
     cfg: ModelConfig,
     encoder: ObjectEncoder,
     embedding: GraspEmbedding,
-    linear_in: EquiLinear,
+    input: GatrInput,
     blocks: Vec<DecoderBlock>,
     linear_out: EquiLinear,
     dtype: DType,
@@ -85,15 +85,12 @@ impl GraspDenoiser {
         let g = GatrConfig::new(cfg.mv_channels, cfg.s_channels, cfg.heads);
         let encoder = ObjectEncoder::new(vb.pp("encoder"), cfg)?;
         let dec = vb.pp("decoder");
-        let linear_in = EquiLinear::new(
-            dec.pp("linear_in"),
-            LinearDims {
-                in_mv: GRASP_MV_CHANNELS + usize::from(cfg.symmetry_breaking),
-                out_mv: cfg.mv_channels,
-                in_s: embedding.scalar_channels(),
-                out_s: cfg.s_channels,
-            },
-            LinearInit::Default,
+        let input = GatrInput::new(
+            dec.clone(),
+            g,
+            GRASP_MV_CHANNELS,
+            embedding.scalar_channels(),
+            cfg.symmetry_breaking,
         )?;
         let own = embedding.tokens() > 1;
         let blocks = (0..cfg.decoder_blocks)
@@ -128,7 +125,7 @@ impl GraspDenoiser {
             cfg: cfg.clone(),
             encoder,
             embedding,
-            linear_in,
+            input,
             blocks,
             linear_out,
             dtype: vb.dtype(),
@@ -158,14 +155,7 @@ impl GraspDenoiser {
             .embedding
             .embed(x, t, Some(&object.cloud), self.dtype, &self.device)?;
         let b = t.len();
-        let reference = data_reference(&tokens.mv)?;
-        let input = if self.cfg.symmetry_breaking {
-            append_pseudoscalar(&tokens.mv)?
-        } else {
-            tokens.mv
-        };
-        let (mut h, hs) = self.linear_in.forward(&input, Some(&tokens.s))?;
-        let mut hs = hs.ok_or_else(|| ModelError::config("decoder", "no hidden scalars"))?;
+        let (mut h, mut hs, reference) = self.input.forward(&tokens.mv, Some(&tokens.s))?;
         for block in &self.blocks {
             (h, hs) = block
                 .cross

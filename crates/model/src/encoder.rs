@@ -11,10 +11,8 @@ use crate::config::ModelConfig;
 use crate::error::{ModelError, Result};
 use candle_core::{DType, Device, Tensor};
 use candle_nn::VarBuilder;
-use gatr::chirality::append_pseudoscalar;
 use gatr::downsample::{downsample, DownsampleConfig, FpsStart};
-use gatr::reference::data_reference;
-use gatr::{EquiLayerNorm, EquiLinear, GatrBlock, GatrConfig, GeoMlp, LinearDims, LinearInit};
+use gatr::{EquiLayerNorm, GatrBlock, GatrConfig, GatrInput, GeoMlp};
 use pga::embed;
 
 /// The encoded object: `mv [1, M, C, 16]`, `s [1, M, S]`.
@@ -36,27 +34,17 @@ struct Stage {
 /// The object encoder.
 #[derive(Clone, Debug)]
 pub struct ObjectEncoder {
-    linear_in: EquiLinear,
+    input: GatrInput,
     norm: EquiLayerNorm,
     mlp: GeoMlp,
     stages: Vec<Stage>,
-    symmetry_breaking: bool,
 }
 
 impl ObjectEncoder {
     /// Parameters under `vb` (prefixes `linear_in`, `mlp`, `stages.{i}.blocks.{j}`).
     pub fn new(vb: VarBuilder, cfg: &ModelConfig) -> Result<Self> {
         let g = GatrConfig::new(cfg.mv_channels, cfg.s_channels, cfg.heads);
-        let linear_in = EquiLinear::new(
-            vb.pp("linear_in"),
-            LinearDims {
-                in_mv: 1 + usize::from(cfg.symmetry_breaking),
-                out_mv: cfg.mv_channels,
-                in_s: 0,
-                out_s: cfg.s_channels,
-            },
-            LinearInit::Default,
-        )?;
+        let input = GatrInput::new(vb.clone(), g, 1, 0, cfg.symmetry_breaking)?;
         let mlp = GeoMlp::new(vb.pp("mlp"), g)?;
         let stages = cfg
             .encoder_samples
@@ -78,11 +66,10 @@ impl ObjectEncoder {
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(Self {
-            linear_in,
+            input,
             norm: EquiLayerNorm::default(),
             mlp,
             stages,
-            symmetry_breaking: cfg.symmetry_breaking,
         })
     }
 
@@ -124,14 +111,7 @@ impl ObjectEncoder {
             device,
         )?
         .to_dtype(dtype)?;
-        let reference = data_reference(&mv)?;
-        let input = if self.symmetry_breaking {
-            append_pseudoscalar(&mv)?
-        } else {
-            mv
-        };
-        let (mut x, s) = self.linear_in.forward(&input, None)?;
-        let mut s = s.ok_or_else(|| ModelError::config("encoder", "no hidden scalars"))?;
+        let (mut x, mut s, reference) = self.input.forward(&mv, None)?;
         let (h, hs) = self.norm.forward(&x, Some(&s))?;
         let hs = hs.ok_or_else(|| ModelError::config("encoder", "the norm dropped scalars"))?;
         let (h, hs) = self.mlp.forward(&h, &hs, &reference)?;
