@@ -13,6 +13,11 @@ fn train_defaults() -> TrainJob {
     TrainJob::new("", "")
 }
 
+/// The help of a setting that a new run takes from `default` and a resumed run from its checkpoint.
+fn new_or_resumed(what: &str, default: impl std::fmt::Display) -> String {
+    format!("{what} [new runs: {default}; a resumed run keeps its own, and refuses another]")
+}
+
 /// `gagrasp train`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct TrainArgs {
@@ -22,9 +27,10 @@ pub struct TrainArgs {
     /// Output directory (checkpoint, metrics.csv).
     #[arg(long)]
     out: PathBuf,
-    #[arg(long, default_value_t = train_defaults().seed)]
-    seed: u64,
-    /// Continue the run checkpointed in --out.
+    #[arg(long, help = new_or_resumed("Random seed", train_defaults().seed))]
+    seed: Option<u64>,
+    /// Continue the run checkpointed in --out (its settings are the defaults; a flag that
+    /// contradicts them is refused).
     #[arg(long)]
     resume: bool,
     /// Use only the first N grasps.
@@ -36,11 +42,10 @@ pub struct TrainArgs {
     /// Meshes directory (default DATA/meshes).
     #[arg(long)]
     meshes: Option<PathBuf>,
-    /// Total optimiser updates.
-    #[arg(long, default_value_t = train_defaults().steps)]
-    steps: usize,
-    #[arg(long, value_parser = choice::parser::<ModelSize>(), default_value = train_defaults().size.name())]
-    size: ModelSize,
+    #[arg(long, help = new_or_resumed("Total optimiser updates", train_defaults().steps))]
+    steps: Option<usize>,
+    #[arg(long, value_parser = choice::parser::<ModelSize>(), help = new_or_resumed("Network size", train_defaults().size.name()))]
+    size: Option<ModelSize>,
     /// Add hand keypoints from forward kinematics as grasp tokens.
     #[arg(long)]
     keypoints: bool,
@@ -51,40 +56,44 @@ pub struct TrainArgs {
     /// leave alpha_bar_T = 0.60: x_T still holds 77% of the grasp, while sampling starts from pure
     /// noise), or Nichol & Dhariwal's cosine (alpha_bar_T = 0). Cosine is experimental: its
     /// first reverse steps multiply the mean by up to 1 / sqrt(1 - 0.999) = 32 (no x0 clipping
-    /// yet).
-    #[arg(long, value_parser = choice::parser::<ScheduleKind>(), default_value = train_defaults().schedule.name())]
-    schedule: ScheduleKind,
-    #[arg(long, default_value_t = train_defaults().objects_per_batch)]
-    objects_per_batch: usize,
-    #[arg(long, default_value_t = train_defaults().grasps_per_object)]
-    grasps_per_object: usize,
-    /// Peak learning rate.
-    #[arg(long, default_value_t = train_defaults().lr)]
-    lr: f64,
-    #[arg(long, default_value_t = train_defaults().checkpoint_every)]
-    checkpoint_every: usize,
+    /// yet). New runs: linear; a resumed run keeps its own.
+    #[arg(long, value_parser = choice::parser::<ScheduleKind>())]
+    schedule: Option<ScheduleKind>,
+    #[arg(long, help = new_or_resumed("Objects per batch", train_defaults().objects_per_batch))]
+    objects_per_batch: Option<usize>,
+    #[arg(long, help = new_or_resumed("Grasps per object in a batch", train_defaults().grasps_per_object))]
+    grasps_per_object: Option<usize>,
+    #[arg(long, help = new_or_resumed("Peak learning rate", train_defaults().lr))]
+    lr: Option<f64>,
+    #[arg(long, help = new_or_resumed("Updates between checkpoints (0: only at the end)", train_defaults().checkpoint_every))]
+    checkpoint_every: Option<usize>,
 }
 
 impl TrainArgs {
-    fn job(&self) -> TrainJob {
-        TrainJob {
-            data: self.data.clone(),
-            out: self.out.clone(),
-            seed: self.seed,
-            resume: self.resume,
+    /// The job: a new run's defaults, or with --resume the checkpointed run's settings, with the
+    /// flags given on top.
+    fn job(&self) -> anyhow::Result<TrainJob> {
+        let base = if self.resume {
+            TrainJob::resuming(&self.data, &self.out)?
+        } else {
+            TrainJob::new(&self.data, &self.out)
+        };
+        Ok(TrainJob {
+            seed: self.seed.unwrap_or(base.seed),
             max_grasps: self.max_grasps,
             fraction: self.fraction,
             meshes: self.meshes.clone(),
-            steps: self.steps,
-            size: self.size,
-            keypoints: self.keypoints,
-            surface: self.surface,
-            schedule: self.schedule,
-            objects_per_batch: self.objects_per_batch,
-            grasps_per_object: self.grasps_per_object,
-            lr: self.lr,
-            checkpoint_every: self.checkpoint_every,
-        }
+            steps: self.steps.unwrap_or(base.steps),
+            size: self.size.unwrap_or(base.size),
+            keypoints: self.keypoints || base.keypoints,
+            surface: self.surface || base.surface,
+            schedule: self.schedule.unwrap_or(base.schedule),
+            objects_per_batch: self.objects_per_batch.unwrap_or(base.objects_per_batch),
+            grasps_per_object: self.grasps_per_object.unwrap_or(base.grasps_per_object),
+            lr: self.lr.unwrap_or(base.lr),
+            checkpoint_every: self.checkpoint_every.unwrap_or(base.checkpoint_every),
+            ..base
+        })
     }
 }
 
@@ -129,7 +138,7 @@ impl SampleArgs {
 
 /// Trains (or resumes) a model and prints what it did.
 pub fn train(args: &TrainArgs) -> anyhow::Result<ExitCode> {
-    let outcome = run_train(&args.job(), &mut TrainBar::default())?;
+    let outcome = run_train(&args.job()?, &mut TrainBar::default())?;
     let s = &outcome.summary;
     println!(
         "trained a {}-parameter model on {} grasps of {} objects: steps {}..{}, {:.2} s/step",

@@ -2,6 +2,7 @@
 //! penetration penalty a3 L_pen (`diffphys::PhysConfig::refinement`), so that refinement does not push
 //! the fingers into the object.
 
+use crate::output::check_output_path;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -9,7 +10,7 @@ use std::process::ExitCode;
 /// penalty; guidance during sampling uses the paper's L_phys alone).
 #[derive(clap::Args)]
 pub struct Args {
-    /// Input grasp file (the project's JSON grasp file).
+    /// Input grasp file (the project's JSON, its .npz form, or MultiDex .pt).
     #[arg(long)]
     grasps: PathBuf,
     /// Object mesh (STL, OBJ or PLY, metres, the grasps' object frame).
@@ -18,7 +19,7 @@ pub struct Args {
     /// Gradient steps.
     #[arg(long, default_value_t = 100)]
     iters: usize,
-    /// Output grasp file (written atomically).
+    /// Output grasp file, the project's JSON (checked before the work, written atomically).
     #[arg(long)]
     out: PathBuf,
     /// Step size (default 1e-3).
@@ -34,6 +35,17 @@ pub struct Args {
 
 /// Refines, writes the output file and prints the loss before and after.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    if !args
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        anyhow::bail!(
+            "--out {}: the refined grasps are written as the project's JSON grasp file; give a .json path",
+            args.out.display()
+        );
+    }
+    check_output_path(&args.out)?;
     let report = diffphys::job::run_refine(&diffphys::job::RefineJob {
         grasps: args.grasps,
         object: args.object,

@@ -102,3 +102,32 @@ fn refine_names_a_missing_grasp_file() {
     assert!(!dir.join("out.json").exists(), "nothing written");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn refine_refuses_an_output_it_cannot_write_before_the_work() {
+    let dir = temp_dir("refine-out");
+    let blocker = dir.join("a-file");
+    std::fs::write(&blocker, b"x").expect("blocker");
+    for (out, needle) in [
+        (dir.join("refined.pt"), "give a .json path"),
+        (blocker.join("refined.json"), "a-file"),
+    ] {
+        let run = gagrasp()
+            .args([
+                "refine",
+                "--grasps",
+                "/no/such/grasps.json",
+                "--object",
+                "/no/such/mesh.stl",
+                "--out",
+            ])
+            .arg(&out)
+            .output()
+            .expect("runs");
+        assert_eq!(run.status.code(), Some(1));
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(stderr.contains(needle), "{}: {stderr}", out.display());
+        assert!(!out.exists());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

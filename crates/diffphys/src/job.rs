@@ -1,10 +1,10 @@
 //! A refinement job (`gagrasp refine`): read a grasp file and an object mesh, refine, write the result.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use geom::SdfCache;
-use hand::io::GraspFile;
-use hand::{Grasp, HandModel};
+use hand::io::{GraspFile, MultiDexFile};
+use hand::{Grasp, GraspSet, HandModel};
 
 use crate::error::{DiffPhysError, Result};
 use crate::field::{FieldOptions, ObjectField};
@@ -52,19 +52,31 @@ pub struct RefineReport {
 /// evaluated fails the command with an error naming it.
 pub fn run_refine(args: &RefineJob) -> Result<RefineReport> {
     let hand = HandModel::shadowhand()?;
-    let mut file = GraspFile::read(&args.grasps)?;
+    let mut file = read_grasp_file(&args.grasps, &hand)?;
     let source = args.grasps.display().to_string();
-    let grasps = file
-        .grasps_for(&hand, &source)?
-        .iter()
-        .map(|g| Grasp::from_slice(g, hand.dof()))
-        .collect::<hand::Result<Vec<_>>>()?;
-    if grasps.is_empty() {
+    let set = file.grasps_for(&hand, &source)?;
+    if set.is_empty() {
         return Err(DiffPhysError::GraspFile {
             path: args.grasps.clone(),
             message: "contains no grasps".into(),
         });
     }
+    for (i, g) in set.iter().enumerate() {
+        if let Some((j, q, lo, hi)) = hand.limits().beyond_tolerance(&g[9..]) {
+            return Err(DiffPhysError::GraspFile {
+                path: args.grasps.clone(),
+                message: format!(
+                    "grasp {i}: joint {} = {q:.4} is outside its limits [{lo:.4}, {hi:.4}] by more than {}",
+                    hand.joint_names()[j],
+                    hand::JOINT_LIMIT_TOLERANCE
+                ),
+            });
+        }
+    }
+    let grasps = set
+        .iter()
+        .map(|g| Grasp::from_slice(g, hand.dof()))
+        .collect::<hand::Result<Vec<_>>>()?;
     let mesh = geom::load_mesh(&args.object)?;
     let options = FieldOptions {
         resolution: args.sdf_resolution,
@@ -102,4 +114,32 @@ pub fn run_refine(args: &RefineJob) -> Result<RefineReport> {
     file.grasps = outcomes.into_iter().map(|o| o.grasp.to_vec()).collect();
     file.write(&args.out)?;
     Ok(report)
+}
+
+/// Reads a grasp file by its extension: the project's JSON, its `.npz` form, or a MultiDex `.pt`
+/// (whose grasps are in `hand`'s joint order and name their objects).
+fn read_grasp_file(path: &Path, hand: &HandModel) -> Result<GraspFile> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    Ok(match ext.as_str() {
+        "npz" => GraspFile::read_npz(path)?,
+        "pt" => {
+            let pt = MultiDexFile::read(path, hand.grasp_dim())?;
+            let rows: Vec<&[f64]> = pt.items.iter().map(|i| i.q.as_slice()).collect();
+            let objects = pt.items.iter().map(|i| i.object.clone()).collect();
+            GraspFile::new(hand, &GraspSet::from_rows(hand.dof(), rows)?, objects)
+        }
+        "json" => GraspFile::read(path)?,
+        other => {
+            return Err(DiffPhysError::GraspFile {
+                path: path.to_path_buf(),
+                message: format!(
+                    "unsupported grasp file extension {other:?} (expected .json, .npz or .pt)"
+                ),
+            })
+        }
+    })
 }

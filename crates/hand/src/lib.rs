@@ -31,7 +31,7 @@ pub use hand_model::{
     HandModel, HandOptions, HandSurface, LinkPoint, MeshAxes, SurfaceBatch, DEFAULT_POINTS_PER_LINK,
 };
 pub use kinematics::{Joint, KinematicTree, Link};
-pub use limits::JointLimits;
+pub use limits::{JointLimits, JOINT_LIMIT_TOLERANCE};
 pub use pose::Pose;
 pub use real::Real;
 pub use rotation::{matrix_to_rot6d, rot6d_to_matrix, rot6d_with_jacobian, Rot6dDecoding};

@@ -1,5 +1,11 @@
 //! Joint limits as vectors in coordinate order.
 
+/// How far (rad, or m for prismatic joints) a joint of an input grasp may lie outside its limits
+/// before the grasp is refused (the evaluator and refinement clamp a joint within it into its
+/// limits, as the anchor's simulator does silently). GenDexGrasp's unfiltered apple grasps lie up
+/// to 0.68 rad outside (median 0.23).
+pub const JOINT_LIMIT_TOLERANCE: f64 = 0.75;
+
 /// Lower and upper bounds per joint coordinate (`±inf` for continuous joints).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointLimits {
@@ -22,6 +28,19 @@ impl JointLimits {
             .zip(&self.upper)
             .map(|((v, lo), hi)| (lo - v).max(0.0) + (v - hi).max(0.0))
             .sum()
+    }
+
+    /// The first joint of `q` outside its limits by more than [`JOINT_LIMIT_TOLERANCE`]: its index,
+    /// value and range; `None` when every joint is within.
+    pub fn beyond_tolerance(&self, q: &[f64]) -> Option<(usize, f64, f64, f64)> {
+        q.iter()
+            .zip(&self.lower)
+            .zip(&self.upper)
+            .enumerate()
+            .find(|(_, ((v, lo), hi))| {
+                **v < **lo - JOINT_LIMIT_TOLERANCE || **v > **hi + JOINT_LIMIT_TOLERANCE
+            })
+            .map(|(j, ((v, lo), hi))| (j, *v, *lo, *hi))
     }
 
     /// The midpoint of each range (0 for unbounded joints).

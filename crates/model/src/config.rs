@@ -196,6 +196,18 @@ impl ModelSize {
         }
     }
 
+    /// The preset whose network `cfg` is (keypoint tokens, surface features and the noise
+    /// schedule aside), if any.
+    pub fn of(cfg: &ModelConfig) -> Option<Self> {
+        ModelSize::ALL.into_iter().find(|size| {
+            let mut preset = size.config();
+            preset.keypoints = cfg.keypoints;
+            preset.surface = cfg.surface;
+            preset.diffusion = cfg.diffusion.clone();
+            preset == *cfg
+        })
+    }
+
     /// The preset's name on the command line and in reports.
     pub fn name(self) -> &'static str {
         match self {

@@ -2,7 +2,7 @@
 //! in, typed results out (the binary parses the command line and prints).
 
 use crate::checkpoint::{sorted_params, Checkpoint};
-use crate::config::{ModelSize, ScheduleKind};
+use crate::config::{ModelConfig, ModelSize, ScheduleKind};
 use crate::data::{
     cloud_diagonal, load_selection, object_cloud, DataSelection, GraspDataset, SplitPart,
 };
@@ -77,6 +77,118 @@ impl TrainJob {
             lr: train.lr.peak,
             checkpoint_every: train.checkpoint_every,
         }
+    }
+
+    /// The run checkpointed in `out`, to be resumed on `data`: every setting as that run was
+    /// trained with (its seed, network, schedule, batch, learning rate, checkpoint interval and
+    /// update count).
+    pub fn resuming(data: impl Into<PathBuf>, out: impl Into<PathBuf>) -> Result<Self> {
+        let out = out.into();
+        let ckpt = Checkpoint::open(&out)?;
+        let (model, train) = (&ckpt.meta.model, &ckpt.meta.train);
+        let size = ModelSize::of(model).ok_or_else(|| {
+            ModelError::checkpoint(&ckpt.dir, "its network is none of the size presets")
+        })?;
+        Ok(TrainJob {
+            seed: train.seed,
+            resume: true,
+            steps: train.steps,
+            size,
+            keypoints: model.keypoints,
+            surface: model.surface,
+            schedule: ScheduleKind::of(model.diffusion.betas),
+            objects_per_batch: train.objects_per_batch,
+            grasps_per_object: train.grasps_per_object,
+            lr: train.lr.peak,
+            checkpoint_every: train.checkpoint_every,
+            ..TrainJob::new(data, out)
+        })
+    }
+
+    /// The network this job trains.
+    fn model_config(&self) -> ModelConfig {
+        let mut cfg = self.size.config();
+        cfg.keypoints = self.keypoints;
+        cfg.surface = self.surface;
+        cfg.diffusion.betas = self.schedule.betas();
+        cfg
+    }
+
+    /// Refuses to resume `ckpt` with settings other than those it was trained with (a changed
+    /// network, batch or learning rate would silently be ignored), or with fewer updates than it
+    /// has done.
+    fn check_resume(&self, ckpt: &Checkpoint) -> Result<()> {
+        let (model, train) = (&ckpt.meta.model, &ckpt.meta.train);
+        let differs = |flag: &'static str, asked: String, trained: String| {
+            ModelError::config(
+                flag,
+                format!("{asked} differs from the checkpoint's {trained}; resume with the run's own settings"),
+            )
+        };
+        if self.seed != train.seed {
+            return Err(differs(
+                "--seed",
+                self.seed.to_string(),
+                train.seed.to_string(),
+            ));
+        }
+        let asked = self.model_config();
+        if asked.keypoints != model.keypoints {
+            return Err(differs(
+                "--keypoints",
+                asked.keypoints.to_string(),
+                model.keypoints.to_string(),
+            ));
+        }
+        if asked.surface != model.surface {
+            return Err(differs(
+                "--surface",
+                asked.surface.to_string(),
+                model.surface.to_string(),
+            ));
+        }
+        if asked.diffusion != model.diffusion {
+            return Err(differs(
+                "--schedule",
+                self.schedule.name().into(),
+                ScheduleKind::of(model.diffusion.betas).name().into(),
+            ));
+        }
+        if asked != *model {
+            let trained = ModelSize::of(model).map_or("a custom network", ModelSize::name);
+            return Err(differs("--size", self.size.name().into(), trained.into()));
+        }
+        if self.objects_per_batch != train.objects_per_batch {
+            return Err(differs(
+                "--objects-per-batch",
+                self.objects_per_batch.to_string(),
+                train.objects_per_batch.to_string(),
+            ));
+        }
+        if self.grasps_per_object != train.grasps_per_object {
+            return Err(differs(
+                "--grasps-per-object",
+                self.grasps_per_object.to_string(),
+                train.grasps_per_object.to_string(),
+            ));
+        }
+        if self.lr != train.lr.peak {
+            return Err(differs(
+                "--lr",
+                self.lr.to_string(),
+                train.lr.peak.to_string(),
+            ));
+        }
+        if self.steps < ckpt.meta.step {
+            return Err(ModelError::config(
+                "--steps",
+                format!(
+                    "{} is fewer than the {} updates the checkpoint has done",
+                    self.steps, ckpt.meta.step
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -156,15 +268,7 @@ pub fn trainer(args: &TrainJob) -> Result<Trainer> {
     };
     if args.resume {
         let ckpt = Checkpoint::open(&args.out)?;
-        if ckpt.meta.train.seed != args.seed {
-            return Err(ModelError::config(
-                "--seed",
-                format!(
-                    "{} differs from the checkpoint's {}; resume with the same seed",
-                    args.seed, ckpt.meta.train.seed
-                ),
-            ));
-        }
+        args.check_resume(&ckpt)?;
         let raw = load(ckpt.meta.model.cloud_points, args.seed)?;
         let dataset = GraspDataset::new(&raw, ckpt.meta.normaliser.clone())?;
         Trainer::resume(&ckpt, dataset, hand.clone(), Some(args.steps))
@@ -178,10 +282,7 @@ pub fn trainer(args: &TrainJob) -> Result<Trainer> {
                 ),
             ));
         }
-        let mut cfg = args.size.config();
-        cfg.keypoints = args.keypoints;
-        cfg.surface = args.surface;
-        cfg.diffusion.betas = args.schedule.betas();
+        let cfg = args.model_config();
         let raw = load(cfg.cloud_points, args.seed)?;
         let norm = GraspDataset::fit_normaliser(&raw, hand.limits())?;
         let dataset = GraspDataset::new(&raw, norm)?;
@@ -240,6 +341,7 @@ pub fn run_sample(args: &SampleJob) -> Result<SampleOutcome> {
             format!("{} is not a positive factor", args.scale),
         ));
     }
+    check_output_dir(&args.out)?;
     let hand = shadowhand()?;
     let ckpt = Checkpoint::open(&args.checkpoint)?;
     let model = load_denoiser(&ckpt, hand.clone())?;
@@ -373,7 +475,8 @@ pub fn object_name(path: &Path) -> String {
         .map_or_else(|| "object".into(), |s| s.to_string_lossy().into_owned())
 }
 
-/// Writes `grasps.json` (the project's grasp file) and `grasps.pt` (MultiDex layout) into `out`.
+/// Writes `grasps.json` (the project's grasp file) and `grasps.pt` (MultiDex layout) into `out`,
+/// both or neither ([`geom::write_atomic_all`]).
 pub fn write_grasps(
     out: &Path,
     hand: &HandModel,
@@ -382,7 +485,8 @@ pub fn write_grasps(
 ) -> Result<SampleOutcome> {
     std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, "cannot create", e))?;
     let json = out.join("grasps.json");
-    GraspFile::new(hand, grasps, vec![object.to_string(); grasps.len()]).write(&json)?;
+    let file = GraspFile::new(hand, grasps, vec![object.to_string(); grasps.len()]);
+    let json_bytes = file.to_json(&json.display().to_string())?;
     let pt = out.join("grasps.pt");
     let items = grasps
         .iter()
@@ -393,11 +497,42 @@ pub fn write_grasps(
             object_rotation: None,
         })
         .collect();
-    MultiDexFile::new(hand.name(), items).write(&pt)?;
+    let pt_bytes = MultiDexFile::new(hand.name(), items).to_bytes()?;
+    geom::write_atomic_all(&[(&json, &json_bytes), (&pt, &pt_bytes)])?;
     Ok(SampleOutcome {
         grasps: grasps.clone(),
         json,
         pt,
         warnings: Vec::new(),
     })
+}
+
+/// Refuses an output directory that cannot be written (a file in its place, a parent that is a
+/// file, no permission) before any work, creating nothing: a probe file is written and removed in
+/// the directory, or, when it does not exist yet, in its nearest existing ancestor.
+pub fn check_output_dir(out: &Path) -> Result<()> {
+    let fault = |message: &str| {
+        ModelError::io(
+            out,
+            "cannot write into",
+            std::io::Error::other(message.to_string()),
+        )
+    };
+    let existing = out
+        .ancestors()
+        .map(|a| {
+            if a.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                a
+            }
+        })
+        .find(|a| a.exists())
+        .unwrap_or(Path::new("."));
+    if !existing.is_dir() {
+        return Err(fault(&format!("{} is not a directory", existing.display())));
+    }
+    let probe = existing.join(format!(".gagrasp-write-probe.{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| ModelError::io(out, "cannot write into", e))?;
+    std::fs::remove_file(&probe).map_err(|e| ModelError::io(&probe, "cannot remove", e))
 }

@@ -64,6 +64,57 @@ fn train_resume_and_sample_through_the_pipeline() {
     let mut other = args(&data, &out, 3, true);
     other.seed = 3;
     assert!(run_train(&other, &mut Silent).is_err());
+    // a resume that changes the run's settings, or asks for fewer updates than done, is refused
+    // (they used to be ignored silently, and --steps rewrote the checkpoint's config)
+    let resumed = TrainJob::resuming(&data, &out).unwrap();
+    assert_eq!(
+        resumed,
+        TrainJob {
+            resume: true,
+            max_grasps: None,
+            ..args(&data, &out, 2, true)
+        }
+    );
+    for (flag, changed) in [
+        (
+            "--lr",
+            TrainJob {
+                lr: 5e-4,
+                ..resumed.clone()
+            },
+        ),
+        (
+            "--size",
+            TrainJob {
+                size: ModelSize::Small,
+                ..resumed.clone()
+            },
+        ),
+        (
+            "--objects-per-batch",
+            TrainJob {
+                objects_per_batch: 2,
+                ..resumed.clone()
+            },
+        ),
+        (
+            "--keypoints",
+            TrainJob {
+                keypoints: true,
+                ..resumed.clone()
+            },
+        ),
+        (
+            "--steps",
+            TrainJob {
+                steps: 1,
+                ..resumed.clone()
+            },
+        ),
+    ] {
+        let err = run_train(&changed, &mut Silent).unwrap_err();
+        assert!(err.to_string().contains(flag), "{flag}: {err}");
+    }
     let more = run_train(&args(&data, &out, 3, true), &mut Silent).unwrap();
     assert_eq!((more.summary.first_step, more.summary.last_step), (2, 3));
 
@@ -109,6 +160,36 @@ fn train_resume_and_sample_through_the_pipeline() {
     assert_eq!(file.grasps.len(), 3);
     assert_eq!(file.objects, vec!["box"; 3]);
     assert!(s.pt.is_file());
+
+    // an output that cannot be written is refused before sampling, creating nothing
+    let blocker = tmp("blocker");
+    std::fs::write(&blocker, b"a file").unwrap();
+    let mut into_file = sample_args(1.0);
+    into_file.out = blocker.join("samples");
+    let err = run_sample(&into_file).unwrap_err();
+    assert!(err.to_string().contains("is not a directory"), "{err}");
+    assert!(!blocker.join("samples").exists());
+    // grasps.json and grasps.pt are written both or neither
+    let half = tmp("half");
+    std::fs::create_dir_all(half.join("grasps.pt")).unwrap();
+    let mut blocked = sample_args(1.0);
+    blocked.out = half.clone();
+    assert!(run_sample(&blocked).is_err());
+    assert!(
+        !half.join("grasps.json").exists(),
+        "grasps.json left behind"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(&half)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name())
+        .filter(|n| n != "grasps.pt")
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    for d in [blocker, half] {
+        let _ = std::fs::remove_dir_all(&d);
+        let _ = std::fs::remove_file(&d);
+    }
     for d in [data, out, samples] {
         let _ = std::fs::remove_dir_all(d);
     }

@@ -15,10 +15,7 @@ use crate::scene::Scene;
 use crate::squeeze::squeeze_targets;
 use crate::trial::{push_test, settle, PushOutcome, Pushes};
 
-/// How far (rad, or m for prismatic joints) a joint may lie outside its limits before the grasp is
-/// rejected; within it, the joint is clamped into its limits (as the anchor's joint limits do silently).
-/// GenDexGrasp's unfiltered apple grasps lie up to 0.68 rad outside (median 0.23).
-pub const JOINT_LIMIT_TOLERANCE: f64 = 0.75;
+use hand::JOINT_LIMIT_TOLERANCE;
 /// Smallest accepted norm of each 6D rotation column.
 pub const MIN_ROT6D_NORM: f64 = 1e-6;
 
@@ -89,15 +86,11 @@ impl Evaluator {
             }
         }
         let limits = self.hand.limits();
-        let names = self.hand.joint_names();
-        for (j, &q) in grasp[9..].iter().enumerate() {
-            let (lo, hi) = (limits.lower[j], limits.upper[j]);
-            if q < lo - JOINT_LIMIT_TOLERANCE || q > hi + JOINT_LIMIT_TOLERANCE {
-                return Err(fault(format!(
-                    "joint {} = {q:.4} is outside its limits [{lo:.4}, {hi:.4}] by more than {JOINT_LIMIT_TOLERANCE}",
-                    names[j]
-                )));
-            }
+        if let Some((j, q, lo, hi)) = limits.beyond_tolerance(&grasp[9..]) {
+            return Err(fault(format!(
+                "joint {} = {q:.4} is outside its limits [{lo:.4}, {hi:.4}] by more than {JOINT_LIMIT_TOLERANCE}",
+                self.hand.joint_names()[j]
+            )));
         }
         let mut g = grasp.to_vec();
         crate::grid::joints(&mut g[9..]);

@@ -182,10 +182,13 @@ impl GraspFile {
     /// Writes pretty JSON atomically.
     pub fn write(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
-        let text = serde_json::to_string_pretty(self).map_err(|e| {
-            HandError::format(path.display().to_string(), "grasp JSON", e.to_string())
-        })?;
-        geom::write_atomic(path, text.as_bytes())?;
+        geom::write_atomic(path, &self.to_json(&path.display().to_string())?)?;
         Ok(())
+    }
+
+    /// The file as pretty-printed JSON bytes; `source` names it in an error.
+    pub fn to_json(&self, source: &str) -> Result<Vec<u8>> {
+        serde_json::to_vec_pretty(self)
+            .map_err(|e| HandError::format(source, "grasp JSON", e.to_string()))
     }
 }

@@ -134,7 +134,12 @@ impl MultiDexFile {
     /// Writes the same layout (UR when every item has an object rotation), f32 tensors in one storage
     /// per field (each item a view), atomically.
     pub fn write(&self, path: impl AsRef<Path>) -> Result<()> {
-        let path = path.as_ref();
+        geom::write_atomic(path.as_ref(), &self.to_bytes()?)?;
+        Ok(())
+    }
+
+    /// The file's bytes (a PyTorch zip archive holding the pickled dict).
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
         let mut w = TorchWriter::default();
         let flat: Vec<f32> = self
             .items
@@ -179,7 +184,6 @@ impl MultiDexFile {
             (Pickle::Str("info".into()), self.info.clone()),
             (Pickle::Str("metadata".into()), Pickle::List(list)),
         ]);
-        geom::write_atomic(path, &w.to_bytes(&root)?)?;
-        Ok(())
+        w.to_bytes(&root)
     }
 }
