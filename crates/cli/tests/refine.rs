@@ -1,6 +1,6 @@
 //! `gagrasp refine` end to end on real GenDexGrasp apple grasps (needs ../shared), and its errors.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn gagrasp() -> Command {
@@ -81,10 +81,9 @@ fn refine_lowers_the_physics_loss_of_real_grasps() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
-fn refine_names_a_missing_grasp_file() {
-    let dir = temp_dir("refine-missing");
-    let out = gagrasp()
+/// `gagrasp refine` on inputs that do not exist, writing to `out`.
+fn refine_missing_inputs(out: &Path) -> std::process::Output {
+    gagrasp()
         .args([
             "refine",
             "--grasps",
@@ -93,9 +92,15 @@ fn refine_names_a_missing_grasp_file() {
             "/no/such/mesh.stl",
             "--out",
         ])
-        .arg(dir.join("out.json"))
+        .arg(out)
         .output()
-        .expect("runs");
+        .expect("runs")
+}
+
+#[test]
+fn refine_names_a_missing_grasp_file() {
+    let dir = temp_dir("refine-missing");
+    let out = refine_missing_inputs(&dir.join("out.json"));
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("/no/such/grasps.json"), "{stderr}");
@@ -112,18 +117,7 @@ fn refine_refuses_an_output_it_cannot_write_before_the_work() {
         (dir.join("refined.pt"), "give a .json path"),
         (blocker.join("refined.json"), "a-file"),
     ] {
-        let run = gagrasp()
-            .args([
-                "refine",
-                "--grasps",
-                "/no/such/grasps.json",
-                "--object",
-                "/no/such/mesh.stl",
-                "--out",
-            ])
-            .arg(&out)
-            .output()
-            .expect("runs");
+        let run = refine_missing_inputs(&out);
         assert_eq!(run.status.code(), Some(1));
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert!(stderr.contains(needle), "{}: {stderr}", out.display());

@@ -112,6 +112,17 @@ impl Pose {
         mat_vec(&self.rotation, v)
     }
 
+    /// The grasp `[t, r6, q]` carried along when its object moves by this transform: the root
+    /// moved, both rotation columns rotated, the joints unchanged (no re-orthonormalisation, so the
+    /// map is exact up to rounding).
+    pub fn carry_grasp(&self, g: &[f64]) -> Vec<f64> {
+        let mut out = g.to_vec();
+        out[..3].copy_from_slice(&self.apply([g[0], g[1], g[2]]));
+        out[3..6].copy_from_slice(&self.rotate([g[3], g[4], g[5]]));
+        out[6..9].copy_from_slice(&self.rotate([g[6], g[7], g[8]]));
+        out
+    }
+
     /// The inverse transform `x ↦ Rᵀ (x - t)`.
     pub fn inverse(&self) -> Pose {
         let rt = transpose(&self.rotation);

@@ -78,16 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &sim::job::multidex_mesh_path(&objects, "contactdb+apple"),
         &cache,
     )?;
-    let array =
-        hand::io::read_npy(data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy"))?;
-    let hand::io::NpyArray::Numeric { shape, data: flat } = array else {
-        return Err("apple grasps are not numeric".into());
-    };
-    let grasps: Vec<Vec<f64>> = flat
-        .chunks(shape[shape.len() - 1])
-        .take(limit)
-        .map(<[f64]>::to_vec)
-        .collect();
+    let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
+    let mut grasps = sim::grasp_input::read_grasps(&npy, &hand)?.grasps;
+    grasps.truncate(limit);
     println!(
         "apple: {} grasps, {} convex parts, {} threads",
         grasps.len(),

@@ -18,15 +18,6 @@ use sim::Evaluator;
 
 const APPLE: &str = "contactdb+apple";
 
-/// The grasp `g` carried along with a rigid motion of its object.
-fn moved(g: &[f64], by: &Pose) -> Vec<f64> {
-    let mut out = g.to_vec();
-    out[..3].copy_from_slice(&by.apply([g[0], g[1], g[2]]));
-    out[3..6].copy_from_slice(&by.rotate([g[3], g[4], g[5]]));
-    out[6..9].copy_from_slice(&by.rotate([g[6], g[7], g[8]]));
-    out
-}
-
 struct Case {
     name: &'static str,
     motion: Pose,
@@ -113,7 +104,7 @@ fn evaluate(
 ) -> Result<Vec<GraspReport>, Box<dyn std::error::Error>> {
     let moved_mesh = mesh.map_vertices(&geom::MeshValidation::default(), |v| motion.apply(v))?;
     let object = ObjectModel::new(APPLE, moved_mesh, &DecompositionCache::in_memory())?;
-    let grasps: Vec<Vec<f64>> = grasps.iter().map(|g| moved(g, motion)).collect();
+    let grasps: Vec<Vec<f64>> = grasps.iter().map(|g| motion.carry_grasp(g)).collect();
     Ok(ev.evaluate(&object, &grasps, 0))
 }
 
@@ -159,16 +150,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map_err(|e| format!("N: {e}"))?;
     let hand = load_hand(None)?;
     let mesh = geom::load_mesh(multidex_mesh_path(&data.join("multidex/objects"), APPLE))?;
-    let array =
-        hand::io::read_npy(data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy"))?;
-    let hand::io::NpyArray::Numeric { shape, data: flat } = array else {
-        return Err("apple grasps are not numeric".into());
-    };
-    let gendex: Vec<Vec<f64>> = flat
-        .chunks(shape[shape.len() - 1])
-        .take(n)
-        .map(<[f64]>::to_vec)
-        .collect();
+    let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
+    let mut gendex = sim::grasp_input::read_grasps(&npy, &hand)?.grasps;
+    gendex.truncate(n);
     let sets = [
         ("GenDexGrasp", gendex),
         ("training", training_grasps(&hand, n)?),

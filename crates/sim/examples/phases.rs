@@ -34,16 +34,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &multidex_mesh_path(&data.join("multidex/objects"), "contactdb+apple"),
         &DecompositionCache::in_memory(),
     )?;
-    let array =
-        hand::io::read_npy(data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy"))?;
-    let hand::io::NpyArray::Numeric { shape, data: flat } = array else {
-        return Err("apple grasps are not numeric".into());
-    };
-    let grasps: Vec<Vec<f64>> = flat
-        .chunks(shape[shape.len() - 1])
-        .take(n)
-        .map(<[f64]>::to_vec)
-        .collect();
+    let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
+    let mut grasps = sim::grasp_input::read_grasps(&npy, &hand)?.grasps;
+    grasps.truncate(n);
     for protocol in [Protocol::Isaac, Protocol::Strict] {
         let ev = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, hand.clone())?;
         let rig = sim::rig::HandRig::new(&hand)?;

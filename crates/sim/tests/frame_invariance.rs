@@ -47,15 +47,6 @@ fn cube_group() -> Vec<Mat3> {
     out
 }
 
-/// The grasp `g` carried along with the rigid motion `by` of its object.
-fn moved(g: &[f64], by: &Pose) -> Vec<f64> {
-    let mut out = g.to_vec();
-    out[..3].copy_from_slice(&by.apply([g[0], g[1], g[2]]));
-    out[3..6].copy_from_slice(&by.rotate([g[3], g[4], g[5]]));
-    out[6..9].copy_from_slice(&by.rotate([g[6], g[7], g[8]]));
-    out
-}
-
 fn real_grasps(data: &std::path::Path, hand: &HandModel) -> Vec<Vec<f64>> {
     let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
     let mut grasps = read_grasps(&npy, hand).unwrap().grasps;
@@ -82,7 +73,7 @@ fn evaluate(ev: &Evaluator, mesh: &geom::Mesh, grasps: &[Vec<f64>], by: &Pose) -
     };
     let mesh = mesh.map_vertices(&validation, |v| by.apply(v)).unwrap();
     let object = ObjectModel::new(APPLE, mesh, &DecompositionCache::in_memory()).unwrap();
-    let grasps: Vec<Vec<f64>> = grasps.iter().map(|g| moved(g, by)).collect();
+    let grasps: Vec<Vec<f64>> = grasps.iter().map(|g| by.carry_grasp(g)).collect();
     ev.evaluate(&object, &grasps, 0)
 }
 
