@@ -17,7 +17,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::demo::{builtin_object, SHIPPED_CHECKPOINT};
+use crate::demo::builtin_object;
 
 /// Arguments of `gagrasp bench`.
 #[derive(clap::Args)]
@@ -60,10 +60,10 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     if args.repeats == 0 || args.n == 0 || args.train_steps == 0 {
         bail!("--repeats, --n and --train-steps must be at least 1");
     }
-    let path = args
-        .checkpoint
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(SHIPPED_CHECKPOINT));
+    let path = match &args.checkpoint {
+        Some(c) => c.clone(),
+        None => crate::shipped::checkpoint()?,
+    };
     let ckpt = Checkpoint::open(&path).with_context(|| {
         format!(
             "no checkpoint at {} (pass --checkpoint DIR)",

@@ -16,10 +16,6 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// The checkpoint shipped in the repository (the model trained on the synthesised dataset).
-pub const SHIPPED_CHECKPOINT: &str =
-    concat!(env!("CARGO_MANIFEST_DIR"), "/../../checkpoints/gagrasp");
-
 /// The built-in object: an egg-shaped ellipsoid (semi-axes 3.5 x 3.0 x 4.5 cm), about the size of
 /// MultiDex's apple, made by `geom::primitives` so the demo needs no data files.
 const BUILTIN_RADII: [f64; 3] = [0.035, 0.030, 0.045];
@@ -86,10 +82,10 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
             parent.display()
         );
     }
-    let checkpoint = args
-        .checkpoint
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(SHIPPED_CHECKPOINT));
+    let checkpoint = match &args.checkpoint {
+        Some(c) => c.clone(),
+        None => crate::shipped::checkpoint()?,
+    };
     let ckpt = Checkpoint::open(&checkpoint).with_context(|| {
         format!(
             "the demo needs a trained checkpoint; none at {} (pass --checkpoint DIR)",

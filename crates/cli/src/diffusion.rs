@@ -100,9 +100,9 @@ impl TrainArgs {
 /// `gagrasp sample`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct SampleArgs {
-    /// A checkpoint directory or a training output directory.
+    /// A checkpoint directory or a training output directory (default: the shipped model).
     #[arg(long)]
-    checkpoint: PathBuf,
+    checkpoint: Option<PathBuf>,
     /// The object mesh (STL/OBJ/PLY, metres): the model sees 2048 points sampled from its surface,
     /// and physics guidance uses its signed distance.
     #[arg(long, required_unless_present = "cloud")]
@@ -125,8 +125,12 @@ pub struct SampleArgs {
 
 impl SampleArgs {
     fn job(&self) -> anyhow::Result<SampleJob> {
+        let checkpoint = match &self.checkpoint {
+            Some(c) => c.clone(),
+            None => crate::shipped::checkpoint()?,
+        };
         Ok(SampleJob {
-            checkpoint: self.checkpoint.clone(),
+            checkpoint,
             object: self.object.clone(),
             cloud: self.cloud.clone(),
             scale: self.scale,

@@ -115,13 +115,16 @@ impl Args {
 
 /// Runs the experiment and names its report (a probe prints its measurement as one JSON line).
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
-    let shipped = std::path::Path::new(crate::demo::SHIPPED_CHECKPOINT);
+    let shipped = match &args.checkpoint {
+        Some(c) => c.clone(),
+        None => crate::shipped::checkpoint()?,
+    };
     let hooks = Hooks {
         scoring: Box::new(CountBar::transient("objects")),
         training: TrainBar::boxed,
         probe: probe_in_child,
     };
-    match run_experiment(&args.job()?, shipped, hooks)? {
+    match run_experiment(&args.job()?, &shipped, hooks)? {
         ExperimentOutcome::Report(report) => println!("report written to {}", report.display()),
         ExperimentOutcome::Probe(probe) => println!("{}", serde_json::to_string(&probe)?),
     }

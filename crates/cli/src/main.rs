@@ -15,6 +15,7 @@ mod progress;
 mod refine;
 mod sampling;
 mod selftest;
+mod shipped;
 mod synthesis;
 mod view;
 
@@ -69,7 +70,7 @@ enum Command {
     Train(diffusion::TrainArgs),
     /// Sample grasps for an object from a trained checkpoint, optionally guided by the physics loss.
     ///
-    /// Example: gagrasp sample --checkpoint runs/gagrasp/checkpoint --object apple.stl --n 64 --guidance 1.0 --seed 0 --out samples
+    /// Example: gagrasp sample --object apple.stl --n 64 --guidance 1.0 --seed 0 --out samples
     Sample(diffusion::SampleArgs),
     /// Write an offline HTML viewer of grasps on an object (3D, orbit/zoom, a selector over grasps,
     /// success/penetration/contacts from an eval report), and optionally a PNG of one grasp.
