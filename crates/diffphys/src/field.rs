@@ -65,6 +65,7 @@ pub struct ObjectField {
 impl ObjectField {
     /// Builds the SDF grid of `mesh` and its mass properties.
     pub fn from_mesh(mesh: &Mesh, options: &FieldOptions) -> Result<Self> {
+        check_solid(mesh)?;
         let grid = SignedDistanceField::build(mesh, &sdf_options(options))?;
         let (centre, radius) = mass_properties(mesh);
         Self::from_grid(grid, centre, radius)
@@ -73,6 +74,7 @@ impl ObjectField {
     /// Like [`ObjectField::from_mesh`], reading the grid from `cache` when it holds it (and storing it
     /// there otherwise).
     pub fn from_mesh_cached(mesh: &Mesh, options: &FieldOptions, cache: &SdfCache) -> Result<Self> {
+        check_solid(mesh)?;
         let (grid, _) = cache.load_or_build(mesh, &sdf_options(options))?;
         let (centre, radius) = mass_properties(mesh);
         Self::from_grid(grid, centre, radius)
@@ -216,6 +218,21 @@ fn sdf_options(o: &FieldOptions) -> SdfOptions {
 }
 
 /// The volume centroid `c` and the bounding radius `max_v |v − c|`.
+/// Refuses a mesh that bounds no volume (a flat patch, a single triangle): its signed distance
+/// has no inside, so contact and penetration mean nothing.
+fn check_solid(mesh: &Mesh) -> Result<()> {
+    if geom::MassProperties::of(mesh).is_some() {
+        return Ok(());
+    }
+    Err(DiffPhysError::config(
+        "object field",
+        format!(
+            "mesh {:?} bounds no volume (flat or open): the physics loss needs a closed surface",
+            mesh.name()
+        ),
+    ))
+}
+
 fn mass_properties(mesh: &Mesh) -> (Vec3, f64) {
     let centre = volume_centroid(mesh);
     let radius = mesh
@@ -243,5 +260,24 @@ fn volume_centroid(mesh: &Mesh) -> Vec3 {
         acc.map(|x| x / vol)
     } else {
         mesh.bounds().center()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_mesh_that_bounds_no_volume_is_refused() {
+        let patch = Mesh::new(
+            "patch",
+            vec![[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.0, 0.05, 0.0]],
+            vec![[0, 1, 2]],
+        )
+        .expect("one triangle");
+        let err = ObjectField::from_mesh(&patch, &FieldOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("bounds no volume"), "{err}");
+        let sphere = geom::primitives::sphere_mesh(0.04, 20).expect("sphere");
+        assert!(ObjectField::from_mesh(&sphere, &FieldOptions::default()).is_ok());
     }
 }

@@ -244,6 +244,9 @@ impl Checkpoint {
             ));
         }
         meta.model.validate()?;
+        meta.normaliser
+            .validate()
+            .map_err(|e| ModelError::checkpoint(&cfg, format!("invalid normaliser: {e}")))?;
         Ok(Self { dir, meta })
     }
 

@@ -64,6 +64,28 @@ impl GraspNormaliser {
         })
     }
 
+    /// Checks a normaliser read from a file by the conditions [`GraspNormaliser::new`] and
+    /// [`GraspNormaliser::with_reference_offset`] impose.
+    pub fn validate(&self) -> Result<()> {
+        if self.joint_lower.len() != self.joint_upper.len() {
+            return Err(ModelError::config(
+                "joint limits",
+                format!(
+                    "{} lower and {} upper limits",
+                    self.joint_lower.len(),
+                    self.joint_upper.len()
+                ),
+            ));
+        }
+        let limits = hand::JointLimits {
+            lower: self.joint_lower.clone(),
+            upper: self.joint_upper.clone(),
+        };
+        GraspNormaliser::new(self.length_scale, &limits)?
+            .with_reference_offset(self.reference_offset)
+            .map(|_| ())
+    }
+
     /// The normaliser with reference point `o` (metres, hand root frame).
     pub fn with_reference_offset(mut self, offset: [f64; 3]) -> Result<Self> {
         if offset.iter().any(|v| !v.is_finite()) {

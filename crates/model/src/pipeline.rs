@@ -313,6 +313,16 @@ pub fn checkpoint_network(
     ckpt: &Checkpoint,
     hand: Arc<HandModel>,
 ) -> Result<(GraspDenoiser, Vec<(String, Var)>)> {
+    if ckpt.meta.hand != hand.name() {
+        return Err(ModelError::checkpoint(
+            &ckpt.dir,
+            format!(
+                "trained for the hand {:?}, this is {:?}",
+                ckpt.meta.hand,
+                hand.name()
+            ),
+        ));
+    }
     let names: Vec<String> = hand.joint_names().iter().map(|s| s.to_string()).collect();
     if names != ckpt.meta.joint_names {
         return Err(ModelError::checkpoint(

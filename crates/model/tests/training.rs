@@ -225,6 +225,29 @@ fn bad_checkpoints_are_clear_errors() {
     );
     std::fs::write(&cfg_path, &original).unwrap();
 
+    // a normaliser that cannot be, and another hand, are named as such
+    let mut v: serde_json::Value = serde_json::from_str(&original).unwrap();
+    v["normaliser"]["length_scale"] = serde_json::json!(0.0);
+    std::fs::write(&cfg_path, v.to_string()).unwrap();
+    let msg = Checkpoint::open(&dir).unwrap_err().to_string();
+    assert!(
+        msg.contains("config.json")
+            && msg.contains("invalid normaliser")
+            && msg.contains("length scale"),
+        "{msg}"
+    );
+    let mut v: serde_json::Value = serde_json::from_str(&original).unwrap();
+    v["hand"] = serde_json::json!("allegro");
+    std::fs::write(&cfg_path, v.to_string()).unwrap();
+    let msg = load_denoiser(&Checkpoint::open(&dir).unwrap(), hand())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("\"allegro\"") && msg.contains("\"shadowhand\""),
+        "{msg}"
+    );
+    std::fs::write(&cfg_path, &original).unwrap();
+
     // corrupt file
     std::fs::write(ckpt_dir.join(MODEL_FILE), b"not a safetensors file").unwrap();
     let err = load_denoiser(&Checkpoint::open(&dir).unwrap(), hand()).unwrap_err();
