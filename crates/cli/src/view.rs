@@ -78,6 +78,23 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
             info: info.get(&i).cloned(),
         })
         .collect();
+    let degenerate: Vec<usize> = shown
+        .iter()
+        .filter(|g| {
+            g.values.len() < 9
+                || [&g.values[3..6], &g.values[6..9]].iter().any(|c| {
+                    let n = c.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    n.is_nan() || n < sim::evaluator::MIN_ROT6D_NORM
+                })
+        })
+        .map(|g| g.index)
+        .collect();
+    if let Some(first) = degenerate.first() {
+        eprintln!(
+            "warning: {} grasp(s) (first: {first}) have no rotation (a 6D column of norm ~0 or a short row): their hand is not drawn",
+            degenerate.len()
+        );
+    }
     let label = set.objects[selected[0]]
         .clone()
         .unwrap_or_else(|| file_label(&args.object));

@@ -310,3 +310,29 @@ fn a_file_of_several_objects_picks_the_mesh_by_name() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_grasp_without_rotation_is_drawn_without_hand_and_said_so() {
+    let dir = scratch("norot");
+    let object = write_object(&dir);
+    let mut rows = grasps(3);
+    rows[1][3..9].fill(0.0);
+    let g = write_grasps(&dir, rows, "test+box");
+    let page = dir.join("page.html");
+    let out = gagrasp(&[
+        "view",
+        "--grasps",
+        &arg(&g),
+        "--object",
+        &arg(&object),
+        "--out",
+        &arg(&page),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("1 grasp(s) (first: 1) have no rotation"),
+        "{stderr}"
+    );
+    assert!(page.is_file());
+}
