@@ -10,6 +10,7 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
 use crate::progress::TrainObserver;
+use crate::run_lock::RunLock;
 use crate::sampler::{Sampler, SamplerOptions};
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device, Var};
@@ -235,6 +236,7 @@ fn shadowhand() -> Result<Arc<HandModel>> {
 
 /// Trains (or resumes) `job`, reporting to `observer`.
 pub fn run_train(job: &TrainJob, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
+    let _lock = RunLock::acquire(&job.out)?;
     let mut trainer = trainer(job)?;
     let parameters = trainer.parameter_count();
     let summary = trainer.run(&job.out, observer)?;
