@@ -143,6 +143,9 @@ impl SampleArgs {
 /// Trains (or resumes) a model and prints what it did.
 pub fn train(args: &TrainArgs) -> anyhow::Result<ExitCode> {
     let outcome = run_train(&args.job()?, &mut TrainBar::default())?;
+    for w in &outcome.warnings {
+        eprintln!("warning: {w}");
+    }
     let s = &outcome.summary;
     println!(
         "trained a {}-parameter model on {} grasps of {} objects: steps {}..{}, {:.2} s/step",

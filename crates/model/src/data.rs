@@ -278,6 +278,65 @@ pub fn dataset_splits(dir: &Path) -> Result<Option<BTreeMap<String, String>>> {
     Ok(Some(splits))
 }
 
+/// What a user should know before training on the synthesised dataset in `dir`: the objects its
+/// manifest marks incomplete (a synthesis that was stopped or resumed partly) and those it left
+/// out. Empty for a directory without a manifest.
+pub fn dataset_warnings(dir: &Path) -> Result<Vec<String>> {
+    let path = dir.join("manifest.json");
+    if !path.is_file() {
+        return Ok(Vec::new());
+    }
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| ModelError::io(&path, "cannot read", e))?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| ModelError::data(&path, format!("not JSON: {e}")))?;
+    let names = |key: &str, keep: &dyn Fn(&serde_json::Value) -> bool| -> Vec<String> {
+        value
+            .get(key)
+            .and_then(|o| o.as_array())
+            .into_iter()
+            .flatten()
+            .filter(|o| keep(o))
+            .filter_map(|o| {
+                o.get("name")
+                    .or_else(|| o.get(0))
+                    .and_then(|n| n.as_str())
+                    .map(str::to_string)
+            })
+            .collect()
+    };
+    let incomplete = names("objects", &|o| {
+        o.get("complete") == Some(&serde_json::Value::Bool(false))
+    });
+    let skipped = names("skipped", &|_| true);
+    let list = |v: &[String]| {
+        let shown: Vec<&str> = v.iter().take(4).map(String::as_str).collect();
+        format!(
+            "{}{}",
+            shown.join(", "),
+            if v.len() > shown.len() { ", ..." } else { "" }
+        )
+    };
+    let mut out = Vec::new();
+    if !incomplete.is_empty() {
+        out.push(format!(
+            "{}: {} object(s) have fewer grasps than the synthesis aimed for ({}): resume the synthesis to finish them",
+            path.display(),
+            incomplete.len(),
+            list(&incomplete)
+        ));
+    }
+    if !skipped.is_empty() {
+        out.push(format!(
+            "{}: {} object(s) of the split were left out of the synthesis ({})",
+            path.display(),
+            skipped.len(),
+            list(&skipped)
+        ));
+    }
+    Ok(out)
+}
+
 /// Reads a dataset directory and groups its grasps by object (name order), sampling each object's
 /// cloud from `meshes`: by default `dir/meshes`, else the shared MultiDex objects.
 ///
@@ -367,4 +426,32 @@ pub fn load_selection(
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unfinished_or_partial_synthesis_is_reported() {
+        let dir = std::env::temp_dir().join(format!("model-manifest-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        assert!(
+            dataset_warnings(&dir).unwrap().is_empty(),
+            "no manifest, nothing to say"
+        );
+        let manifest = serde_json::json!({
+            "objects": [
+                {"name": "a", "split": "train", "complete": true},
+                {"name": "b", "split": "train", "complete": false},
+            ],
+            "skipped": [["c", "mesh missing"]],
+        });
+        std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
+        let warnings = dataset_warnings(&dir).unwrap();
+        assert_eq!(warnings.len(), 2, "{warnings:?}");
+        assert!(warnings[0].contains("1 object(s)") && warnings[0].contains("(b)"));
+        assert!(warnings[1].contains("left out") && warnings[1].contains("(c)"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -218,6 +218,8 @@ pub struct TrainOutcome {
     pub parameters: usize,
     pub grasps: usize,
     pub objects: usize,
+    /// What the user should know about the data ([`crate::data::dataset_warnings`]).
+    pub warnings: Vec<String>,
 }
 
 /// What `sample` wrote.
@@ -237,6 +239,7 @@ fn shadowhand() -> Result<Arc<HandModel>> {
 /// Trains (or resumes) `job`, reporting to `observer`.
 pub fn run_train(job: &TrainJob, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
     let _lock = RunLock::acquire(&job.out)?;
+    let warnings = crate::data::dataset_warnings(&job.data)?;
     let mut trainer = trainer(job)?;
     let parameters = trainer.parameter_count();
     let summary = trainer.run(&job.out, observer)?;
@@ -246,6 +249,7 @@ pub fn run_train(job: &TrainJob, observer: &mut dyn TrainObserver) -> Result<Tra
         parameters,
         grasps,
         objects,
+        warnings,
     })
 }
 
