@@ -23,6 +23,23 @@ fn assert_refused(out: &std::process::Output, needle: &str, dir: &std::path::Pat
     }
 }
 
+/// `gagrasp view` of grasps `g` on `object` into the page `page`, nothing else asked.
+fn view_page(
+    g: &std::path::Path,
+    object: &std::path::Path,
+    page: &std::path::Path,
+) -> std::process::Output {
+    gagrasp(&[
+        "view",
+        "--grasps",
+        &arg(g),
+        "--object",
+        &arg(object),
+        "--out",
+        &arg(page),
+    ])
+}
+
 #[test]
 fn writes_a_page_with_results_and_a_picture() {
     let dir = scratch("ok");
@@ -121,15 +138,7 @@ fn a_nan_grasp_is_refused_by_its_index() {
     let text = std::fs::read_to_string(&g).expect("grasps");
     assert!(text.contains("null"));
     let page = dir.join("page.html");
-    let out = gagrasp(&[
-        "view",
-        "--grasps",
-        &arg(&g),
-        "--object",
-        &arg(&object),
-        "--out",
-        &arg(&page),
-    ]);
+    let out = view_page(&g, &object, &page);
     assert_refused(
         &out,
         "grasp 1: grasp for shadowhand: non-finite value at index 12",
@@ -273,15 +282,7 @@ fn a_file_of_several_objects_picks_the_mesh_by_name() {
     .write(&g)
     .expect("grasps");
     let page = dir.join("page.html");
-    let out = gagrasp(&[
-        "view",
-        "--grasps",
-        &arg(&g),
-        "--object",
-        &arg(&object),
-        "--out",
-        &arg(&page),
-    ]);
+    let out = view_page(&g, &object, &page);
     assert!(
         out.status.success(),
         "{}",
@@ -319,15 +320,7 @@ fn a_grasp_without_rotation_is_drawn_without_hand_and_said_so() {
     rows[1][3..9].fill(0.0);
     let g = write_grasps(&dir, rows, "test+box");
     let page = dir.join("page.html");
-    let out = gagrasp(&[
-        "view",
-        "--grasps",
-        &arg(&g),
-        "--object",
-        &arg(&object),
-        "--out",
-        &arg(&page),
-    ]);
+    let out = view_page(&g, &object, &page);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(

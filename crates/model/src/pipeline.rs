@@ -126,59 +126,43 @@ impl TrainJob {
                 format!("{asked} differs from the checkpoint's {trained}; resume with the run's own settings"),
             )
         };
-        if self.seed != train.seed {
-            return Err(differs(
-                "--seed",
-                self.seed.to_string(),
-                train.seed.to_string(),
-            ));
-        }
         let asked = self.model_config();
-        if asked.keypoints != model.keypoints {
-            return Err(differs(
+        let trained_schedule = ScheduleKind::of(model.diffusion.betas);
+        let settings = [
+            ("--seed", self.seed.to_string(), train.seed.to_string()),
+            (
                 "--keypoints",
                 asked.keypoints.to_string(),
                 model.keypoints.to_string(),
-            ));
-        }
-        if asked.surface != model.surface {
-            return Err(differs(
+            ),
+            (
                 "--surface",
                 asked.surface.to_string(),
                 model.surface.to_string(),
-            ));
-        }
-        if asked.diffusion != model.diffusion {
-            return Err(differs(
+            ),
+            (
                 "--schedule",
                 self.schedule.name().into(),
-                ScheduleKind::of(model.diffusion.betas).name().into(),
-            ));
+                trained_schedule.name().into(),
+            ),
+            (
+                "--objects-per-batch",
+                self.objects_per_batch.to_string(),
+                train.objects_per_batch.to_string(),
+            ),
+            (
+                "--grasps-per-object",
+                self.grasps_per_object.to_string(),
+                train.grasps_per_object.to_string(),
+            ),
+            ("--lr", self.lr.to_string(), train.lr.peak.to_string()),
+        ];
+        if let Some((flag, a, t)) = settings.into_iter().find(|(_, a, t)| a != t) {
+            return Err(differs(flag, a, t));
         }
         if asked != *model {
             let trained = ModelSize::of(model).map_or("a custom network", ModelSize::name);
             return Err(differs("--size", self.size.name().into(), trained.into()));
-        }
-        if self.objects_per_batch != train.objects_per_batch {
-            return Err(differs(
-                "--objects-per-batch",
-                self.objects_per_batch.to_string(),
-                train.objects_per_batch.to_string(),
-            ));
-        }
-        if self.grasps_per_object != train.grasps_per_object {
-            return Err(differs(
-                "--grasps-per-object",
-                self.grasps_per_object.to_string(),
-                train.grasps_per_object.to_string(),
-            ));
-        }
-        if self.lr != train.lr.peak {
-            return Err(differs(
-                "--lr",
-                self.lr.to_string(),
-                train.lr.peak.to_string(),
-            ));
         }
         if self.steps < ckpt.meta.step {
             return Err(ModelError::config(
