@@ -1,5 +1,5 @@
 //! Object geometry for GAGrasp: meshes (STL, OBJ, PLY) and point clouds (PLY, NPY, XYZ) with validation, area-weighted surface
-//! sampling, exact distance queries (BVH closest point, fast generalised winding number), a gridded
+//! sampling, exact distance queries (BVH closest point, fast generalised winding number), mesh simplification by vertex clustering, a gridded
 //! signed distance field with an on-disk cache, k-nearest neighbours and farthest point sampling.
 //!
 //! Conventions: metres; signed distance negative inside, positive outside; triangles counter-clockwise
@@ -20,6 +20,7 @@ mod sampling;
 mod sdf;
 mod sdf_cache;
 mod shared;
+mod simplify;
 mod triangle;
 pub mod vec3;
 
@@ -29,11 +30,12 @@ pub use fps::fps;
 pub use knn::{knn, KnnIndex};
 pub use mass::{symmetric_eigen, MassProperties};
 pub use mesh::{Aabb, DegeneratePolicy, Mesh, MeshReport, MeshValidation, Watertightness};
-pub use mesh_io::{load_mesh, load_mesh_with, write_binary_stl};
+pub use mesh_io::{load_mesh, load_mesh_with, parse_stl, write_binary_stl};
 pub use mesh_query::{ClosestPoint, MeshQuery, SignedDistance};
 pub use point_cloud::{load_point_cloud, single_view_cloud, PointCloud, MIN_CLOUD_POINTS};
 pub use sampling::{sample_surface, SurfaceSamples, DEFAULT_OBJECT_POINTS};
 pub use sdf::{SdfOptions, SdfSample, SignedDistanceField};
 pub use sdf_cache::SdfCache;
 pub use shared::shared_data_dir;
+pub use simplify::{cluster_vertices, TriangleSoup};
 pub use triangle::{closest_point_on_triangle, solid_angle};

@@ -23,7 +23,10 @@ pub fn load_mesh_with(path: impl AsRef<Path>, validation: &MeshValidation) -> Re
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
     let (vertices, triangles) = match extension.as_str() {
-        "stl" => read_stl(path)?,
+        "stl" => {
+            let bytes = fs::read(path).map_err(|e| GeomError::io(path, "cannot read", e))?;
+            read_stl(path, &bytes)?
+        }
         "obj" => read_obj(path)?,
         "ply" => read_ply(path)?,
         _ => {
@@ -38,17 +41,23 @@ pub fn load_mesh_with(path: impl AsRef<Path>, validation: &MeshValidation) -> Re
 
 type Soup = (Vec<Vec3>, Vec<[u32; 3]>);
 
+/// Parses the bytes of an STL file (binary or ASCII, as [`load_mesh_with`] reads it) and validates the
+/// mesh; `name` stands for the file in the mesh's name and in errors.
+pub fn parse_stl(name: &str, bytes: &[u8], validation: &MeshValidation) -> Result<Mesh> {
+    let (vertices, triangles) = read_stl(Path::new(name), bytes)?;
+    Mesh::with_validation(name.to_string(), vertices, triangles, validation)
+}
+
 /// Binary STL when the size is exactly `84 + 50 n` for the header's count `n`, ASCII when the file
 /// starts with `solid` (and is not such a binary); anything else is reported as truncated or not an STL.
-fn read_stl(path: &Path) -> Result<Soup> {
-    let bytes = fs::read(path).map_err(|e| GeomError::io(path, "cannot read", e))?;
+fn read_stl(path: &Path, bytes: &[u8]) -> Result<Soup> {
     let binary_count = (bytes.len() >= 84)
         .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize);
     if let Some(n) = binary_count.filter(|&n| bytes.len() as u64 == 84 + 50 * n as u64) {
         return Ok(read_binary_stl(&bytes[84..], n));
     }
     if bytes.starts_with(b"solid") {
-        let mesh = stl_io::read_stl(&mut Cursor::new(&bytes))
+        let mesh = stl_io::read_stl(&mut Cursor::new(bytes))
             .map_err(|e| GeomError::malformed(path, "ASCII STL", e.to_string()))?;
         let vertices = mesh
             .vertices

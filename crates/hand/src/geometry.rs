@@ -1,5 +1,4 @@
-//! Link geometry in the link frame: URDF primitives, ellipsoids (for the built-in visual
-//! approximation) and loaded meshes.
+//! Link geometry in the link frame: URDF primitives and meshes.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -31,9 +30,6 @@ pub enum Shape {
     Sphere {
         radius: f64,
     },
-    Ellipsoid {
-        radii: Vec3,
-    },
     /// A triangle mesh in metres (scale and axis conventions already applied), with the file it came from.
     Mesh {
         path: PathBuf,
@@ -53,7 +49,6 @@ impl Shape {
                 primitives::capsule_mesh(*radius, *length, SEGMENTS)?
             }
             Shape::Sphere { radius } => primitives::sphere_mesh(*radius, SEGMENTS)?,
-            Shape::Ellipsoid { radii } => primitives::ellipsoid_mesh(*radii, SEGMENTS)?,
             Shape::Mesh { mesh, .. } => (**mesh).clone(),
         })
     }

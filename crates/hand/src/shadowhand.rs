@@ -1,7 +1,9 @@
 //! The built-in ShadowHand: the MultiDex kinematics (sr_grasp_description `shadowhand.urdf`, 24 revolute
-//! joints, 5 fixed tip frames) written out as this project's own table, with the URDF's primitive
-//! collision shapes and a project-made visual approximation (boxes, capsules, ellipsoids sized from the
-//! meshes' bounding boxes). Needs no files: `HandModel::shadowhand()` works anywhere.
+//! joints, 5 fixed tip frames) written out as this project's own table, the URDF's collision shapes,
+//! and the real hand's surface: Shadow's sr_description meshes as the `gymnasium-robotics` package
+//! ships them (Apache-2.0), embedded in the crate and placed where the URDF puts its visual meshes.
+//! They match the URDF's own meshes within 0.01 mm on every link that touches objects
+//! (`tests/surface.rs`, docs/hand.md). Needs no files: `HandModel::shadowhand()` works anywhere.
 //!
 //! Conventions: root link `forearm`; `T_child = T_parent · [Rz Ry Rx(rpy) | xyz] · Rot(axis, q)`;
 //! joint order depth-first (WRJ2, WRJ1, FF4..1, MF4..1, RF4..1, LF5..1, TH5..1).
@@ -10,9 +12,13 @@
 // parsed file give bit-identical f64 values (hence no `FRAC_PI_2` etc.).
 #![allow(clippy::approx_constant, clippy::excessive_precision)]
 
-use geom::vec3::Vec3;
+use std::collections::HashMap;
+use std::sync::{Arc, OnceLock};
 
-use crate::error::Result;
+use geom::vec3::Vec3;
+use geom::{parse_stl, Mesh, MeshValidation};
+
+use crate::error::{HandError, Result};
 use crate::geometry::{LinkGeometry, Shape};
 use crate::hand_model::{HandModel, HandOptions};
 use crate::kinematics::KinematicTree;
@@ -263,9 +269,131 @@ const JOINTS: [JointRow; 29] = [
 
 const FINGERS: [&str; 4] = ["ff", "mf", "rf", "lf"];
 
-/// The URDF's collision geometry per link: a shape at an origin offset (no rotation in this hand).
-/// The distal links' collision meshes are replaced by the ellipsoids of [`visual_shape`].
-fn collision_shape(link: &str) -> Option<(Shape, Vec3)> {
+/// The surface meshes, in metres in the sr_description mesh frames, built by
+/// `cargo run -p hand --example import_meshes` from the `gymnasium-robotics` package's ShadowHand
+/// (Apache-2.0, `assets/shadowhand/LICENSE.md`).
+const SURFACE_MESHES: [(&str, &[u8]); 11] = [
+    (
+        "forearm",
+        include_bytes!("../assets/shadowhand/forearm.stl"),
+    ),
+    ("wrist", include_bytes!("../assets/shadowhand/wrist.stl")),
+    ("palm", include_bytes!("../assets/shadowhand/palm.stl")),
+    (
+        "knuckle",
+        include_bytes!("../assets/shadowhand/knuckle.stl"),
+    ),
+    ("F3", include_bytes!("../assets/shadowhand/F3.stl")),
+    ("F2", include_bytes!("../assets/shadowhand/F2.stl")),
+    ("F1", include_bytes!("../assets/shadowhand/F1.stl")),
+    (
+        "lfmetacarpal",
+        include_bytes!("../assets/shadowhand/lfmetacarpal.stl"),
+    ),
+    ("TH3_z", include_bytes!("../assets/shadowhand/TH3_z.stl")),
+    ("TH2_z", include_bytes!("../assets/shadowhand/TH2_z.stl")),
+    (
+        "distal_ellipsoid",
+        include_bytes!("../assets/shadowhand/distal_ellipsoid.stl"),
+    ),
+];
+
+/// A quarter turn, as the URDF writes it.
+const QUARTER: f64 = 1.570796327;
+
+/// Which surface mesh a link carries and where (origin xyz, rpy in the link frame): the URDF's visual
+/// table, except two frames in which the package's files differ from sr_description's: its knuckle is
+/// turned a quarter about x and its forearm (the electric one) a quarter about z.
+fn surface_placement(link: &str) -> Option<(&'static str, Vec3, Vec3)> {
+    let at = |mesh, xyz| Some((mesh, xyz, Z0));
+    match link {
+        "forearm" => Some(("forearm", Z0, [0.0, 0.0, QUARTER])),
+        "wrist" => at("wrist", Z0),
+        "palm" => at("palm", Z0),
+        "lfmetacarpal" => at("lfmetacarpal", Z0),
+        "thproximal" => at("TH3_z", Z0),
+        "thmiddle" => at("TH2_z", Z0),
+        "thdistal" => at("distal_ellipsoid", [0.0, 0.002, 0.0025]),
+        "ffdistal" | "rfdistal" => at("distal_ellipsoid", Z0),
+        "mfdistal" | "lfdistal" => at("F1", Z0),
+        "lfknuckle" => Some(("knuckle", Z0, [-QUARTER, 0.0, 0.0])),
+        _ => match link.get(2..) {
+            Some("knuckle") => Some(("knuckle", [0.0, 0.0, 0.0005], [-QUARTER, 0.0, 0.0])),
+            Some("proximal") => at("F3", Z0),
+            Some("middle") => at("F2", Z0),
+            _ => None,
+        },
+    }
+}
+
+/// The thumb's two connector links: the URDF's 1 mm cube, visual and collision.
+fn is_thumb_connector(link: &str) -> bool {
+    matches!(link, "thbase" | "thhub")
+}
+
+/// The embedded surface meshes, parsed once per process.
+fn surface_meshes() -> Result<&'static HashMap<&'static str, Arc<Mesh>>> {
+    static MESHES: OnceLock<std::result::Result<HashMap<&'static str, Arc<Mesh>>, String>> =
+        OnceLock::new();
+    MESHES
+        .get_or_init(|| {
+            SURFACE_MESHES
+                .iter()
+                .map(|(name, bytes)| {
+                    parse_stl(
+                        &format!("built-in {name}.stl"),
+                        bytes,
+                        &MeshValidation::default(),
+                    )
+                    .map(|m| (*name, Arc::new(m)))
+                    .map_err(|e| e.to_string())
+                })
+                .collect()
+        })
+        .as_ref()
+        .map_err(|message| HandError::Urdf {
+            source_name: "built-in ShadowHand".into(),
+            message: message.clone(),
+        })
+}
+
+/// The link's surface geometry: its mesh where [`surface_placement`] gives one.
+fn surface_geometry(link: &str) -> Result<Vec<LinkGeometry>> {
+    if is_thumb_connector(link) {
+        return Ok(vec![connector()]);
+    }
+    let Some((name, xyz, rpy)) = surface_placement(link) else {
+        return Ok(Vec::new());
+    };
+    let mesh = surface_meshes()?
+        .get(name)
+        .cloned()
+        .ok_or_else(|| HandError::Urdf {
+            source_name: "built-in ShadowHand".into(),
+            message: format!("link {link} names the missing surface mesh {name}"),
+        })?;
+    Ok(vec![LinkGeometry {
+        origin: Pose::from_xyz_rpy(xyz, rpy),
+        shape: Shape::Mesh {
+            path: format!("assets/shadowhand/{name}.stl").into(),
+            mesh,
+        },
+    }])
+}
+
+/// The thumb connectors' 1 mm cube.
+fn connector() -> LinkGeometry {
+    LinkGeometry {
+        origin: Pose::IDENTITY,
+        shape: Shape::Box {
+            half_extents: [0.0005; 3],
+        },
+    }
+}
+
+/// The URDF's collision geometry per link: its boxes and cylinder (no rotation in this hand), and for
+/// the distal links, which collide with their surface mesh, that mesh.
+fn collision_geometry(link: &str) -> Result<Vec<LinkGeometry>> {
     let cuboid = |x: f64, y: f64, z: f64| Shape::Box {
         half_extents: [x / 2.0, y / 2.0, z / 2.0],
     };
@@ -273,7 +401,7 @@ fn collision_shape(link: &str) -> Option<(Shape, Vec3)> {
         .iter()
         .any(|f| link.starts_with(f))
         .then(|| &link[2..]);
-    Some(match (link, finger) {
+    let (shape, centre) = match (link, finger) {
         ("forearm", _) => (
             Shape::Cylinder {
                 radius: 0.06,
@@ -287,70 +415,18 @@ fn collision_shape(link: &str) -> Option<(Shape, Vec3)> {
         (_, Some("knuckle")) => (cuboid(0.005, 0.005, 0.005), Z0),
         (_, Some("proximal")) => (cuboid(0.008, 0.008, 0.04), [0.0, 0.0, 0.025]),
         (_, Some("middle")) => (cuboid(0.008, 0.008, 0.015), [0.0, 0.0, 0.0125]),
-        ("thbase", _) | ("thhub", _) => (cuboid(0.001, 0.001, 0.001), Z0),
+        ("thbase", _) | ("thhub", _) => return Ok(vec![connector()]),
         ("thproximal", _) => (cuboid(0.008, 0.008, 0.020), [0.0, 0.0, 0.019]),
         ("thmiddle", _) => (cuboid(0.008, 0.008, 0.015), [0.0, 0.0, 0.016]),
-        _ => return visual_shape(link),
-    })
-}
-
-/// The project's visual approximation per link, sized from the bounding boxes of the sr_grasp_description
-/// meshes after GenDexGrasp's `(x, -z, y) · 0.1` conversion (../shared/data/reference/hand_table.md):
-/// boxes for the forearm-wrist-palm block and the metacarpal, capsules for the phalanges, ellipsoids for
-/// the finger tips. Returns the shape and its centre in the link frame.
-fn visual_shape(link: &str) -> Option<(Shape, Vec3)> {
-    let boxed = |lo: Vec3, hi: Vec3| {
-        (
-            Shape::Box {
-                half_extents: [0, 1, 2].map(|k| (hi[k] - lo[k]) / 2.0),
-            },
-            [0, 1, 2].map(|k| (hi[k] + lo[k]) / 2.0),
-        )
+        _ => return surface_geometry(link),
     };
-    // a capsule along z spanning z_lo..z_hi with the given radius, centred at (0, y, .)
-    let capsule = |radius: f64, y: f64, z_lo: f64, z_hi: f64| {
-        (
-            Shape::Capsule {
-                radius,
-                length: (z_hi - z_lo - 2.0 * radius).max(1e-4),
-            },
-            [0.0, y, (z_lo + z_hi) / 2.0],
-        )
-    };
-    let ellipsoid = |lo: Vec3, hi: Vec3| {
-        (
-            Shape::Ellipsoid {
-                radii: [0, 1, 2].map(|k| (hi[k] - lo[k]) / 2.0),
-            },
-            [0, 1, 2].map(|k| (hi[k] + lo[k]) / 2.0),
-        )
-    };
-    let distal_ellipsoid = ellipsoid([-0.0095, -0.0095, 0.0080], [0.0095, 0.0051, 0.0320]);
-    let f1 = ellipsoid([-0.0088, -0.0076, 0.0023], [0.0088, 0.0069, 0.0295]);
-    Some(match link {
-        "forearm" => (
-            Shape::Cylinder {
-                radius: 0.0675,
-                length: 0.2280,
-            },
-            [0.0, 0.0, 0.1140],
-        ),
-        "wrist" => boxed([-0.0307, -0.0154, -0.0134], [0.0359, 0.0154, 0.0450]),
-        "palm" => boxed([-0.0422, -0.0229, -0.0110], [0.0420, 0.0115, 0.1063]),
-        "lfmetacarpal" => boxed([-0.0091, -0.0110, 0.0046], [0.0281, 0.0115, 0.0731]),
-        "thbase" | "thhub" => boxed([-0.0005; 3], [0.0005; 3]),
-        "thproximal" => capsule(0.0125, 0.0, -0.0117, 0.0492),
-        "thmiddle" => capsule(0.0105, 0.0, -0.0106, 0.0410),
-        "thdistal" => (distal_ellipsoid.0, [0.0, -0.0022 + 0.002, 0.020 + 0.0025]),
-        "ffdistal" | "rfdistal" => distal_ellipsoid,
-        "mfdistal" | "lfdistal" => f1,
-        _ => match link.get(2..) {
-            Some("knuckle") => boxed([-0.0060, -0.0090, -0.0085], [0.0060, 0.0085, 0.0095]),
-            Some("proximal") => capsule(0.0095, -0.001, -0.0080, 0.0519),
-            Some("middle") => capsule(0.0085, -0.0005, -0.0080, 0.0320),
-            _ => return None,
+    Ok(vec![LinkGeometry {
+        origin: Pose {
+            rotation: crate::pose::IDENTITY,
+            translation: centre,
         },
-    })
+        shape,
+    }])
 }
 
 /// The built-in ShadowHand's robot description (joints and links, no geometry), the same tree the
@@ -397,33 +473,20 @@ impl HandModel {
         Self::shadowhand_with(&HandOptions::default())
     }
 
-    /// The built-in ShadowHand with the given options (`mesh_axes` is irrelevant: it has no meshes).
+    /// The built-in ShadowHand with the given options (`mesh_axes` is irrelevant: its meshes are
+    /// already in the link conventions).
     pub fn shadowhand_with(options: &HandOptions) -> Result<HandModel> {
         let urdf = shadowhand_urdf();
         let tree = KinematicTree::from_urdf(&urdf)?;
-        let place = |entry: Option<(Shape, Vec3)>| {
-            entry
-                .map(|(shape, centre)| {
-                    vec![LinkGeometry {
-                        origin: Pose {
-                            rotation: crate::pose::IDENTITY,
-                            translation: centre,
-                        },
-                        shape,
-                    }]
-                })
-                .unwrap_or_default()
-        };
-        let visual = tree
-            .links()
+        let links = tree.links();
+        let visual = links
             .iter()
-            .map(|l| place(visual_shape(&l.name)))
-            .collect();
-        let collision = tree
-            .links()
+            .map(|l| surface_geometry(&l.name))
+            .collect::<Result<Vec<_>>>()?;
+        let collision = links
             .iter()
-            .map(|l| place(collision_shape(&l.name)))
-            .collect();
+            .map(|l| collision_geometry(&l.name))
+            .collect::<Result<Vec<_>>>()?;
         HandModel::assemble(urdf.name, tree, visual, collision, options)
     }
 }

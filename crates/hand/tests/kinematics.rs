@@ -165,7 +165,7 @@ fn builtin_matches_the_urdf_from_shared() {
     for l in 0..bt.links().len() {
         let (a, b) = (builtin.collision(l), urdf.collision(l));
         if b.iter().any(|g| matches!(g.shape, Shape::Mesh { .. })) {
-            continue; // distal links: the URDF collides with the visual mesh, the built-in with an ellipsoid
+            continue; // distal links collide with their surface meshes (tests/surface.rs compares them)
         }
         assert_eq!(a.len(), b.len(), "link {}", bt.links()[l].name);
         for (ga, gb) in a.iter().zip(b) {

@@ -8,8 +8,9 @@ use serde::{Deserialize, Serialize};
 
 /// The revision of the test's implementation, raised whenever the verdict of some grasp may change
 /// (caches of scores key on it). Revision 2: scene frame, loads at the centre of mass, the
-/// evaluation grid, the clean verdict.
-pub const EVALUATOR_REVISION: u32 = 2;
+/// evaluation grid, the clean verdict. Revision 3: the built-in hand's surface is the real hand's
+/// meshes and its distal links collide with them (`hand::HandModel::shadowhand`).
+pub const EVALUATOR_REVISION: u32 = 3;
 
 /// Which variant of the test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

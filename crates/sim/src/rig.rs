@@ -151,7 +151,7 @@ fn collision_shape(shape: &Shape) -> Result<(RPose, SharedShape)> {
             SharedShape::capsule_z((*length / 2.0) as f32, *radius as f32),
         ),
         Shape::Sphere { radius } => (RPose::IDENTITY, SharedShape::ball(*radius as f32)),
-        Shape::Ellipsoid { .. } | Shape::Mesh { .. } => {
+        Shape::Mesh { .. } => {
             let mesh = shape.to_mesh()?;
             let points: Vec<Vector> = mesh.vertices().iter().map(|&v| vector(v)).collect();
             let hull =

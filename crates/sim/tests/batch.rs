@@ -217,13 +217,15 @@ fn clean_needs_success_within_the_penetration_bound() {
     let dir = temp_dir("clean");
     let mesh_path = dir.join("box.stl");
     geom::write_binary_stl(&mesh_path, object.mesh()).unwrap();
-    // the eight shifts of a marginal pinch clear of the box, then one tip 3 and 5 mm inside it
+    // the eight shifts of a marginal pinch clear of the box, then the hand moved along the pad line
+    // 4 and 6 mm past the point where one tip's surface samples touch the box (its rounded tip sinks
+    // about 1 mm less than that)
     let mut rows: Vec<serde_json::Value> = (0..8)
         .map(|k| serde_json::json!(common::jittered(&grasp, k)))
         .collect();
-    for dx in [0.004, 0.006] {
+    for inside in [0.004, 0.006] {
         let mut g = grasp.clone();
-        g[0] += dx;
+        g[0] += common::GAP + inside;
         rows.push(serde_json::json!(g));
     }
     let mut args = EvalJob::new(write_inputs(&dir, &rows, None), Protocol::Isaac);

@@ -201,7 +201,7 @@ impl SynthHand {
                         radius: *radius,
                         half_length: length / 2.0,
                     },
-                    Shape::Ellipsoid { .. } | Shape::Mesh { .. } => continue,
+                    Shape::Mesh { .. } => continue,
                 };
                 primitives.push(LinkPrimitive {
                     link: l,

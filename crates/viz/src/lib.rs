@@ -9,7 +9,6 @@
 
 mod camera;
 mod colour;
-pub mod decimate;
 mod error;
 mod font;
 mod grasp_image;

@@ -7,9 +7,9 @@ use geom::vec3::Vec3;
 use hand::{HandModel, Pose};
 
 use crate::colour::Rgb;
-use crate::decimate::cluster_vertices;
 use crate::error::{Result, VizError};
 use crate::scene::SceneMesh;
+use geom::cluster_vertices;
 
 /// One link's triangles in its own frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,7 +33,7 @@ pub struct HandMeshes {
 
 impl HandMeshes {
     /// Triangulates every link of `hand`; with `max_triangles_per_link`, links above that budget are
-    /// simplified by vertex clustering ([`crate::decimate::cluster_vertices`]).
+    /// simplified by vertex clustering ([`geom::cluster_vertices`]).
     pub fn new(hand: &HandModel, max_triangles_per_link: Option<usize>) -> Result<Self> {
         let tree_links = hand.tree().links();
         let mut links = Vec::new();

@@ -19,11 +19,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::camera::Camera;
 use crate::colour::{Rgb, HAND_COLOUR, OBJECT_COLOUR};
-use crate::decimate::cluster_vertices;
 use crate::error::Result;
 use crate::grasp_image::{frame_grasp, View, FOV_Y_DEG};
 use crate::posed_hand::HandMeshes;
 use crate::raster::RenderOptions;
+use geom::cluster_vertices;
 
 /// Triangles kept of the object mesh in a page.
 pub const OBJECT_TRIANGLE_BUDGET: usize = 20_000;

@@ -7,24 +7,26 @@ use hand::HandModel;
 use sim::object::{DecompositionCache, ObjectModel};
 
 /// Joint angles (by name) of the pinch pose; the rest are 0.
-pub const PINCH: [(&str, f64); 5] = [
-    ("FFJ3", 1.4),
+pub const PINCH: [(&str, f64); 6] = [
+    ("FFJ3", 1.2),
     ("FFJ2", 0.0),
-    ("FFJ1", 0.2),
+    ("FFJ1", 0.5),
     ("THJ5", 0.2),
-    ("THJ4", 1.25),
+    ("THJ4", 1.1),
+    ("THJ1", 0.3),
 ];
 
 /// Box half extents across the pinch (y, z), m.
 ///
 /// A two-tip pinch of a box is a marginal grasp under the protocol's squeeze, which drives every
 /// joint upstream of a contact 0.5 rad past it: whether the closing tips hold the box or squeeze it
-/// out changes with a 0.1 mm shift of the hand. Over gaps of -0.5 to 2.5 mm and half extents of 12
-/// to 30 mm, each tried at the eight root shifts of [`jittered`], this pair held most often (6 of
-/// 8); the tests that need a held pinch ask for a majority of those eight.
-pub const BOX_SIDE: f64 = 0.025;
-/// Gap (m) between the box and each distal link before the squeeze.
-pub const GAP: f64 = 0.001;
+/// out changes with a 0.1 mm shift of the hand. Over 24 poses (FFJ3 1.2 / 1.4, FFJ1 0 / 0.2 / 0.5,
+/// THJ4 1.1 / 1.25, THJ1 0 / 0.3), half extents of 15 and 21 mm and gaps of 1 and 1.5 mm, each tried
+/// at the eight root shifts of [`jittered`], most settings held 0 to 4 of 8; this one (with [`PINCH`]
+/// and [`GAP`]) held 7, and its neighbours at a 15 mm half extent or a 1 mm gap 6 and 5. The tests that need a held pinch ask for a majority of those eight.
+pub const BOX_SIDE: f64 = 0.021;
+/// Gap (m) between the box and each distal link's surface samples before the squeeze.
+pub const GAP: f64 = 0.0015;
 
 /// `grasp` with its root shifted by at most 0.7 mm across eight fixed offsets, `k = 0..8`.
 pub fn jittered(grasp: &[f64], k: usize) -> Vec<f64> {

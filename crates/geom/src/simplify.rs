@@ -1,13 +1,13 @@
 //! Mesh simplification by vertex clustering (Rossignac & Borrel, "Multi-resolution 3D approximations
 //! for rendering complex scenes", 1993): vertices are binned on a uniform grid, each occupied cell is
 //! replaced by the mean of its vertices, and triangles that lose a corner to a merge (two corners in one
-//! cell) are dropped, as are duplicates. The grid is the finest one (found by bisection on the number of
-//! cells along the longest side) whose result has at most the requested number of triangles.
+//! cell) are dropped, as are duplicates. The grid is the finest one (found by bisection on the number
+//! of cells along the longest side) whose result has at most the requested number of triangles.
 
 use std::collections::{HashMap, HashSet};
 
-use geom::vec3::Vec3;
-use geom::Aabb;
+use crate::mesh::Aabb;
+use crate::vec3::Vec3;
 
 /// Cells along the longest side tried at most.
 const MAX_CELLS: u32 = 4096;
@@ -36,11 +36,17 @@ pub fn cluster_vertices(
             bounds.grow(positions[v as usize]);
         }
     }
+    let longest = bounds
+        .extent()
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(1e-12);
     let (mut lo, mut hi) = (2u32, MAX_CELLS);
-    let mut best = cluster(positions, triangles, &bounds, lo);
+    let mut best = cluster(positions, triangles, &bounds, longest / lo as f64);
     while lo < hi {
         let mid = lo + (hi - lo).div_ceil(2);
-        let soup = cluster(positions, triangles, &bounds, mid);
+        let soup = cluster(positions, triangles, &bounds, longest / mid as f64);
         if soup.triangles.len() <= max_triangles {
             best = soup;
             lo = mid;
@@ -51,14 +57,13 @@ pub fn cluster_vertices(
     best
 }
 
-/// One clustering pass with `cells` cells along the longest side of `bounds`.
-fn cluster(positions: &[Vec3], triangles: &[[u32; 3]], bounds: &Aabb, cells: u32) -> TriangleSoup {
-    let extent = bounds.extent();
-    let size = extent.iter().copied().fold(0.0, f64::max).max(1e-12) / cells as f64;
-    let cell_of = |p: Vec3| -> [u32; 3] {
-        [0, 1, 2].map(|k| (((p[k] - bounds.min[k]) / size) as u32).min(cells - 1))
+/// One clustering pass on cubic cells of side `size` anchored at `bounds.min`.
+fn cluster(positions: &[Vec3], triangles: &[[u32; 3]], bounds: &Aabb, size: f64) -> TriangleSoup {
+    let size = size.max(1e-12);
+    let cell_of = |p: Vec3| -> [u64; 3] {
+        [0, 1, 2].map(|k| ((p[k] - bounds.min[k]) / size).max(0.0) as u64)
     };
-    let mut cell_ids: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut cell_ids: HashMap<[u64; 3], u32> = HashMap::new();
     let mut sums: Vec<(Vec3, f64)> = Vec::new();
     let mut vertex_cluster = vec![u32::MAX; positions.len()];
     for t in triangles {
@@ -126,8 +131,8 @@ fn compact(positions: &[Vec3], triangles: &[[u32; 3]]) -> TriangleSoup {
 mod tests {
     use super::*;
 
-    fn sphere() -> geom::Mesh {
-        geom::primitives::sphere_mesh(0.05, 64).expect("sphere")
+    fn sphere() -> crate::Mesh {
+        crate::primitives::sphere_mesh(0.05, 64).expect("sphere")
     }
 
     #[test]
@@ -139,7 +144,7 @@ mod tests {
         assert!(soup.triangles.len() >= 200, "{}", soup.triangles.len());
         // cluster means of points on a sphere lie slightly inside it, never outside
         for p in &soup.positions {
-            let r = geom::vec3::norm(*p);
+            let r = crate::vec3::norm(*p);
             assert!(r <= 0.05 + 1e-12 && r > 0.045, "{r}");
         }
         // indices are in range and every vertex is used
@@ -156,14 +161,14 @@ mod tests {
     fn orientation_survives_so_the_enclosed_volume_is_close() {
         let m = sphere();
         let soup = cluster_vertices(m.vertices(), m.triangles(), 1500);
-        let simplified = geom::Mesh::new("s", soup.positions, soup.triangles).expect("mesh");
+        let simplified = crate::Mesh::new("s", soup.positions, soup.triangles).expect("mesh");
         let (v0, v1) = (m.volume(), simplified.volume());
         assert!((v1 - v0).abs() / v0 < 0.05, "{v0} {v1}");
     }
 
     #[test]
     fn small_meshes_pass_through() {
-        let m = geom::primitives::box_mesh([0.1, 0.2, 0.3]).expect("box");
+        let m = crate::primitives::box_mesh([0.1, 0.2, 0.3]).expect("box");
         let soup = cluster_vertices(m.vertices(), m.triangles(), 100);
         assert_eq!(soup.triangles.len(), 12);
         assert_eq!(soup.positions.len(), 8);
