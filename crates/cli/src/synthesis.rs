@@ -108,14 +108,21 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.3}{unit}"))
     };
     println!(
-        "accepted per CPU-hour {}",
-        show(s.accepted_per_cpu_hour, "")
+        "accepted per CPU-hour {}, CPU-s per grasp {}",
+        show(s.accepted_per_cpu_hour, ""),
+        show(s.cpu_seconds_per_grasp, "")
     );
     println!(
-        "isaac pass rate {}, strict success {}",
+        "of the attempts: {} pass isaac, {} are accepted (isaac, clean strict, every perturbed strict run)",
         show(s.isaac_pass_rate, ""),
-        show(s.strict_success_rate, "")
+        show(s.acceptance_rate, "")
     );
+    if !s.not_holdable.is_empty() {
+        println!(
+            "not holdable under strict with margin: {}",
+            s.not_holdable.join(", ")
+        );
+    }
     println!("diversity {}", show(s.diversity_rad, " rad"));
     println!("manifest {}", s.manifest.display());
     Ok(ExitCode::SUCCESS)

@@ -13,6 +13,14 @@ pub enum GeomError {
         #[source]
         source: std::io::Error,
     },
+    /// Another live process holds the directory's lock.
+    #[error("{path}: in use by another {kind} (process {pid}, {lock}); wait for it or write into another directory")]
+    InUse {
+        path: PathBuf,
+        kind: String,
+        pid: u32,
+        lock: PathBuf,
+    },
     /// The file's extension names no supported mesh format.
     #[error("{path}: unsupported mesh format {extension:?} (expected .stl, .obj or .ply)")]
     UnsupportedFormat { path: PathBuf, extension: String },

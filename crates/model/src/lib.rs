@@ -24,7 +24,6 @@ pub mod optim;
 pub mod parallel;
 pub mod pipeline;
 pub mod progress;
-pub mod run_lock;
 pub mod sampler;
 pub mod schedule;
 pub mod trainer;

@@ -10,7 +10,6 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
 use crate::progress::TrainObserver;
-use crate::run_lock::RunLock;
 use crate::sampler::{Sampler, SamplerOptions};
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device, Var};
@@ -216,13 +215,16 @@ pub struct SampleOutcome {
     pub warnings: Vec<String>,
 }
 
+/// The lock a training run holds in its output directory (one run per directory).
+pub const TRAIN_LOCK: &str = ".train.lock";
+
 fn shadowhand() -> Result<Arc<HandModel>> {
     Ok(Arc::new(HandModel::shadowhand()?))
 }
 
 /// Trains (or resumes) `job`, reporting to `observer`.
 pub fn run_train(job: &TrainJob, observer: &mut dyn TrainObserver) -> Result<TrainOutcome> {
-    let _lock = RunLock::acquire(&job.out)?;
+    let _lock = geom::OutputLock::acquire(&job.out, TRAIN_LOCK, "training run")?;
     let warnings = crate::data::dataset_warnings(&job.data)?;
     let mut trainer = trainer(job)?;
     let parameters = trainer.parameter_count();

@@ -1,5 +1,8 @@
-//! Acceptance of optimised grasps: an energy pre-filter (cheap), then the `isaac` physics test
-//! (the criterion), with the `strict` variant recorded for every grasp that passes `isaac`.
+//! Acceptance of optimised grasps: an energy pre-filter (cheap), then the physics tests in order of
+//! cost, each run only when the previous passed: `isaac`, `strict`, and the perturbed `strict` runs of
+//! [`crate::margin`]. A grasp is accepted when it passes `isaac` and `strict`, is clean under `strict`
+//! (the hand at most [`sim::protocol::MAX_PENETRATION_MM`] inside the object), passes the pre-filter's
+//! self-penetration bound, and holds in every perturbed run.
 
 use hand::{matrix_to_rot6d, rot6d_to_matrix, HandModel};
 use serde::{Deserialize, Serialize};
@@ -7,11 +10,13 @@ use sim::{Evaluator, GraspReport, ObjectModel, Protocol};
 
 use crate::energy::EnergyTerms;
 use crate::error::Result;
+use crate::margin::{MarginConfig, MarginRecord, MarginTest};
 
 /// Thresholds of the pre-filter and the physics test's push steps.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AcceptanceConfig {
-    /// Deepest hand point inside the object (m).
+    /// Deepest hand point inside the object (m), by the energy's SDF grid: a little above the clean
+    /// bound, which the evaluator checks exactly.
     pub max_penetration: f64,
     /// Farthest contact from the surface (m).
     pub max_contact_distance: f64,
@@ -19,15 +24,18 @@ pub struct AcceptanceConfig {
     pub max_self_penetration: f64,
     /// Steps per push direction (GAGrasp: 60).
     pub push_steps: usize,
+    /// The perturbed `strict` runs a grasp must also pass.
+    pub margin: MarginConfig,
 }
 
 impl Default for AcceptanceConfig {
     fn default() -> Self {
         AcceptanceConfig {
-            max_penetration: 0.005,
+            max_penetration: 0.0025,
             max_contact_distance: 0.01,
             max_self_penetration: 0.005,
             push_steps: 60,
+            margin: MarginConfig::default(),
         }
     }
 }
@@ -36,6 +44,8 @@ impl Default for AcceptanceConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimVerdict {
     pub success: bool,
+    /// Success with the hand at most the protocol's clean bound inside the object.
+    pub clean: bool,
     /// Largest object displacement over the push directions (m).
     pub max_displacement_m: f64,
     /// Largest object rotation over the push directions (deg).
@@ -51,6 +61,7 @@ impl From<&GraspReport> for SimVerdict {
         let max = |v: &[f64; 6]| v.iter().copied().fold(0.0f64, f64::max);
         SimVerdict {
             success: r.success,
+            clean: r.clean,
             max_displacement_m: round(max(&r.displacement_m), 1e-6),
             max_rotation_deg: round(max(&r.rotation_deg), 1e-3),
             penetration_mm: round(r.penetration_mm, 1e-3),
@@ -80,20 +91,39 @@ pub fn finalize_grasp(hand: &HandModel, grasp: &[f64]) -> Vec<f64> {
     g.into_iter().map(|v| round(v, 1e-6)).collect()
 }
 
+/// The verdicts of one grasp, each present when the test before it passed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Judgement {
+    pub isaac: SimVerdict,
+    pub strict: Option<SimVerdict>,
+    pub margin: Option<MarginRecord>,
+}
+
+impl Judgement {
+    /// Passes `isaac`, passes `strict` clean, and holds in every perturbed run.
+    pub fn accepted(&self) -> bool {
+        self.isaac.success
+            && self.strict.as_ref().is_some_and(|s| s.success && s.clean)
+            && self.margin.as_ref().is_some_and(|m| m.held)
+    }
+}
+
 /// The acceptance test.
 pub struct Acceptance {
     pub config: AcceptanceConfig,
     isaac: Evaluator,
     strict: Evaluator,
+    margin: MarginTest,
 }
 
 impl Acceptance {
-    /// Evaluators of both protocols for `hand`.
+    /// Evaluators of both protocols and the perturbed runs for `hand`.
     pub fn new(hand: &HandModel, config: AcceptanceConfig) -> Result<Self> {
         Ok(Acceptance {
             config,
             isaac: Evaluator::new(Protocol::Isaac, config.push_steps, hand.clone())?,
             strict: Evaluator::new(Protocol::Strict, config.push_steps, hand.clone())?,
+            margin: MarginTest::new(hand, config.push_steps, config.margin)?,
         })
     }
 
@@ -105,13 +135,21 @@ impl Acceptance {
             && t.spen <= self.config.max_self_penetration
     }
 
-    /// The `isaac` verdict, and the `strict` one when `isaac` passes.
-    pub fn judge(&self, object: &ObjectModel, grasp: &[f64]) -> (SimVerdict, Option<SimVerdict>) {
+    /// The tests in order, each only when the one before passed.
+    pub fn judge(&self, object: &ObjectModel, grasp: &[f64]) -> Judgement {
         let isaac = SimVerdict::from(&self.isaac.evaluate_one(object, 0, grasp));
         let strict = isaac
             .success
             .then(|| SimVerdict::from(&self.strict.evaluate_one(object, 0, grasp)));
-        (isaac, strict)
+        let margin = strict
+            .as_ref()
+            .is_some_and(|s| s.success && s.clean)
+            .then(|| self.margin.run(object, grasp));
+        Judgement {
+            isaac,
+            strict,
+            margin,
+        }
     }
 }
 

@@ -22,12 +22,20 @@ pub struct ObjectEntry {
     pub attempts: usize,
     pub prefiltered: usize,
     pub isaac_passed: usize,
+    pub strict_passed: usize,
+    pub strict_clean: usize,
+    /// Attempts that passed every test (before de-duplication).
+    pub accepted: usize,
     pub unique: usize,
     pub kept: usize,
     pub cpu_seconds: f64,
     pub wall_seconds: f64,
+    /// CPU seconds per kept grasp.
+    pub cpu_seconds_per_grasp: Option<f64>,
     /// Share of kept grasps that also pass `strict`.
     pub strict_success_rate: Option<f64>,
+    /// Stopped under the give-up yield (see [`NotHoldable`]).
+    pub not_holdable: bool,
     /// Mean per-joint standard deviation of the kept grasps (rad), GenDexGrasp's diversity.
     pub diversity_rad: Option<f64>,
 }
@@ -44,7 +52,24 @@ pub struct GraspEntry {
     pub e_pen: f64,
     pub isaac_displacement_m: Option<f64>,
     pub strict_success: bool,
+    pub strict_clean: bool,
     pub strict_displacement_m: Option<f64>,
+    pub strict_penetration_mm: Option<f64>,
+    /// Largest displacement over the perturbed `strict` runs (m; the limit is 0.02).
+    pub margin_worst_displacement_m: Option<f64>,
+}
+
+/// An object the hand could not hold under `strict` with margin: its share of accepted attempts
+/// stayed under the job's give-up yield after its give-up attempts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NotHoldable {
+    pub name: String,
+    pub attempts: usize,
+    pub accepted: usize,
+    /// Bounding-box extent of the mesh (m).
+    pub extent_m: [f64; 3],
+    /// Mass of the mesh's volume at the `strict` density (kg).
+    pub strict_mass_kg: f64,
 }
 
 /// Totals over the objects.
@@ -55,10 +80,17 @@ pub struct Totals {
     pub grasps: usize,
     pub attempts: usize,
     pub isaac_passed: usize,
+    pub strict_passed: usize,
+    pub strict_clean: usize,
+    pub accepted: usize,
     pub cpu_seconds: f64,
     pub wall_seconds: f64,
     /// Kept grasps per CPU hour.
     pub accepted_per_cpu_hour: Option<f64>,
+    /// CPU seconds per kept grasp (the budget is 2).
+    pub cpu_seconds_per_grasp: Option<f64>,
+    /// Share of attempts accepted (before de-duplication).
+    pub acceptance_rate: Option<f64>,
     /// Share of attempts that pass `isaac` (before de-duplication).
     pub isaac_pass_rate: Option<f64>,
     pub strict_success_rate: Option<f64>,
@@ -78,6 +110,8 @@ pub struct Manifest {
     pub config: JobConfig,
     pub totals: Totals,
     pub objects: Vec<ObjectEntry>,
+    /// Objects listed as not holdable by this hand under `strict` with margin.
+    pub not_holdable: Vec<NotHoldable>,
     pub grasps: Vec<GraspEntry>,
     /// Objects of the split left out (e.g. missing meshes with `--skip-missing`), with the reason.
     pub skipped: Vec<(String, String)>,
@@ -100,7 +134,11 @@ pub fn write_dataset(
     let mut names = Vec::new();
     let mut entries = Vec::new();
     let mut objects = Vec::new();
+    let mut not_holdable = Vec::new();
     for p in progress {
+        if p.not_holdable {
+            not_holdable.push(not_holdable_entry(p)?);
+        }
         let kept: Vec<(&[f64], &crate::job::AttemptRecord, usize)> = p
             .kept
             .iter()
@@ -120,11 +158,16 @@ pub fn write_dataset(
             attempts: p.attempts,
             prefiltered: p.prefiltered,
             isaac_passed: p.isaac_passed,
+            strict_passed: p.strict_passed,
+            strict_clean: p.strict_clean,
+            accepted: p.accepted,
             unique: p.unique,
             kept: kept.len(),
             cpu_seconds: p.cpu_seconds,
             wall_seconds: p.wall_seconds,
+            cpu_seconds_per_grasp: (!kept.is_empty()).then(|| p.cpu_seconds / kept.len() as f64),
             strict_success_rate: ratio(strict_ok, kept.len()),
+            not_holdable: p.not_holdable,
             diversity_rad: sim::metrics::diversity(&joints),
         });
         for (g, a, c) in kept {
@@ -141,13 +184,17 @@ pub fn write_dataset(
                 e_pen: a.energy.pen,
                 isaac_displacement_m: a.isaac.as_ref().map(|v| v.max_displacement_m),
                 strict_success: strict.is_some_and(|s| s.success),
+                strict_clean: strict.is_some_and(|s| s.success && s.clean),
                 strict_displacement_m: strict.map(|v| v.max_displacement_m),
+                strict_penetration_mm: strict.map(|v| v.penetration_mm),
+                margin_worst_displacement_m: a.margin.as_ref().map(|m| m.worst_displacement_m),
             });
         }
     }
     let cpu: f64 = objects.iter().map(|o| o.cpu_seconds).sum();
     let attempts: usize = objects.iter().map(|o| o.attempts).sum();
     let isaac_passed: usize = objects.iter().map(|o| o.isaac_passed).sum();
+    let accepted: usize = objects.iter().map(|o| o.accepted).sum();
     let all_joints: Vec<&[f64]> = grasps.iter().map(|g| &g[9..]).collect();
     let divs: Vec<f64> = objects.iter().filter_map(|o| o.diversity_rad).collect();
     let totals = Totals {
@@ -156,9 +203,14 @@ pub fn write_dataset(
         grasps: grasps.len(),
         attempts,
         isaac_passed,
+        strict_passed: objects.iter().map(|o| o.strict_passed).sum(),
+        strict_clean: objects.iter().map(|o| o.strict_clean).sum(),
+        accepted,
         cpu_seconds: cpu,
         wall_seconds: objects.iter().map(|o| o.wall_seconds).sum(),
         accepted_per_cpu_hour: (cpu > 0.0).then(|| grasps.len() as f64 / cpu * 3600.0),
+        cpu_seconds_per_grasp: (!grasps.is_empty()).then(|| cpu / grasps.len() as f64),
+        acceptance_rate: ratio(accepted, attempts),
         isaac_pass_rate: ratio(isaac_passed, attempts),
         strict_success_rate: ratio(
             entries.iter().filter(|e| e.strict_success).count(),
@@ -176,6 +228,7 @@ pub fn write_dataset(
         config: *config,
         totals,
         objects,
+        not_holdable,
         grasps: entries,
         skipped,
     };
@@ -197,6 +250,20 @@ pub fn write_dataset(
     let man = out.join("manifest.json");
     write_json(&man, &manifest)?;
     Ok((manifest, vec![pt, json, man]))
+}
+
+fn not_holdable_entry(p: &ObjectProgress) -> Result<NotHoldable> {
+    let mesh = geom::load_mesh(&p.task.mesh)?;
+    Ok(NotHoldable {
+        name: p.task.name.clone(),
+        attempts: p.attempts,
+        accepted: p.accepted,
+        extent_m: mesh.bounds().extent(),
+        strict_mass_kg: sim::Protocol::Strict
+            .params(sim::protocol::PUSH_STEPS)
+            .object_density
+            * mesh.volume().abs(),
+    })
 }
 
 fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {

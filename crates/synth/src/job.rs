@@ -26,11 +26,12 @@ use crate::energy::{EnergyTerms, EnergyWeights, GraspEnergy};
 use crate::error::{Result, SynthError};
 use crate::field::TrilinearField;
 use crate::init::{InitConfig, Initializer};
+use crate::margin::MarginRecord;
 use crate::optim::Optimizer;
 use crate::synth_hand::SynthHand;
 
 /// Format version of chunk files and manifests.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Everything that determines a job's grasps.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -50,6 +51,10 @@ pub struct JobConfig {
     pub sdf_padding: f64,
     /// An object stops after `max_attempts_per_grasp × target` attempts even if short of its target.
     pub max_attempts_per_grasp: usize,
+    /// An object whose share of accepted attempts is below `give_up_yield` after `give_up_attempts`
+    /// stops there and is listed as not holdable by this hand.
+    pub give_up_attempts: usize,
+    pub give_up_yield: f64,
 }
 
 impl JobConfig {
@@ -67,6 +72,8 @@ impl JobConfig {
             sdf_resolution: 64,
             sdf_padding: 0.05,
             max_attempts_per_grasp: 40,
+            give_up_attempts: 4000,
+            give_up_yield: 0.02,
         }
     }
 
@@ -121,6 +128,11 @@ pub struct AttemptRecord {
     pub isaac: Option<SimVerdict>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub strict: Option<SimVerdict>,
+    /// The perturbed `strict` runs, for attempts that pass `strict` clean.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<MarginRecord>,
+    /// Passed every test ([`crate::accept::Judgement::accepted`]).
+    pub accepted: bool,
     /// The stored grasp, for attempts that pass `isaac`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp: Option<Vec<f64>>,
@@ -158,6 +170,10 @@ pub struct ObjectProgress {
     pub attempts: usize,
     pub prefiltered: usize,
     pub isaac_passed: usize,
+    /// Attempts passing `strict`, passing it clean, and accepted (holding in every perturbed run).
+    pub strict_passed: usize,
+    pub strict_clean: usize,
+    pub accepted: usize,
     /// Kept grasps (unique, at most `target`) with their `(chunk, attempt)` and record.
     pub kept: Vec<(usize, AttemptRecord)>,
     /// Unique accepted grasps before truncation to the target.
@@ -166,6 +182,8 @@ pub struct ObjectProgress {
     pub wall_seconds: f64,
     /// The target was reached or the attempt budget spent.
     pub complete: bool,
+    /// Stopped early: under `give_up_yield` accepted after `give_up_attempts` attempts.
+    pub not_holdable: bool,
 }
 
 /// Process CPU time (user + system) in seconds, from `/proc/self/stat`; wall time where unavailable.
@@ -276,6 +294,8 @@ impl SynthJob {
             prefilter: false,
             isaac: None,
             strict: None,
+            margin: None,
+            accepted: false,
             grasp: None,
             error: None,
         };
@@ -296,12 +316,14 @@ impl SynthJob {
         }
         record.prefilter = self.acceptance.prefilter(&record.energy);
         if record.prefilter {
-            let (isaac, strict) = self.acceptance.judge(&obj.model, &grasp);
-            if isaac.success {
+            let judgement = self.acceptance.judge(&obj.model, &grasp);
+            record.accepted = judgement.accepted();
+            if judgement.isaac.success {
                 record.grasp = Some(grasp);
             }
-            record.isaac = Some(isaac);
-            record.strict = strict;
+            record.isaac = Some(judgement.isaac);
+            record.strict = judgement.strict;
+            record.margin = judgement.margin;
         }
         record
     }
@@ -374,11 +396,15 @@ impl SynthJob {
             attempts: 0,
             prefiltered: 0,
             isaac_passed: 0,
+            strict_passed: 0,
+            strict_clean: 0,
+            accepted: 0,
             kept: Vec::new(),
             unique: 0,
             cpu_seconds: 0.0,
             wall_seconds: 0.0,
             complete: task.target == 0,
+            not_holdable: false,
         };
         let max_attempts = self.config.max_attempts_per_grasp * task.target;
         let mut prepared: Option<PreparedObject> = None;
@@ -405,10 +431,14 @@ impl SynthJob {
             for a in rec.attempts {
                 p.attempts += 1;
                 p.prefiltered += a.prefilter as usize;
-                let Some(g) = a.grasp.as_deref() else {
+                p.isaac_passed += a.isaac.as_ref().is_some_and(|v| v.success) as usize;
+                let strict = a.strict.as_ref();
+                p.strict_passed += strict.is_some_and(|v| v.success) as usize;
+                p.strict_clean += strict.is_some_and(|v| v.success && v.clean) as usize;
+                p.accepted += a.accepted as usize;
+                let Some(g) = a.grasp.as_deref().filter(|_| a.accepted) else {
                     continue;
                 };
-                p.isaac_passed += 1;
                 if unique
                     .iter()
                     .any(|u| near_duplicate(&self.hand.model, u, g, &self.config.dedup))
@@ -421,7 +451,11 @@ impl SynthJob {
                 }
             }
             p.unique = unique.len();
-            p.complete = p.kept.len() >= task.target || p.attempts >= max_attempts;
+            p.not_holdable = p.kept.len() < task.target
+                && p.attempts >= self.config.give_up_attempts
+                && (p.accepted as f64) < self.config.give_up_yield * p.attempts as f64;
+            p.complete =
+                p.kept.len() >= task.target || p.attempts >= max_attempts || p.not_holdable;
             on_chunk(&p);
         }
         Ok(p)

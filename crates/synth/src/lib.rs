@@ -1,6 +1,7 @@
 //! Grasp synthesis for GAGrasp's training set: the DexGraspNet / DFC energy over a hand and an object
 //! SDF, palm-facing initialisation, two optimisers (annealing with gradient proposals, Adam with
-//! restarts), acceptance by the physics evaluator (`isaac`, with `strict` recorded), de-duplication,
+//! restarts), acceptance by the physics evaluator (`isaac`, clean `strict`, and `strict` again under perturbations:
+//! the grasp must hold with margin), de-duplication,
 //! and a resumable, shardable job writing the MultiDex layout, the project's JSON and a manifest.
 
 pub mod accept;
@@ -10,12 +11,13 @@ mod error;
 pub mod field;
 pub mod init;
 pub mod job;
+pub mod margin;
 pub mod optim;
 pub mod pipeline;
 pub mod synth_hand;
 
 pub use accept::{
-    dedup, near_duplicate, Acceptance, AcceptanceConfig, DedupThresholds, SimVerdict,
+    dedup, near_duplicate, Acceptance, AcceptanceConfig, DedupThresholds, Judgement, SimVerdict,
 };
 pub use dataset::{Manifest, ObjectEntry};
 pub use energy::{EnergyTerms, EnergyWeights, GraspEnergy};
@@ -23,5 +25,6 @@ pub use error::{Result, SynthError};
 pub use field::TrilinearField;
 pub use init::{InitConfig, Initializer};
 pub use job::{JobConfig, ObjectTask, SynthJob};
+pub use margin::{MarginConfig, MarginRecord};
 pub use optim::{AdamOptimizer, Annealer, Optimizer};
 pub use synth_hand::SynthHand;

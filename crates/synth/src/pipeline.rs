@@ -83,6 +83,10 @@ impl DatasetRun {
     }
 }
 
+/// The lock a synthesis run holds in its output directory (one writer per directory; shards write
+/// into directories of their own and are merged afterwards).
+pub const SYNTH_LOCK: &str = ".synth.lock";
+
 /// What a run produced.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SynthSummary {
@@ -93,9 +97,14 @@ pub struct SynthSummary {
     pub grasps: usize,
     pub cpu_seconds: f64,
     pub accepted_per_cpu_hour: Option<f64>,
+    pub cpu_seconds_per_grasp: Option<f64>,
     pub isaac_pass_rate: Option<f64>,
+    /// Share of attempts accepted (`isaac`, clean `strict`, every perturbed run).
+    pub acceptance_rate: Option<f64>,
     pub strict_success_rate: Option<f64>,
     pub diversity_rad: Option<f64>,
+    /// Objects listed as not holdable under `strict` with margin.
+    pub not_holdable: Vec<String>,
 }
 
 /// A parsed split: `(name, "train" | "test")` in file order, train first.
@@ -234,10 +243,10 @@ pub fn run_synth(args: &DatasetRun, progress: &dyn Progress) -> Result<SynthSumm
             chunks_dir.display()
         )));
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| SynthError::io(&args.out, "create", e))?;
+    let _lock = geom::OutputLock::acquire(&args.out, SYNTH_LOCK, "synthesis run")?;
     let ignore = args.out.join(".gitignore");
     if !ignore.exists() {
-        geom::write_atomic(&ignore, b".cache/\n")?;
+        geom::write_atomic(&ignore, format!(".cache/\n{SYNTH_LOCK}\n").as_bytes())?;
     }
     let cache = args
         .cache_dir
@@ -275,11 +284,14 @@ pub fn run_synth(args: &DatasetRun, progress: &dyn Progress) -> Result<SynthSumm
                         &format!("{} {}/{}", p.task.name, p.kept.len(), p.task.target),
                     );
                     progress.log(&format!(
-                        "{} chunk {}: {} attempts, {} pass isaac, {}/{} kept, {:.0} cpu-s",
+                        "{} chunk {}: {} attempts, {} pass isaac, {} strict, {} clean, {} hold with margin, {}/{} kept, {:.0} cpu-s",
                         p.task.name,
                         p.chunks - 1,
                         p.attempts,
                         p.isaac_passed,
+                        p.strict_passed,
+                        p.strict_clean,
+                        p.accepted,
                         p.kept.len(),
                         p.task.target,
                         p.cpu_seconds
@@ -378,8 +390,11 @@ fn summary(m: &Manifest, files: Vec<PathBuf>) -> SynthSummary {
         grasps: m.totals.grasps,
         cpu_seconds: m.totals.cpu_seconds,
         accepted_per_cpu_hour: m.totals.accepted_per_cpu_hour,
+        cpu_seconds_per_grasp: m.totals.cpu_seconds_per_grasp,
         isaac_pass_rate: m.totals.isaac_pass_rate,
+        acceptance_rate: m.totals.acceptance_rate,
         strict_success_rate: m.totals.strict_success_rate,
         diversity_rad: m.totals.diversity_rad,
+        not_holdable: m.not_holdable.iter().map(|o| o.name.clone()).collect(),
     }
 }

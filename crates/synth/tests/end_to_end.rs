@@ -1,7 +1,7 @@
 //! The synthesiser end to end on a small case: two MultiDex objects, two accepted grasps each, from
 //! the job to the dataset files. The MultiDex `.pt` and the project's JSON hold the same grasps in the
-//! same order, the manifest counts them, and every stored grasp passes the `isaac` test again when
-//! the evaluator re-runs it from the file, while `strict` verdicts match those recorded.
+//! same order, the manifest counts them, and every stored grasp passes the `isaac` test and the
+//! `strict` test clean again when the evaluator re-runs it from the file.
 
 use geom::shared_data_dir;
 use hand::io::{GraspFile, MultiDexFile};
@@ -25,12 +25,13 @@ fn two_objects_from_job_to_dataset_files() {
     let out = root.join("out");
     let cache = root.join("cache");
     let job = SynthJob::new(config, hand, &out, &cache).unwrap();
-    let tasks: Vec<ObjectTask> = ["cube_small", "cylinder_small"]
+    // two objects the hand holds often (a quarter of the attempts on the apple pass `strict`)
+    let tasks: Vec<ObjectTask> = [("contactdb", "apple"), ("ycb", "rubiks_cube")]
         .iter()
-        .map(|name| ObjectTask {
-            name: format!("contactdb+{name}"),
+        .map(|(set, name)| ObjectTask {
+            name: format!("{set}+{name}"),
             split: "train".into(),
-            mesh: data.join(format!("multidex/objects/contactdb/{name}/{name}.stl")),
+            mesh: data.join(format!("multidex/objects/{set}/{name}/{name}.stl")),
             target: 2,
         })
         .collect();
@@ -38,6 +39,18 @@ fn two_objects_from_job_to_dataset_files() {
         .iter()
         .map(|t| job.run_object(t, true, |_| {}).unwrap())
         .collect();
+    for p in &progress {
+        println!(
+            "FUNNEL {}: {} attempts, {} prefiltered, {} isaac, {} strict, {} clean, {} accepted",
+            p.task.name,
+            p.attempts,
+            p.prefiltered,
+            p.isaac_passed,
+            p.strict_passed,
+            p.strict_clean,
+            p.accepted
+        );
+    }
     for p in &progress {
         assert!(p.complete, "{}: {} attempts", p.task.name, p.attempts);
         assert_eq!(p.kept.len(), 2, "{}", p.task.name);
@@ -102,12 +115,14 @@ fn two_objects_from_job_to_dataset_files() {
                 "{} grasp {i} fails isaac on re-evaluation",
                 task.name
             );
-            assert_eq!(
-                strict.evaluate_one(&object, i, g).success,
-                r.strict_success,
-                "{} grasp {i}: strict verdict differs from the manifest",
+            let again = strict.evaluate_one(&object, i, g);
+            assert!(r.strict_success && r.strict_clean, "{}: {r:?}", task.name);
+            assert!(
+                again.success && again.clean,
+                "{} grasp {i} fails strict on re-evaluation",
                 task.name
             );
+            assert!(r.margin_worst_displacement_m.is_some_and(|d| d < 0.02));
         }
     }
     std::fs::remove_dir_all(&root).ok();

@@ -1,19 +1,16 @@
-//! One training run per output directory: a run holds `OUT/.train.lock` (its process id) while it
-//! trains, so a second run into the same directory is refused instead of interleaving its
-//! `metrics.csv` and checkpoints with the first. A lock left by a process that no longer exists
-//! (a killed run) is taken over.
+//! One writer per output directory: a run holds a lock file in it (its process id) while it writes,
+//! so a second run into the same directory is refused instead of interleaving its files with the
+//! first's (training's `metrics.csv` and checkpoints, synthesis's chunks). A lock left by a process
+//! that no longer exists (a killed run) is taken over.
 
-use crate::error::{ModelError, Result};
+use crate::error::{GeomError, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// The lock file's name inside the output directory.
-pub const LOCK_FILE: &str = ".train.lock";
 
 /// A held lock; dropping it removes the file, and the output directory too when the lock created
 /// it and the run left it empty (a run that failed before writing anything).
 #[derive(Debug)]
-pub struct RunLock {
+pub struct OutputLock {
     path: PathBuf,
     created: Option<PathBuf>,
 }
@@ -27,12 +24,13 @@ fn alive(pid: u32) -> bool {
     }
 }
 
-impl RunLock {
-    /// Takes the lock of `out` (created if missing), or fails naming the run that holds it.
-    pub fn acquire(out: &Path) -> Result<Self> {
+impl OutputLock {
+    /// Takes the lock `out/file` (`out` created if missing) for a run of `kind` ("training run"), or
+    /// fails naming the run that holds it.
+    pub fn acquire(out: &Path, file: &str, kind: &str) -> Result<Self> {
         let created = (!out.exists()).then(|| out.to_path_buf());
-        std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, "cannot create", e))?;
-        let path = out.join(LOCK_FILE);
+        std::fs::create_dir_all(out).map_err(|e| GeomError::io(out, "cannot create", e))?;
+        let path = out.join(file);
         for _ in 0..2 {
             match std::fs::OpenOptions::new()
                 .write(true)
@@ -41,8 +39,8 @@ impl RunLock {
             {
                 Ok(mut f) => {
                     write!(f, "{}", std::process::id())
-                        .map_err(|e| ModelError::io(&path, "cannot write", e))?;
-                    return Ok(RunLock { path, created });
+                        .map_err(|e| GeomError::io(&path, "cannot write", e))?;
+                    return Ok(OutputLock { path, created });
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let holder = std::fs::read_to_string(&path)
@@ -50,32 +48,31 @@ impl RunLock {
                         .and_then(|s| s.trim().parse::<u32>().ok());
                     match holder {
                         Some(pid) if alive(pid) => {
-                            return Err(ModelError::config(
-                                "--out",
-                                format!(
-                                    "{} is in use by another training run (process {pid}, {}); wait for it or train into another directory",
-                                    out.display(),
-                                    path.display()
-                                ),
-                            ))
+                            return Err(GeomError::InUse {
+                                path: out.to_path_buf(),
+                                kind: kind.to_string(),
+                                pid,
+                                lock: path,
+                            })
                         }
                         _ => {
                             std::fs::remove_file(&path)
-                                .map_err(|e| ModelError::io(&path, "cannot remove a stale", e))?;
+                                .map_err(|e| GeomError::io(&path, "cannot remove a stale", e))?;
                         }
                     }
                 }
-                Err(e) => return Err(ModelError::io(&path, "cannot create", e)),
+                Err(e) => return Err(GeomError::io(&path, "cannot create", e)),
             }
         }
-        Err(ModelError::config(
-            "--out",
-            format!("cannot take the lock {}", path.display()),
+        Err(GeomError::io(
+            &path,
+            "cannot take the lock",
+            std::io::Error::other("another run keeps recreating it"),
         ))
     }
 }
 
-impl Drop for RunLock {
+impl Drop for OutputLock {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.path);
         if let Some(dir) = &self.created {
@@ -89,13 +86,17 @@ impl Drop for RunLock {
 mod tests {
     use super::*;
 
+    const LOCK: &str = ".test.lock";
+
     #[test]
     fn a_second_run_is_refused_and_a_stale_lock_taken_over() {
-        let dir = std::env::temp_dir().join(format!("model-lock-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("geom-lock-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let first = RunLock::acquire(&dir).expect("first");
-        let err = RunLock::acquire(&dir).unwrap_err().to_string();
-        assert!(err.contains("in use by another training run"), "{err}");
+        let first = OutputLock::acquire(&dir, LOCK, "test run").expect("first");
+        let err = OutputLock::acquire(&dir, LOCK, "test run")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("in use by another test run"), "{err}");
         drop(first);
         assert!(
             !dir.exists(),
@@ -103,8 +104,8 @@ mod tests {
         );
         std::fs::create_dir_all(&dir).unwrap();
         // a lock whose process is gone (pid 0 is never a process's in /proc)
-        std::fs::write(dir.join(LOCK_FILE), "0").unwrap();
-        let taken = RunLock::acquire(&dir).expect("stale lock taken over");
+        std::fs::write(dir.join(LOCK), "0").unwrap();
+        let taken = OutputLock::acquire(&dir, LOCK, "test run").expect("stale lock taken over");
         drop(taken);
         let _ = std::fs::remove_dir_all(&dir);
     }
