@@ -9,6 +9,7 @@ use anyhow::{bail, Context};
 use hand::{GraspSet, HandModel};
 use model::data::{object_cloud, RawObject};
 use model::pipeline::{load_denoiser, sample_for_mesh};
+use model::progress::Silent;
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
 use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
@@ -103,7 +104,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let mut grasps = GraspSet::new(hand.dof());
     for (k, (label, opts)) in samplers.iter().enumerate() {
         let t = median_s(args.repeats, || {
-            let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), opts)?;
+            let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), opts, &Silent)?;
             if k == 0 {
                 grasps = sampled;
             }

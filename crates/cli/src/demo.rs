@@ -8,6 +8,7 @@ use anyhow::{bail, Context};
 use hand::io::GraspFile;
 use hand::GraspSet;
 use model::pipeline::{load_denoiser, sample_for_mesh, write_grasps};
+use model::progress::Silent;
 use model::Checkpoint;
 use serde_json::json;
 use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
@@ -109,7 +110,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         (true, None) => format!(", guidance {}", opts.guidance),
     };
     let bar = spinner(&format!("sampling {} grasps{guided}", opts.n), quiet);
-    let grasps = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &opts)?;
+    let grasps = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &opts, &Silent)?;
     bar.finish_and_clear();
     timer.lap("sample");
 

@@ -1,7 +1,7 @@
 //! `gagrasp train` and `gagrasp sample`: the GAGrasp diffusion model.
 
 use crate::choice;
-use crate::progress::TrainBar;
+use crate::progress::{CountBar, TrainBar};
 use crate::sampling::SamplingFlags;
 use model::pipeline::{run_sample, run_train, SampleJob, TrainJob};
 use model::{ModelSize, ScheduleKind};
@@ -114,7 +114,7 @@ pub struct SampleArgs {
     #[arg(long)]
     cloud: Option<PathBuf>,
     /// Multiply the object's coordinates by S (0.001 for files in millimetres).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = model::pipeline::DEFAULT_SCALE)]
     scale: f64,
     #[command(flatten)]
     sampling: SamplingFlags,
@@ -165,7 +165,7 @@ pub fn train(args: &TrainArgs) -> anyhow::Result<ExitCode> {
 
 /// Samples grasps for one object and prints where they went.
 pub fn sample(args: &SampleArgs) -> anyhow::Result<ExitCode> {
-    let outcome = run_sample(&args.job()?)?;
+    let outcome = run_sample(&args.job()?, &CountBar::transient("grasps"))?;
     for w in &outcome.warnings {
         eprintln!("warning: {w}");
     }

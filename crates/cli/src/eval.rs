@@ -1,7 +1,8 @@
 //! `gagrasp eval`: score grasps in the physics evaluator.
 
 use crate::choice;
-use crate::output::{check_output_path, write_atomically};
+use crate::output::write_atomically;
+use geom::check_output_path;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -41,12 +42,6 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     if let Some(path) = &args.json {
         check_output_path(path)?;
-    }
-    if !(args.max_penetration_mm >= 0.0 && args.max_penetration_mm.is_finite()) {
-        anyhow::bail!(
-            "--max-penetration-mm {}: expected a finite depth >= 0",
-            args.max_penetration_mm
-        );
     }
     let mut eval = sim::job::EvalJob::new(&args.grasps, args.protocol);
     eval.object = args.object.clone();

@@ -1,4 +1,4 @@
-//! The terminal's progress displays: the libraries report through `model::progress::TrainObserver`
+//! The terminal's progress displays: the libraries report through `model::progress`'s observers
 //! and `sim::Progress`, and these draw them.
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -145,5 +145,20 @@ impl sim::Progress for CountBar {
                 b.finish();
             }
         });
+    }
+}
+
+/// Sampling, batch by batch: the same bar, counted in grasps.
+impl model::progress::SampleProgress for CountBar {
+    fn start(&self, total: usize) {
+        sim::Progress::start(self, total, 0);
+    }
+
+    fn sampled(&self, done: usize) {
+        sim::Progress::update(self, done, "");
+    }
+
+    fn finish(&self) {
+        sim::Progress::finish(self);
     }
 }

@@ -2,9 +2,14 @@
 //! penetration penalty a3 L_pen (`diffphys::PhysConfig::refinement`), so that refinement does not push
 //! the fingers into the object.
 
-use crate::output::check_output_path;
+use diffphys::job::{run_refine, RefineJob, RefineSettings};
+use geom::check_output_path;
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+fn defaults() -> RefineSettings {
+    RefineSettings::default()
+}
 
 /// Options of `gagrasp refine` (the loss is L_phys + 0.1 L_pen, the paper's L_phys with a penetration
 /// penalty; guidance during sampling uses the paper's L_phys alone).
@@ -17,7 +22,7 @@ pub struct Args {
     #[arg(long)]
     object: PathBuf,
     /// Gradient steps.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = defaults().iters)]
     iters: usize,
     /// Output grasp file, the project's JSON (checked before the work, written atomically).
     #[arg(long)]
@@ -26,7 +31,7 @@ pub struct Args {
     #[arg(long)]
     step: Option<f64>,
     /// Resolution of the object's signed distance grid along its longest side.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = defaults().sdf_resolution)]
     sdf_resolution: usize,
     /// Directory where signed distance grids are cached between runs.
     #[arg(long)]
@@ -46,14 +51,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     check_output_path(&args.out)?;
-    let report = diffphys::job::run_refine(&diffphys::job::RefineJob {
+    let report = run_refine(&RefineJob {
         grasps: args.grasps,
         object: args.object,
-        iters: args.iters,
-        out: args.out,
-        step: args.step,
-        sdf_resolution: args.sdf_resolution,
-        sdf_cache: args.sdf_cache,
+        out: args.out.clone(),
+        settings: RefineSettings {
+            iters: args.iters,
+            step: args.step,
+            sdf_resolution: args.sdf_resolution,
+            sdf_cache: args.sdf_cache,
+        },
     })?;
     println!("{:<14} {:>12} {:>12}", "refined", "before", "after");
     println!(
@@ -70,10 +77,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         1e3 * report.mean_depth_before,
         1e3 * report.mean_depth_after
     );
-    println!(
-        "{} grasps written to {}",
-        report.grasps,
-        report.out.display()
-    );
+    println!("{} grasps written to {}", report.grasps, args.out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -7,7 +7,8 @@ use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use crate::output::{check_output_path, write_atomically};
+use crate::output::write_atomically;
+use geom::check_output_path;
 
 /// Options of `gagrasp view`.
 #[derive(clap::Args)]

@@ -3,7 +3,7 @@
 
 mod common;
 
-use diffphys::job::{run_refine, RefineJob};
+use diffphys::job::{run_refine, RefineJob, RefineSettings};
 use diffphys::DiffPhysError;
 use hand::io::{GraspFile, MultiDexFile, MultiDexItem};
 
@@ -11,11 +11,12 @@ fn args(dir: &std::path::Path, data: &std::path::Path) -> RefineJob {
     RefineJob {
         grasps: dir.join("in.json"),
         object: data.join("multidex/objects/contactdb/apple/apple.stl"),
-        iters: 2,
         out: dir.join("out.json"),
-        step: None,
-        sdf_resolution: 24,
-        sdf_cache: None,
+        settings: RefineSettings {
+            iters: 2,
+            sdf_resolution: 24,
+            ..RefineSettings::default()
+        },
     }
 }
 
@@ -57,7 +58,10 @@ fn refine_writes_the_same_grasps_refined_and_rejects_bad_inputs() {
     let e = run_refine(&no_mesh).expect_err("missing mesh");
     assert!(matches!(e, DiffPhysError::Geom(_)) && e.to_string().contains("nope.stl"));
     let bad_step = RefineJob {
-        step: Some(f64::NAN),
+        settings: RefineSettings {
+            step: Some(f64::NAN),
+            ..a.settings.clone()
+        },
         ..a.clone()
     };
     let e = run_refine(&bad_step).expect_err("NaN step");

@@ -1,7 +1,8 @@
-//! Atomic file writes: write a sibling temporary file, then rename it over the target.
+//! Atomic file writes: write a sibling temporary file, then rename it over the target; and the
+//! check a program makes of an output path before any work ([`check_output_path`]).
 
 use std::fs;
-use std::io::Write;
+use std::io::{ErrorKind, Write};
 use std::path::Path;
 
 use crate::error::{GeomError, Result};
@@ -28,6 +29,57 @@ fn write_temporary(path: &Path, bytes: &[u8]) -> Result<std::path::PathBuf> {
         let _ = fs::remove_file(&tmp);
         GeomError::io(path, "cannot write", e)
     })
+}
+
+/// Refuses an output path that names no file or a directory, or whose directory is missing, a
+/// file or not writable ([`GeomError::Output`], with the reason's [`std::io::ErrorKind`]). A
+/// mistyped path is an error, not a new folder: programs check their outputs with this before
+/// any work, so a run never ends in an output it cannot write.
+pub fn check_output_path(path: &Path) -> Result<()> {
+    let refuse = |kind, message: String| {
+        Err(GeomError::Output {
+            path: path.to_path_buf(),
+            kind,
+            message,
+        })
+    };
+    if path.file_name().is_none() {
+        return refuse(ErrorKind::InvalidInput, "the path names no file".into());
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if dir.exists() && !dir.is_dir() {
+        return refuse(
+            ErrorKind::NotADirectory,
+            format!("{} is a file, not a directory", dir.display()),
+        );
+    }
+    if !dir.is_dir() {
+        return refuse(
+            ErrorKind::NotFound,
+            format!("directory {} does not exist", dir.display()),
+        );
+    }
+    if path.is_dir() {
+        return refuse(ErrorKind::IsADirectory, "it is a directory".into());
+    }
+    let probe = dir.join(format!(".gagrasp-write-check-{}", std::process::id()));
+    match fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(_) => {
+            let _ = fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => refuse(
+            e.kind(),
+            format!("directory {} is not writable ({e})", dir.display()),
+        ),
+    }
 }
 
 /// Writes `bytes` to `path` so that readers see either the old file or the complete new one:

@@ -63,6 +63,13 @@ pub enum GeomError {
     /// An argument outside its domain (e.g. zero grid resolution, k larger than the point count).
     #[error("invalid argument: {0}")]
     InvalidArgument(String),
+    /// An output path that cannot be written ([`crate::check_output_path`]).
+    #[error("cannot write {path}: {message}")]
+    Output {
+        path: PathBuf,
+        kind: std::io::ErrorKind,
+        message: String,
+    },
 }
 
 /// Shorthand for results of this crate.

@@ -23,7 +23,7 @@ mod shared;
 mod triangle;
 pub mod vec3;
 
-pub use atomic::{write_atomic, write_atomic_all};
+pub use atomic::{check_output_path, write_atomic, write_atomic_all};
 pub use error::{GeomError, Result};
 pub use fps::fps;
 pub use knn::{knn, KnnIndex};

@@ -7,8 +7,11 @@
 //! * [`Trainer`]: grouped-by-object batches, AdamW with warm-up + cosine, EMA, gradient clipping,
 //!   metrics CSV, atomic checkpoints and exact resume;
 //! * [`Sampler`]: ancestral or DDIM sampling with physics guidance through the [`Guidance`] trait;
+//! * [`SamplerSettings`]: the sampling settings as the command line and the Python package take
+//!   them, one value each, with their defaults and checks;
 //! * [`Checkpoint`]: safetensors + JSON;
-//! * [`pipeline`]: the train and sample jobs behind `gagrasp train` and `gagrasp sample`.
+//! * [`pipeline`]: the train and sample jobs behind `gagrasp train` and `gagrasp sample`;
+//! * [`shipped`]: the shipped checkpoint, found from any folder.
 
 pub mod checkpoint;
 pub mod config;
@@ -26,7 +29,9 @@ pub mod pipeline;
 pub mod progress;
 pub mod run_lock;
 pub mod sampler;
+pub mod sampler_settings;
 pub mod schedule;
+pub mod shipped;
 pub mod trainer;
 
 pub use checkpoint::Checkpoint;
@@ -44,5 +49,6 @@ pub use sampler::{
     sample_grasps, sample_grasps_with_noise, seeded_noise, GuidePoint, NoisePredictor, NoiseSource,
     Sampler, SamplerOptions,
 };
+pub use sampler_settings::SamplerSettings;
 pub use schedule::{BetaSchedule, NoiseSchedule};
 pub use trainer::{TrainConfig, Trainer};

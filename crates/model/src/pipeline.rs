@@ -9,13 +9,13 @@ use crate::data::{
 use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::{Guidance, PhysGuidance};
-use crate::progress::TrainObserver;
+use crate::progress::{SampleProgress, TrainObserver};
 use crate::run_lock::RunLock;
 use crate::sampler::{Sampler, SamplerOptions};
 use crate::trainer::{TrainConfig, TrainSummary, Trainer};
 use candle_core::{DType, Device, Var};
 use gatr::ParamStore;
-use hand::io::{GraspFile, MultiDexFile, MultiDexItem};
+use hand::io::{multidex_file, GraspFile};
 use hand::GraspSet;
 use hand::HandModel;
 use std::path::{Path, PathBuf};
@@ -333,37 +333,94 @@ pub fn checkpoint_network(
     Ok((model, sorted_params(store.var_map())?))
 }
 
-/// Samples grasps for `args`'s object and writes them (`gagrasp sample`).
-pub fn run_sample(args: &SampleJob) -> Result<SampleOutcome> {
-    if !(args.scale > 0.0 && args.scale.is_finite()) {
-        return Err(ModelError::config(
-            "--scale",
-            format!("{} is not a positive factor", args.scale),
-        ));
-    }
+/// Samples grasps for `args`'s object and writes them (`gagrasp sample`), reporting each batch
+/// to `progress`.
+pub fn run_sample(args: &SampleJob, progress: &dyn SampleProgress) -> Result<SampleOutcome> {
+    check_scale(args.scale)?;
     check_output_dir(&args.out)?;
     let hand = shadowhand()?;
     let ckpt = Checkpoint::open(&args.checkpoint)?;
     let model = load_denoiser(&ckpt, hand.clone())?;
-    let mesh = args
-        .object
-        .as_deref()
-        .map(|p| load_scaled_mesh(p, args.scale))
-        .transpose()?;
-    let source = args.cloud.as_deref().or(args.object.as_deref());
-    let name = source.map_or_else(|| "object".into(), object_name);
+    let object = SampleObject::load(args.object.as_deref(), args.cloud.as_deref(), args.scale)?;
+    let sampled = sample_object(&model, &ckpt, &hand, &object, &args.options, progress)?;
+    Ok(SampleOutcome {
+        warnings: sampled.warnings,
+        ..write_grasps(&args.out, &hand, &object.name, &sampled.grasps)?
+    })
+}
+
+/// The scale of an object in metres (`gagrasp sample --scale`'s default): unscaled.
+pub const DEFAULT_SCALE: f64 = 1.0;
+
+/// Refuses a scale factor that is not finite and positive.
+pub fn check_scale(scale: f64) -> Result<()> {
+    if scale > 0.0 && scale.is_finite() {
+        Ok(())
+    } else {
+        Err(ModelError::config(
+            "--scale",
+            format!("{scale} is not a positive factor"),
+        ))
+    }
+}
+
+/// The object of a sampling run: what the model sees (`cloud`, else samples of `mesh`'s
+/// surface) and what guidance uses (`mesh`), named `name` in grasp files (and in the seed of the
+/// surface samples).
+#[derive(Clone, Debug)]
+pub struct SampleObject {
+    pub name: String,
+    pub mesh: Option<geom::Mesh>,
+    pub cloud: Option<geom::PointCloud>,
+}
+
+impl SampleObject {
+    /// `gagrasp sample`'s object: the mesh and/or cloud files with their coordinates multiplied
+    /// by `scale`, named after the cloud's file, else the mesh's.
+    pub fn load(mesh: Option<&Path>, cloud: Option<&Path>, scale: f64) -> Result<Self> {
+        check_scale(scale)?;
+        let name = cloud.or(mesh).map_or_else(|| "object".into(), object_name);
+        let mesh = mesh.map(|p| load_scaled_mesh(p, scale)).transpose()?;
+        let cloud = match cloud {
+            Some(path) => Some(scaled_cloud(geom::load_point_cloud(path)?, scale)?),
+            None => None,
+        };
+        Ok(SampleObject { name, mesh, cloud })
+    }
+}
+
+/// `cloud` with its coordinates multiplied by `scale` (refused unless finite and positive).
+pub fn scaled_cloud(cloud: geom::PointCloud, scale: f64) -> Result<geom::PointCloud> {
+    check_scale(scale)?;
+    if scale == DEFAULT_SCALE {
+        return Ok(cloud);
+    }
+    Ok(cloud.scaled(scale)?)
+}
+
+/// Grasps sampled for an object, with what the user should know about them.
+#[derive(Clone, Debug)]
+pub struct Sampled {
+    pub grasps: GraspSet,
+    /// An object outside the training objects' sizes, say.
+    pub warnings: Vec<String>,
+}
+
+/// Samples grasps for `object` (`gagrasp sample` between reading and writing): the model sees
+/// `object.cloud` resampled to the checkpoint's point count, else samples of `object.mesh`'s
+/// surface; guidance (`opts.guidance > 0`) needs the mesh. Each batch is reported to `progress`.
+pub fn sample_object(
+    model: &GraspDenoiser,
+    ckpt: &Checkpoint,
+    hand: &Arc<HandModel>,
+    object: &SampleObject,
+    opts: &SamplerOptions,
+    progress: &dyn SampleProgress,
+) -> Result<Sampled> {
     let points = ckpt.meta.model.cloud_points;
-    let cloud = match (&args.cloud, &mesh) {
-        (Some(path), _) => {
-            let raw = geom::load_point_cloud(path)?;
-            let raw = if args.scale == 1.0 {
-                raw
-            } else {
-                raw.scaled(args.scale)?
-            };
-            raw.resample(points, args.options.seed)?
-        }
-        (None, Some(m)) => object_cloud(m, &name, points, args.options.seed),
+    let cloud = match (&object.cloud, &object.mesh) {
+        (Some(raw), _) => raw.resample(points, opts.seed)?,
+        (None, Some(m)) => object_cloud(m, &object.name, points, opts.seed),
         (None, None) => {
             return Err(ModelError::config(
                 "--object",
@@ -371,29 +428,33 @@ pub fn run_sample(args: &SampleJob) -> Result<SampleOutcome> {
             ))
         }
     };
-    let opts = &args.options;
-    if opts.guidance > 0.0 && mesh.is_none() {
+    if opts.guidance > 0.0 && object.mesh.is_none() {
         return Err(ModelError::config(
             "--guidance",
             "physics guidance needs the object's surface: pass --object MESH as well",
         ));
     }
-    let warnings: Vec<String> = ckpt
+    let warnings = ckpt
         .meta
         .size_warning(cloud_diagonal(cloud.iter().copied()))
         .into_iter()
         .collect();
-    let grasps = sample_for_cloud(&model, &ckpt, &hand, &cloud, mesh.as_ref(), opts)?;
-    Ok(SampleOutcome {
-        warnings,
-        ..write_grasps(&args.out, &hand, &name, &grasps)?
-    })
+    let grasps = sample_for_cloud(
+        model,
+        ckpt,
+        hand,
+        &cloud,
+        object.mesh.as_ref(),
+        opts,
+        progress,
+    )?;
+    Ok(Sampled { grasps, warnings })
 }
 
 /// Loads a mesh whose units are `scale` metres (1 for metres, 0.001 for millimetres): the
 /// extent check that catches millimetre files applies after scaling.
 pub fn load_scaled_mesh(path: &Path, scale: f64) -> Result<geom::Mesh> {
-    if scale == 1.0 {
+    if scale == DEFAULT_SCALE {
         return Ok(geom::load_mesh(path)?);
     }
     let unchecked = geom::MeshValidation {
@@ -429,23 +490,25 @@ pub fn guidance_loss(penetration_weight: f64) -> Result<diffphys::PhysConfig> {
 }
 
 /// Grasps for `mesh` (object frame, metres): the model sees 2048 surface samples (seeded by
-/// `opts.seed`), and with `opts.guidance > 0` the mesh's physics loss guides sampling.
+/// `opts.seed`), and with `opts.guidance > 0` the mesh's physics loss guides sampling. Each batch
+/// is reported to `progress`.
 pub fn sample_for_mesh(
     model: &GraspDenoiser,
     ckpt: &Checkpoint,
     hand: &Arc<HandModel>,
     (mesh, name): (&geom::Mesh, &str),
     opts: &SamplerOptions,
+    progress: &dyn SampleProgress,
 ) -> Result<GraspSet> {
     let cloud = object_cloud(mesh, name, ckpt.meta.model.cloud_points, opts.seed);
-    sample_for_cloud(model, ckpt, hand, &cloud, Some(mesh), opts)
+    sample_for_cloud(model, ckpt, hand, &cloud, Some(mesh), opts, progress)
 }
 
 /// Grasps for an object the model sees as `cloud` (object frame, metres, the checkpoint's point
 /// count). With `opts.guidance > 0`, the loss of `mesh` ([`guidance_loss`] of
 /// `opts.guidance_penetration`) guides the last steps:
 /// mu_hat = mu - lambda grad L_phys (`diffphys::PhysLoss`, paper section 4.3; descent, where the
-/// paper prints +).
+/// paper prints +). Each batch is reported to `progress`.
 pub fn sample_for_cloud(
     model: &GraspDenoiser,
     ckpt: &Checkpoint,
@@ -453,6 +516,7 @@ pub fn sample_for_cloud(
     cloud: &[[f64; 3]],
     mesh: Option<&geom::Mesh>,
     opts: &SamplerOptions,
+    progress: &dyn SampleProgress,
 ) -> Result<GraspSet> {
     let phys = guidance_loss(opts.guidance_penetration)?;
     let sampler = Sampler::new(model, &ckpt.meta.normaliser)?;
@@ -463,9 +527,9 @@ pub fn sample_for_cloud(
             let loss = diffphys::PhysLoss::new(&field, hand, phys)
                 .map_err(|e| ModelError::Guidance(e.to_string()))?;
             let guidance = PhysGuidance::new(loss);
-            sampler.sample(cloud, opts, Some(&guidance as &dyn Guidance))
+            sampler.sample_observed(cloud, opts, Some(&guidance as &dyn Guidance), progress)
         }
-        _ => sampler.sample(cloud, opts, None),
+        _ => sampler.sample_observed(cloud, opts, None, progress),
     }
 }
 
@@ -485,19 +549,11 @@ pub fn write_grasps(
 ) -> Result<SampleOutcome> {
     std::fs::create_dir_all(out).map_err(|e| ModelError::io(out, "cannot create", e))?;
     let json = out.join("grasps.json");
-    let file = GraspFile::new(hand, grasps, vec![object.to_string(); grasps.len()]);
+    let objects = vec![object.to_string(); grasps.len()];
+    let file = GraspFile::new(hand, grasps, objects.clone());
     let json_bytes = file.to_json(&json.display().to_string())?;
     let pt = out.join("grasps.pt");
-    let items = grasps
-        .iter()
-        .map(|g| MultiDexItem {
-            q: g.to_vec(),
-            object: object.to_string(),
-            robot: hand.name().to_string(),
-            object_rotation: None,
-        })
-        .collect();
-    let pt_bytes = MultiDexFile::new(hand.name(), items).to_bytes()?;
+    let pt_bytes = multidex_file(hand, grasps, &objects).to_bytes()?;
     geom::write_atomic_all(&[(&json, &json_bytes), (&pt, &pt_bytes)])?;
     Ok(SampleOutcome {
         grasps: grasps.clone(),

@@ -1,5 +1,6 @@
-//! Reporting of training progress: the crate prints nothing itself; callers pass a
-//! [`TrainObserver`] (the binary's progress bar, [`Silent`] for tests and scripts).
+//! Reporting of training and sampling progress: the crate prints nothing itself; callers pass a
+//! [`TrainObserver`] or a [`SampleProgress`] (the binary's progress bars, [`Silent`] for tests
+//! and scripts).
 
 /// Receives training progress.
 pub trait TrainObserver {
@@ -13,9 +14,21 @@ pub trait TrainObserver {
     fn finish(&mut self);
 }
 
+/// Receives sampling progress, batch by batch ([`crate::Sampler::sample_observed`]).
+pub trait SampleProgress {
+    /// `total` grasps are to be sampled.
+    fn start(&self, _total: usize) {}
+    /// `done` grasps are sampled so far.
+    fn sampled(&self, _done: usize) {}
+    /// Sampling ended.
+    fn finish(&self) {}
+}
+
 /// Reports nothing.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Silent;
+
+impl SampleProgress for Silent {}
 
 impl TrainObserver for Silent {
     fn start(&mut self, _: usize, _: usize) {}

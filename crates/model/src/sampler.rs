@@ -16,6 +16,7 @@ use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
 use crate::guidance::Guidance;
 use crate::normalise::{centroid, grasp_len, GraspNormaliser};
+use crate::progress::{SampleProgress, Silent};
 use hand::GraspSet;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -355,8 +356,20 @@ impl<'a> Sampler<'a> {
         opts: &SamplerOptions,
         guidance: Option<&dyn Guidance>,
     ) -> Result<GraspSet> {
+        self.sample_observed(cloud, opts, guidance, &Silent)
+    }
+
+    /// [`Sampler::sample`], reporting each batch of `opts.batch` grasps to `progress` (the same
+    /// grasps: each batch draws its noise in turn either way).
+    pub fn sample_observed(
+        &self,
+        cloud: &[[f64; 3]],
+        opts: &SamplerOptions,
+        guidance: Option<&dyn Guidance>,
+        progress: &dyn SampleProgress,
+    ) -> Result<GraspSet> {
         let mut noise = seeded_noise(opts.seed);
-        self.sample_with_noise(cloud, opts, guidance, &mut noise)
+        self.sample_in_batches(cloud, opts, guidance, &mut noise, progress)
     }
 
     /// [`Sampler::sample`] with the Gaussian draws taken from `noise`
@@ -368,6 +381,19 @@ impl<'a> Sampler<'a> {
         guidance: Option<&dyn Guidance>,
         noise: &mut NoiseSource,
     ) -> Result<GraspSet> {
+        self.sample_in_batches(cloud, opts, guidance, noise, &Silent)
+    }
+
+    /// Encodes `cloud` once, then samples batch after batch, each batch's noise drawn from
+    /// `noise` in turn (so the grasps are those of one [`sample_grasps_with_noise`] call).
+    fn sample_in_batches(
+        &self,
+        cloud: &[[f64; 3]],
+        opts: &SamplerOptions,
+        guidance: Option<&dyn Guidance>,
+        noise: &mut NoiseSource,
+        progress: &dyn SampleProgress,
+    ) -> Result<GraspSet> {
         let c = centroid(cloud);
         let points: Vec<[f32; 3]> = cloud
             .iter()
@@ -375,14 +401,26 @@ impl<'a> Sampler<'a> {
             .collect();
         let tokens = self.model.encode(&points)?;
         let predict = |x: &[f32], t: &[usize]| self.model.predict_noise_parallel(&tokens, x, t);
-        sample_grasps_with_noise(
-            &self.ddpm,
-            self.normaliser,
-            c,
-            opts,
-            guidance,
-            &predict,
-            noise,
-        )
+        progress.start(opts.n);
+        let mut out = GraspSet::new(self.normaliser.joints());
+        while out.len() < opts.n {
+            let batch = SamplerOptions {
+                n: (opts.n - out.len()).min(opts.batch.max(1)),
+                ..*opts
+            };
+            let grasps = sample_grasps_with_noise(
+                &self.ddpm,
+                self.normaliser,
+                c,
+                &batch,
+                guidance,
+                &predict,
+                noise,
+            )?;
+            out.extend(&grasps)?;
+            progress.sampled(out.len());
+        }
+        progress.finish();
+        Ok(out)
     }
 }

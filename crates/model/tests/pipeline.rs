@@ -142,7 +142,7 @@ fn train_resume_and_sample_through_the_pipeline() {
         out: samples.clone(),
     };
     for (scale, warning) in [(0.5, Some("smaller")), (1.6, Some("larger")), (1.0, None)] {
-        let warnings = run_sample(&sample_args(scale)).unwrap().warnings;
+        let warnings = run_sample(&sample_args(scale), &Silent).unwrap().warnings;
         match warning {
             Some(w) => assert!(
                 warnings.len() == 1 && warnings[0].contains(w),
@@ -153,9 +153,9 @@ fn train_resume_and_sample_through_the_pipeline() {
     }
     let mut bad = sample_args(1.0);
     bad.options.guidance_penetration = -1.0;
-    let err = run_sample(&bad).unwrap_err();
+    let err = run_sample(&bad, &Silent).unwrap_err();
     assert!(err.to_string().contains("--guidance-penetration"), "{err}");
-    let s = run_sample(&sample_args(1.0)).unwrap();
+    let s = run_sample(&sample_args(1.0), &Silent).unwrap();
     let file = hand::io::GraspFile::read(&s.json).unwrap();
     assert_eq!(file.grasps.len(), 3);
     assert_eq!(file.objects, vec!["box"; 3]);
@@ -166,7 +166,7 @@ fn train_resume_and_sample_through_the_pipeline() {
     std::fs::write(&blocker, b"a file").unwrap();
     let mut into_file = sample_args(1.0);
     into_file.out = blocker.join("samples");
-    let err = run_sample(&into_file).unwrap_err();
+    let err = run_sample(&into_file, &Silent).unwrap_err();
     assert!(err.to_string().contains("is not a directory"), "{err}");
     assert!(!blocker.join("samples").exists());
     // grasps.json and grasps.pt are written both or neither
@@ -174,7 +174,7 @@ fn train_resume_and_sample_through_the_pipeline() {
     std::fs::create_dir_all(half.join("grasps.pt")).unwrap();
     let mut blocked = sample_args(1.0);
     blocked.out = half.clone();
-    assert!(run_sample(&blocked).is_err());
+    assert!(run_sample(&blocked, &Silent).is_err());
     assert!(
         !half.join("grasps.json").exists(),
         "grasps.json left behind"

@@ -162,3 +162,40 @@ fn guidance_changes_the_samples_and_a_short_noise_source_is_refused() {
         .to_string();
     assert!(err.contains("sampler noise"), "{err}");
 }
+
+/// Records what a sampler reports.
+#[derive(Default)]
+struct Recorder(std::sync::Mutex<Vec<String>>);
+
+impl model::progress::SampleProgress for Recorder {
+    fn start(&self, total: usize) {
+        self.0.lock().unwrap().push(format!("start {total}"));
+    }
+    fn sampled(&self, done: usize) {
+        self.0.lock().unwrap().push(format!("{done}"));
+    }
+    fn finish(&self) {
+        self.0.lock().unwrap().push("finish".into());
+    }
+}
+
+#[test]
+fn sampling_reports_each_batch_and_draws_the_same_grasps() {
+    let norm = normaliser(0.1);
+    let model = tiny_model(false, 3, &norm);
+    let sampler = Sampler::new(&model, &norm).unwrap();
+    let cl = cloud(&mut rng(6), 64, [0.0; 3]);
+    let mut opts = SamplerOptions::ancestral(7, 2);
+    opts.method = SamplingMethod::Ddim { steps: 3, eta: 1.0 };
+    opts.batch = 3;
+    let recorder = Recorder::default();
+    let observed = sampler
+        .sample_observed(&cl, &opts, None, &recorder)
+        .unwrap();
+    assert_eq!(
+        *recorder.0.lock().unwrap(),
+        ["start 7", "3", "6", "7", "finish"]
+    );
+    assert_eq!(observed.len(), 7);
+    assert_eq!(observed, sampler.sample(&cl, &opts, None).unwrap());
+}

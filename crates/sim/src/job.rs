@@ -10,7 +10,7 @@ use hand::HandModel;
 
 use crate::error::{Result, SimError};
 use crate::evaluator::Evaluator;
-use crate::grasp_input::read_grasps;
+use crate::grasp_input::{read_grasps, GraspInput};
 use crate::object::{DecompositionCache, ObjectModel};
 use crate::protocol::{Protocol, ProtocolParams, MAX_PENETRATION_MM, PUSH_STEPS};
 use crate::report::{EvalReport, GraspReport};
@@ -95,13 +95,37 @@ pub fn load_hand(path: Option<&Path>) -> Result<HandModel> {
 /// naming the input. A run in which no grasp could be evaluated fails too, with the count and the
 /// first reasons ([`EvalReport::error_summary`]).
 pub fn run_eval(args: &EvalJob) -> Result<EvalReport> {
+    check_settings(args)?;
+    let hand = load_hand(args.hand.as_deref())?;
+    let set = read_grasps(&args.grasps, &hand)?;
+    evaluate_checked(args, hand, set)
+}
+
+/// Refuses settings no evaluation can run with: no object, or a clean bound that is not a finite
+/// depth >= 0.
+fn check_settings(args: &EvalJob) -> Result<()> {
     if args.object.is_none() && args.objects.is_none() {
         return Err(SimError::InvalidArgument(
             "give --object MESH or --objects DIR".into(),
         ));
     }
-    let hand = load_hand(args.hand.as_deref())?;
-    let set = read_grasps(&args.grasps, &hand)?;
+    if !(args.max_penetration_mm >= 0.0 && args.max_penetration_mm.is_finite()) {
+        return Err(SimError::InvalidArgument(format!(
+            "--max-penetration-mm {}: expected a finite depth >= 0",
+            args.max_penetration_mm
+        )));
+    }
+    Ok(())
+}
+
+/// [`run_eval`] on grasps already read for `hand` (rows given in memory, say): `args.grasps` only
+/// names them in messages.
+pub fn evaluate_input(args: &EvalJob, hand: HandModel, set: GraspInput) -> Result<EvalReport> {
+    check_settings(args)?;
+    evaluate_checked(args, hand, set)
+}
+
+fn evaluate_checked(args: &EvalJob, hand: HandModel, set: GraspInput) -> Result<EvalReport> {
     if set.grasps.is_empty() {
         return Err(SimError::GraspFile {
             path: args.grasps.clone(),
