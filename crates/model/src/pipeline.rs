@@ -390,7 +390,7 @@ impl SampleObject {
 }
 
 /// `cloud` with its coordinates multiplied by `scale` (refused unless finite and positive).
-pub fn scaled_cloud(cloud: geom::PointCloud, scale: f64) -> Result<geom::PointCloud> {
+fn scaled_cloud(cloud: geom::PointCloud, scale: f64) -> Result<geom::PointCloud> {
     check_scale(scale)?;
     if scale == DEFAULT_SCALE {
         return Ok(cloud);

@@ -77,15 +77,15 @@ pub fn path_or_array(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Input> {
     }
 }
 
-/// `obj` as a float64 array: anything `numpy.asarray` takes whose dtype is a number (bool,
-/// integer or float); strings, objects and complex numbers are a `TypeError`.
+/// `obj` as a float64 array: anything `numpy.asarray` takes whose dtype is a real number
+/// (integer or float); booleans, strings, objects and complex numbers are a `TypeError`.
 pub fn array(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Array> {
     let np = obj.py().import("numpy")?;
     let raw = np
         .call_method1("asarray", (obj,))
         .map_err(|e| PyTypeError::new_err(format!("{what}: not an array of numbers ({e})")))?;
     let kind: String = raw.getattr("dtype")?.getattr("kind")?.extract()?;
-    if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
+    if !matches!(kind.as_str(), "i" | "u" | "f") {
         return Err(PyTypeError::new_err(format!(
             "{what}: expected numbers, got an array of dtype {}",
             raw.getattr("dtype")?.str()?

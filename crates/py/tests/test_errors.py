@@ -46,6 +46,8 @@ def test_point_clouds_that_cannot_stand_for_an_object(model):
         model.sample(np.random.default_rng(0).normal(size=(10, 3)) * 0.03)
     with pytest.raises(TypeError, match="mesh: expected numbers"):
         model.sample(np.array([["a", "b", "c"]]))
+    with pytest.raises(TypeError, match="mesh: expected numbers, got an array of dtype bool"):
+        model.sample(np.ones((300, 3), dtype=bool))
     with pytest.raises(ValueError, match="guidance: physics guidance needs"):
         model.sample(np.random.default_rng(0).normal(size=(300, 3)) * 0.03, guidance=1.0)
 
