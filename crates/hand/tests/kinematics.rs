@@ -5,7 +5,7 @@ mod common;
 
 use common::{fk_reference, shared, vec_of};
 use geom::vec3::{norm, sub};
-use hand::{rot6d_to_matrix, HandModel, HandOptions, MeshAxes, Rot6dDecoding, Shape};
+use hand::{rot6d_to_matrix, HandModel, HandOptions, Rot6dDecoding, Shape};
 
 fn close(a: [f64; 3], b: &[f64], tol: f64, what: &str) {
     let d = norm(sub(a, [b[0], b[1], b[2]]));
@@ -132,23 +132,11 @@ fn fk_reproduces_every_reference_vector() {
     }
 }
 
-fn shared_urdf_hand(data: &std::path::Path) -> HandModel {
-    let options = HandOptions {
-        mesh_axes: MeshAxes::YUp,
-        ..HandOptions::default()
-    };
-    HandModel::from_urdf_file(
-        data.join("shadowhand/sr_grasp_description/urdf/shadowhand.urdf"),
-        &options,
-    )
-    .unwrap()
-}
-
 #[test]
 fn builtin_matches_the_urdf_from_shared() {
     let Some(data) = shared() else { return };
     let builtin = HandModel::shadowhand().unwrap();
-    let urdf = shared_urdf_hand(&data);
+    let urdf = common::shared_urdf_hand(&data);
     assert_eq!(builtin.joint_names(), urdf.joint_names());
     assert_eq!(builtin.limits(), urdf.limits());
     let (bt, ut) = (builtin.tree(), urdf.tree());
@@ -185,7 +173,7 @@ fn real_multidex_grasp_touches_the_alarm_clock() {
     let Some(data) = shared() else { return };
     let reference = fk_reference(&data);
     let q33 = vec_of(&reference["real_multidex_sample"]["q33"]);
-    let hand = shared_urdf_hand(&data);
+    let hand = common::shared_urdf_hand(&data);
     let mesh = geom::load_mesh(data.join("multidex/objects/contactdb/alarm_clock/alarm_clock.stl"))
         .unwrap();
     let query = geom::MeshQuery::new(&mesh);

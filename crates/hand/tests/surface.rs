@@ -9,7 +9,7 @@ mod common;
 use common::shared;
 use geom::vec3::Vec3;
 use geom::{sample_surface, Mesh, MeshQuery};
-use hand::{HandModel, HandOptions, MeshAxes, Pose};
+use hand::{HandModel, Pose};
 
 /// Bound on touching links (m).
 const TOUCHING_BOUND: f64 = 1e-3;
@@ -19,18 +19,6 @@ const SAMPLES: usize = 4000;
 
 /// Links no grasp touches: the forearm starts 0.25 m behind the finger tips, behind the wrist.
 const UNTOUCHED: [&str; 1] = ["forearm"];
-
-fn urdf_hand(data: &std::path::Path) -> HandModel {
-    let options = HandOptions {
-        mesh_axes: MeshAxes::YUp,
-        ..HandOptions::default()
-    };
-    HandModel::from_urdf_file(
-        data.join("shadowhand/sr_grasp_description/urdf/shadowhand.urdf"),
-        &options,
-    )
-    .unwrap()
-}
 
 /// A link's surface meshes placed at `pose`, merged.
 fn placed(hand: &HandModel, l: usize, pose: &Pose) -> Option<Mesh> {
@@ -81,7 +69,7 @@ fn poses(hand: &HandModel, n: usize) -> Vec<Vec<f64>> {
 fn built_in_surface_matches_the_urdf_meshes_within_a_millimetre_where_hands_touch() {
     let Some(data) = shared() else { return };
     let built_in = HandModel::shadowhand().unwrap();
-    let urdf = urdf_hand(&data);
+    let urdf = common::shared_urdf_hand(&data);
     let links = built_in.tree().links();
     assert_eq!(links, urdf.tree().links());
     let grasps = poses(&built_in, 3);
@@ -138,7 +126,7 @@ fn built_in_surface_matches_the_urdf_meshes_within_a_millimetre_where_hands_touc
 fn distal_collision_meshes_are_the_urdf_ones() {
     let Some(data) = shared() else { return };
     let built_in = HandModel::shadowhand().unwrap();
-    let urdf = urdf_hand(&data);
+    let urdf = common::shared_urdf_hand(&data);
     for (l, link) in built_in.tree().links().iter().enumerate() {
         let is_mesh = |h: &HandModel| {
             h.collision(l)

@@ -7,6 +7,8 @@
 //! Needs ../shared/data.
 //! `cargo run --release -p sim --example hand_agreement [-- N]`.
 
+mod common;
+
 use std::time::Instant;
 
 use hand::HandModel;
@@ -25,24 +27,6 @@ struct GraspSetOnObject {
     grasps: Vec<Vec<f64>>,
 }
 
-fn training_grasps(
-    hand: &HandModel,
-    object: &str,
-    n: usize,
-) -> Result<Vec<Vec<f64>>, Box<dyn std::error::Error>> {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/synth/grasps.json");
-    let set = sim::grasp_input::read_grasps(&path, hand)?;
-    Ok(set
-        .grasps
-        .into_iter()
-        .zip(set.objects)
-        .filter(|(_, o)| o.as_deref() == Some(object))
-        .map(|(g, _)| g)
-        .take(n)
-        .collect())
-}
-
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -59,14 +43,9 @@ fn agreement(a: &[GraspReport], b: &[GraspReport], f: fn(&GraspReport) -> bool) 
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(data) = geom::shared_data_dir() else {
-        println!("skipped: ../shared/data not found");
+    let Some((data, n)) = common::data_and_count(64)? else {
         return Ok(());
     };
-    let n: usize = std::env::args()
-        .nth(1)
-        .map_or(Ok(64), |s| s.parse())
-        .map_err(|e| format!("N: {e}"))?;
     let built_in = load_hand(None)?;
     let urdf = load_hand(Some(
         &data.join("shadowhand/sr_grasp_description/urdf/shadowhand.urdf"),
@@ -83,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sets.push(GraspSetOnObject {
             name: "training".into(),
             object,
-            grasps: training_grasps(&built_in, object, n)?,
+            grasps: common::training_grasps(&built_in, object, n)?,
         });
     }
     let cache = DecompositionCache::in_memory();

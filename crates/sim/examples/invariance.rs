@@ -6,10 +6,12 @@
 //! the evaluation grid (0.1 mm), which measures how chaotic the test itself is.
 //! Needs ../shared/data. `cargo run --release -p sim --example invariance [-- N]`.
 
+mod common;
+
 use std::time::Instant;
 
 use hand::pose::axis_angle;
-use hand::{HandModel, Pose};
+use hand::Pose;
 use sim::job::{load_hand, multidex_mesh_path};
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::Protocol;
@@ -122,32 +124,10 @@ fn compare(base: &[GraspReport], other: &[GraspReport]) -> (usize, f64) {
     (agree, pen)
 }
 
-fn training_grasps(
-    hand: &HandModel,
-    n: usize,
-) -> Result<Vec<Vec<f64>>, Box<dyn std::error::Error>> {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/synth/grasps.json");
-    let set = sim::grasp_input::read_grasps(&path, hand)?;
-    Ok(set
-        .grasps
-        .into_iter()
-        .zip(set.objects)
-        .filter(|(_, o)| o.as_deref() == Some(APPLE))
-        .map(|(g, _)| g)
-        .take(n)
-        .collect())
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(data) = geom::shared_data_dir() else {
-        println!("skipped: ../shared/data not found");
+    let Some((data, n)) = common::data_and_count(64)? else {
         return Ok(());
     };
-    let n: usize = std::env::args()
-        .nth(1)
-        .map_or(Ok(64), |s| s.parse())
-        .map_err(|e| format!("N: {e}"))?;
     let hand = load_hand(None)?;
     let mesh = geom::load_mesh(multidex_mesh_path(&data.join("multidex/objects"), APPLE))?;
     let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
@@ -155,7 +135,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     gendex.truncate(n);
     let sets = [
         ("GenDexGrasp", gendex),
-        ("training", training_grasps(&hand, n)?),
+        ("training", common::training_grasps(&hand, APPLE, n)?),
     ];
     for protocol in [Protocol::Isaac, Protocol::Strict] {
         let ev = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, hand.clone())?;

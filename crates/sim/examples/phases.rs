@@ -5,6 +5,8 @@
 //! is restored): the reason the test cannot stop a phase early once nothing moves.
 //! Needs ../shared/data. `cargo run --release -p sim --example phases [-- N]`.
 
+mod common;
+
 use std::time::{Duration, Instant};
 
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
@@ -17,14 +19,9 @@ use sim::trial::{push_test, settle, settle_step, Pushes};
 use sim::Evaluator;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(data) = geom::shared_data_dir() else {
-        println!("skipped: ../shared/data not found");
+    let Some((data, n)) = common::data_and_count(16)? else {
         return Ok(());
     };
-    let n: usize = std::env::args()
-        .nth(1)
-        .map_or(Ok(16), |s| s.parse())
-        .map_err(|e| format!("N: {e}"))?;
     if n == 0 {
         return Err("N: at least one grasp is needed".into());
     }

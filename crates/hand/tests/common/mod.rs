@@ -30,3 +30,16 @@ pub fn tmp(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
 }
+
+/// The URDF hand from ../shared (sr_grasp_description, Y-up meshes).
+pub fn shared_urdf_hand(data: &std::path::Path) -> hand::HandModel {
+    let options = hand::HandOptions {
+        mesh_axes: hand::MeshAxes::YUp,
+        ..hand::HandOptions::default()
+    };
+    hand::HandModel::from_urdf_file(
+        data.join("shadowhand/sr_grasp_description/urdf/shadowhand.urdf"),
+        &options,
+    )
+    .unwrap()
+}
