@@ -144,7 +144,7 @@ impl Acceptance {
         let margin = strict
             .as_ref()
             .is_some_and(|s| s.success && s.clean)
-            .then(|| self.margin.run(object, grasp));
+            .then(|| self.margin.run(&self.strict, object, grasp));
         Judgement {
             isaac,
             strict,

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hand::io::{GraspFile, MultiDexFile, MultiDexItem};
+use hand::io::{multidex_file, GraspFile};
 use hand::GraspSet;
 use serde::{Deserialize, Serialize};
 
@@ -233,17 +233,7 @@ pub fn write_dataset(
         skipped,
     };
     let pt = out.join("shadowhand.pt");
-    let items = grasps
-        .iter()
-        .zip(&names)
-        .map(|(g, n)| MultiDexItem {
-            q: g.to_vec(),
-            object: n.clone(),
-            robot: "shadowhand".into(),
-            object_rotation: None,
-        })
-        .collect();
-    MultiDexFile::new("shadowhand", items).write(&pt)?;
+    multidex_file(hand, &grasps, &names).write(&pt)?;
     let json = out.join("grasps.json");
     let file = GraspFile::new(hand, &grasps, names);
     write_json(&json, &file)?;

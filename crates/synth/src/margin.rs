@@ -6,9 +6,9 @@
 //! each run's verdict and the largest displacement over those run, so the margin of every grasp is
 //! on file.
 
-use geom::vec3::{sub, Vec3};
-use hand::pose::axis_angle;
-use hand::{matrix_to_rot6d, rot6d_to_matrix, HandModel};
+use geom::vec3::Vec3;
+use hand::pose::{axis_angle, IDENTITY};
+use hand::{HandModel, Pose};
 use serde::{Deserialize, Serialize};
 use sim::protocol::{Load, ProtocolParams};
 use sim::{Evaluator, ObjectModel, Protocol};
@@ -61,10 +61,10 @@ pub struct MarginRecord {
     pub worst_displacement_m: f64,
 }
 
-/// The perturbed evaluators: `strict` as it is and with the heavier load.
+/// The perturbations, with the `strict` evaluator under the heavier load (the plain `strict`
+/// evaluator is the caller's, [`MarginTest::run`]).
 pub struct MarginTest {
     config: MarginConfig,
-    strict: Evaluator,
     heavier: Evaluator,
 }
 
@@ -78,32 +78,30 @@ impl MarginTest {
         let heavier = ProtocolParams { load, ..params };
         Ok(MarginTest {
             config,
-            strict: Evaluator::new(Protocol::Strict, push_steps, hand.clone())?,
             heavier: Evaluator::with_params(heavier, hand.clone())?,
         })
     }
 
     /// Runs the perturbations of `grasp` (a stored grasp: orthonormal 6D rotation, joints in limits)
-    /// until one fails.
-    pub fn run(&self, object: &ObjectModel, grasp: &[f64]) -> MarginRecord {
-        let hand = self.strict.hand();
+    /// until one fails; `strict` is the unperturbed protocol's evaluator.
+    pub fn run(&self, strict: &Evaluator, object: &ObjectModel, grasp: &[f64]) -> MarginRecord {
+        let hand = strict.hand();
         let c = self.config;
         let cases: [(&str, Vec<f64>, &Evaluator); 4] = [
-            ("root shift", shifted(grasp, c.root_shift_m), &self.strict),
+            ("root shift", shifted(grasp, c.root_shift_m), strict),
             (
                 "root turn",
                 turned(
-                    hand,
                     grasp,
                     c.root_turn_deg.to_radians(),
                     object.frame().to_scene().inverse().translation,
                 ),
-                &self.strict,
+                strict,
             ),
             (
                 "joints closed",
                 closed(hand, grasp, c.joint_shift_rad),
-                &self.strict,
+                strict,
             ),
             ("heavier load", grasp.to_vec(), &self.heavier),
         ];
@@ -133,31 +131,31 @@ impl MarginTest {
     }
 }
 
+/// The hand moved by `by` (m) along `(1, 1, 1) / sqrt(3)`.
 fn shifted(grasp: &[f64], by: f64) -> Vec<f64> {
-    let mut g = grasp.to_vec();
     let step = by / 3f64.sqrt();
-    for v in &mut g[..3] {
-        *v += step;
+    Pose {
+        rotation: IDENTITY,
+        translation: [step; 3],
     }
-    g
+    .carry_grasp(grasp)
 }
 
-/// The grasp turned by `angle` about a fixed axis through `centre`: `R' = T R`, `t' = c + T (t - c)`.
-fn turned(hand: &HandModel, grasp: &[f64], angle: f64, centre: Vec3) -> Vec<f64> {
-    let axis = [1.0 / 3f64.sqrt(), -1.0 / 3f64.sqrt(), 1.0 / 3f64.sqrt()];
-    let turn = axis_angle(axis, angle);
-    let r6: [f64; 6] = std::array::from_fn(|k| grasp[3 + k]);
-    let r = rot6d_to_matrix(&r6, hand.decoding());
-    let product: [[f64; 3]; 3] = std::array::from_fn(|i| {
-        std::array::from_fn(|j| (0..3).map(|k| turn[i][k] * r[k][j]).sum())
-    });
-    let arm = sub([grasp[0], grasp[1], grasp[2]], centre);
-    let moved: Vec3 =
-        std::array::from_fn(|i| centre[i] + (0..3).map(|k| turn[i][k] * arm[k]).sum::<f64>());
-    let mut g = moved.to_vec();
-    g.extend(matrix_to_rot6d(&product));
-    g.extend_from_slice(&grasp[9..]);
-    g
+/// The hand turned by `angle` about `(1, -1, 1) / sqrt(3)` through `centre`:
+/// `x -> T (x - c) + c`, so `R' = T R`, `t' = c + T (t - c)`.
+fn turned(grasp: &[f64], angle: f64, centre: Vec3) -> Vec<f64> {
+    let s = 1.0 / 3f64.sqrt();
+    let rotation = axis_angle([s, -s, s], angle);
+    let about = Pose {
+        rotation,
+        translation: [0.0; 3],
+    };
+    let back = about.apply(centre);
+    Pose {
+        rotation,
+        translation: std::array::from_fn(|k| centre[k] - back[k]),
+    }
+    .carry_grasp(grasp)
 }
 
 fn closed(hand: &HandModel, grasp: &[f64], by: f64) -> Vec<f64> {
