@@ -113,8 +113,8 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         show(s.cpu_seconds_per_grasp, "")
     );
     println!(
-        "of the attempts: {} pass isaac, {} are accepted (isaac, clean strict, every perturbed strict run)",
-        show(s.isaac_pass_rate, ""),
+        "of the attempts: {} pass strict, {} are accepted (clean strict, isaac, every perturbed strict run)",
+        show(s.strict_pass_rate, ""),
         show(s.acceptance_rate, "")
     );
     if !s.not_holdable.is_empty() {

@@ -1,8 +1,10 @@
-//! Acceptance of optimised grasps: an energy pre-filter (cheap), then the physics tests in order of
-//! cost, each run only when the previous passed: `isaac`, `strict`, and the perturbed `strict` runs of
-//! [`crate::margin`]. A grasp is accepted when it passes `isaac` and `strict`, is clean under `strict`
-//! (the hand at most [`sim::protocol::MAX_PENETRATION_MM`] inside the object), passes the pre-filter's
-//! self-penetration bound, and holds in every perturbed run.
+//! Acceptance of optimised grasps: an energy pre-filter (cheap), then the physics tests, each run
+//! only when the previous passed, the most selective first: clean `strict`, `isaac`, and the
+//! perturbed `strict` runs of [`crate::margin`]. A grasp is accepted when it passes `strict` clean
+//! (the hand at most [`sim::protocol::MAX_PENETRATION_MM`] inside the object) and `isaac`, passes the
+//! pre-filter's self-penetration bound, and holds in every perturbed run. `strict` goes first because
+//! it rejects most attempts (about half of those `isaac` passes), so `isaac` runs only for the few
+//! that `strict` keeps.
 
 use hand::{matrix_to_rot6d, rot6d_to_matrix, HandModel};
 use serde::{Deserialize, Serialize};
@@ -94,16 +96,17 @@ pub fn finalize_grasp(hand: &HandModel, grasp: &[f64]) -> Vec<f64> {
 /// The verdicts of one grasp, each present when the test before it passed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Judgement {
-    pub isaac: SimVerdict,
-    pub strict: Option<SimVerdict>,
+    pub strict: SimVerdict,
+    pub isaac: Option<SimVerdict>,
     pub margin: Option<MarginRecord>,
 }
 
 impl Judgement {
-    /// Passes `isaac`, passes `strict` clean, and holds in every perturbed run.
+    /// Passes `strict` clean, passes `isaac`, and holds in every perturbed run.
     pub fn accepted(&self) -> bool {
-        self.isaac.success
-            && self.strict.as_ref().is_some_and(|s| s.success && s.clean)
+        self.strict.success
+            && self.strict.clean
+            && self.isaac.as_ref().is_some_and(|s| s.success)
             && self.margin.as_ref().is_some_and(|m| m.held)
     }
 }
@@ -137,17 +140,16 @@ impl Acceptance {
 
     /// The tests in order, each only when the one before passed.
     pub fn judge(&self, object: &ObjectModel, grasp: &[f64]) -> Judgement {
-        let isaac = SimVerdict::from(&self.isaac.evaluate_one(object, 0, grasp));
-        let strict = isaac
-            .success
-            .then(|| SimVerdict::from(&self.strict.evaluate_one(object, 0, grasp)));
-        let margin = strict
+        let strict = SimVerdict::from(&self.strict.evaluate_one(object, 0, grasp));
+        let isaac = (strict.success && strict.clean)
+            .then(|| SimVerdict::from(&self.isaac.evaluate_one(object, 0, grasp)));
+        let margin = isaac
             .as_ref()
-            .is_some_and(|s| s.success && s.clean)
+            .is_some_and(|s| s.success)
             .then(|| self.margin.run(&self.strict, object, grasp));
         Judgement {
-            isaac,
             strict,
+            isaac,
             margin,
         }
     }

@@ -91,8 +91,8 @@ pub struct Totals {
     pub cpu_seconds_per_grasp: Option<f64>,
     /// Share of attempts accepted (before de-duplication).
     pub acceptance_rate: Option<f64>,
-    /// Share of attempts that pass `isaac` (before de-duplication).
-    pub isaac_pass_rate: Option<f64>,
+    /// Share of attempts that pass `strict` (before de-duplication).
+    pub strict_pass_rate: Option<f64>,
     pub strict_success_rate: Option<f64>,
     /// Diversity over all kept grasps, and the mean of the per-object values.
     pub diversity_rad: Option<f64>,
@@ -195,6 +195,7 @@ pub fn write_dataset(
     let attempts: usize = objects.iter().map(|o| o.attempts).sum();
     let isaac_passed: usize = objects.iter().map(|o| o.isaac_passed).sum();
     let accepted: usize = objects.iter().map(|o| o.accepted).sum();
+    let strict_passed: usize = objects.iter().map(|o| o.strict_passed).sum();
     let all_joints: Vec<&[f64]> = grasps.iter().map(|g| &g[9..]).collect();
     let divs: Vec<f64> = objects.iter().filter_map(|o| o.diversity_rad).collect();
     let totals = Totals {
@@ -203,7 +204,7 @@ pub fn write_dataset(
         grasps: grasps.len(),
         attempts,
         isaac_passed,
-        strict_passed: objects.iter().map(|o| o.strict_passed).sum(),
+        strict_passed,
         strict_clean: objects.iter().map(|o| o.strict_clean).sum(),
         accepted,
         cpu_seconds: cpu,
@@ -211,7 +212,7 @@ pub fn write_dataset(
         accepted_per_cpu_hour: (cpu > 0.0).then(|| grasps.len() as f64 / cpu * 3600.0),
         cpu_seconds_per_grasp: (!grasps.is_empty()).then(|| cpu / grasps.len() as f64),
         acceptance_rate: ratio(accepted, attempts),
-        isaac_pass_rate: ratio(isaac_passed, attempts),
+        strict_pass_rate: ratio(strict_passed, attempts),
         strict_success_rate: ratio(
             entries.iter().filter(|e| e.strict_success).count(),
             entries.len(),

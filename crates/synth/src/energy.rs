@@ -152,6 +152,9 @@ impl<'a> GraspEnergy<'a> {
 
         for lp in &self.hand.penetration_points {
             let x = poses[lp.link].apply(lp.local);
+            if !self.field.may_be_inside(x) {
+                continue;
+            }
             let s = self.field.sample(x);
             if s.distance < 0.0 {
                 t.pen -= s.distance;

@@ -9,6 +9,10 @@
 //! are exact derivatives of the interpolant inside a cell. Outside the grid,
 //! `d(x) = d(q) + |x - q|` with `q = clamp(x)`, differentiated exactly as well. The contact normal is
 //! `n = ∇d / |∇d|` with `∂n/∂x = (I - n nᵀ) ∇²d / |∇d|`.
+//!
+//! The interpolant is a convex combination of a cell's eight nodes, so it is negative only in cells
+//! with a negative node: [`TrilinearField::may_be_inside`] is false outside the box of those cells,
+//! where `d ≥ 0` exactly, and the energy skips such points without sampling them.
 
 use geom::vec3::Vec3;
 use geom::SignedDistanceField;
@@ -53,17 +57,50 @@ pub struct TrilinearField {
     spacing: f64,
     dims: [usize; 3],
     values: Vec<f64>,
+    /// The box of the cells with a negative node (empty when there are none).
+    inside_lo: Vec3,
+    inside_hi: Vec3,
 }
 
 impl TrilinearField {
     /// The field of a sampled grid (same nodes, `f64` interpolation).
     pub fn from_grid(grid: &SignedDistanceField) -> Self {
-        TrilinearField {
-            origin: grid.origin(),
-            spacing: grid.spacing(),
-            dims: grid.dims(),
-            values: grid.values().iter().map(|&v| v as f64).collect(),
+        let (origin, spacing, dims) = (grid.origin(), grid.spacing(), grid.dims());
+        let values: Vec<f64> = grid.values().iter().map(|&v| v as f64).collect();
+        let mut lo = [usize::MAX; 3];
+        let mut hi = [0usize; 3];
+        for (n, _) in values.iter().enumerate().filter(|(_, v)| **v < 0.0) {
+            let idx = [
+                n % dims[0],
+                (n / dims[0]) % dims[1],
+                n / (dims[0] * dims[1]),
+            ];
+            for a in 0..3 {
+                lo[a] = lo[a].min(idx[a]);
+                hi[a] = hi[a].max(idx[a]);
+            }
         }
+        let (inside_lo, inside_hi) = if lo[0] == usize::MAX {
+            ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3])
+        } else {
+            (
+                [0, 1, 2].map(|a| origin[a] + spacing * (lo[a] as f64 - 1.0)),
+                [0, 1, 2].map(|a| origin[a] + spacing * (hi[a] as f64 + 1.0)),
+            )
+        };
+        TrilinearField {
+            origin,
+            spacing,
+            dims,
+            values,
+            inside_lo,
+            inside_hi,
+        }
+    }
+
+    /// False where the field is certainly non-negative (outside every cell with a negative node).
+    pub fn may_be_inside(&self, p: Vec3) -> bool {
+        (0..3).all(|a| p[a] >= self.inside_lo[a] && p[a] <= self.inside_hi[a])
     }
 
     fn at(&self, i: usize, j: usize, k: usize) -> f64 {

@@ -2,8 +2,8 @@
 //! uniform on the sphere; the palm centre at `c + u (s(u) + gap)` with `c` the object's bounding-box
 //! centre, `s(u) = max_v (v - c)·u` its support along `u` and `gap ~ U[gap_min, gap_max]`; the palm
 //! normal `-u` tilted by an angle `≤ max_tilt` about a random axis, the palm rolled uniformly about
-//! it; joints `q = clamp(q_canonical + σ (q_hi - q_lo) ε)`, `ε ~ N(0, 1)`; contacts uniform among the
-//! candidates.
+//! it; joints `q = clamp(q_canonical + σ (q_hi - q_lo) ε)`, `ε ~ N(0, 1)`; each contact uniform
+//! among the candidates its slot may take ([`ContactRule`]).
 
 use geom::vec3::{add, cross, dot, normalize, scale, sub, Vec3};
 use hand::pose::{axis_angle, mat_mul, mat_vec, transpose, Mat3};
@@ -13,7 +13,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SynthError};
-use crate::synth_hand::SynthHand;
+use crate::synth_hand::{ContactRule, SynthHand};
 
 /// Parameters of the initial distribution.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -27,6 +27,8 @@ pub struct InitConfig {
     pub joint_jitter: f64,
     /// Contact points per grasp (DexGraspNet: 4).
     pub contacts: usize,
+    /// Where each contact may lie.
+    pub contact_rule: ContactRule,
 }
 
 impl Default for InitConfig {
@@ -37,6 +39,7 @@ impl Default for InitConfig {
             max_tilt: 15f64.to_radians(),
             joint_jitter: 0.1,
             contacts: 4,
+            contact_rule: ContactRule::ThumbOpposed,
         }
     }
 }
@@ -158,7 +161,10 @@ impl<'a> Initializer<'a> {
         grasp.extend(matrix_to_rot6d(&root.rotation));
         grasp.extend(q);
         let contacts = (0..c.contacts)
-            .map(|_| rng.random_range(0..self.hand.candidates.len()))
+            .map(|slot| {
+                let pool = self.hand.pool(c.contact_rule, slot);
+                pool[rng.random_range(0..pool.len())]
+            })
             .collect();
         InitialGrasp { grasp, contacts }
     }

@@ -31,7 +31,7 @@ use crate::optim::Optimizer;
 use crate::synth_hand::SynthHand;
 
 /// Format version of chunk files and manifests.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Everything that determines a job's grasps.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -133,7 +133,7 @@ pub struct AttemptRecord {
     pub margin: Option<MarginRecord>,
     /// Passed every test ([`crate::accept::Judgement::accepted`]).
     pub accepted: bool,
-    /// The stored grasp, for attempts that pass `isaac`.
+    /// The stored grasp, for attempts that pass `strict`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grasp: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -318,11 +318,11 @@ impl SynthJob {
         if record.prefilter {
             let judgement = self.acceptance.judge(&obj.model, &grasp);
             record.accepted = judgement.accepted();
-            if judgement.isaac.success {
+            if judgement.strict.success {
                 record.grasp = Some(grasp);
             }
-            record.isaac = Some(judgement.isaac);
-            record.strict = judgement.strict;
+            record.strict = Some(judgement.strict);
+            record.isaac = judgement.isaac;
             record.margin = judgement.margin;
         }
         record

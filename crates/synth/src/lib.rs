@@ -27,4 +27,4 @@ pub use init::{InitConfig, Initializer};
 pub use job::{JobConfig, ObjectTask, SynthJob};
 pub use margin::{MarginConfig, MarginRecord};
 pub use optim::{AdamOptimizer, Annealer, Optimizer};
-pub use synth_hand::SynthHand;
+pub use synth_hand::{ContactRule, SynthHand};

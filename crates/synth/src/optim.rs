@@ -57,12 +57,20 @@ impl Default for Annealer {
     }
 }
 
-fn switch_contacts(contacts: &[usize], p: f64, n: usize, rng: &mut impl Rng) -> Vec<usize> {
+/// Each contact, with probability `p`, moved to a random candidate its slot may take.
+fn switch_contacts(
+    contacts: &[usize],
+    p: f64,
+    init: &Initializer,
+    rng: &mut impl Rng,
+) -> Vec<usize> {
     contacts
         .iter()
-        .map(|&c| {
+        .enumerate()
+        .map(|(slot, &c)| {
             if rng.random::<f64>() < p {
-                rng.random_range(0..n)
+                let pool = init.hand.pool(init.config.contact_rule, slot);
+                pool[rng.random_range(0..pool.len())]
             } else {
                 c
             }
@@ -94,7 +102,6 @@ impl Annealer {
         let (mut x, mut contacts) = (start.grasp, start.contacts);
         let (mut terms, mut grad) = energy.energy_and_gradient(&x, &contacts)?;
         let mut v = vec![0.0; x.len()];
-        let n = energy.hand.candidates.len();
         for s in 0..self.steps {
             let eta = self.step_size * self.decay.powi((s / self.step_period) as i32);
             let temp =
@@ -108,7 +115,7 @@ impl Annealer {
                 .zip(&v)
                 .map(|((xk, gk), vk)| xk - eta * gk / (vk.sqrt() + 1e-6))
                 .collect();
-            let new_contacts = switch_contacts(&contacts, self.switch_probability, n, rng);
+            let new_contacts = switch_contacts(&contacts, self.switch_probability, init, rng);
             let Ok((t2, g2)) = energy.energy_and_gradient(&proposal, &new_contacts) else {
                 continue;
             };
@@ -171,7 +178,6 @@ impl AdamOptimizer {
     ) -> Result<OptResult> {
         let start = init.sample(rng);
         let (mut x, mut contacts) = (start.grasp, start.contacts);
-        let n = energy.hand.candidates.len();
         let d = x.len();
         let (mut m, mut v) = (vec![0.0; d], vec![0.0; d]);
         let mut k = 0i32;
@@ -189,7 +195,7 @@ impl AdamOptimizer {
                 restarts += 1;
             }
             if s > 0 && s % self.switch_period == 0 {
-                let proposal = switch_contacts(&contacts, self.switch_probability, n, rng);
+                let proposal = switch_contacts(&contacts, self.switch_probability, init, rng);
                 evaluations += 1;
                 if let Ok(t2) = energy.energy(&x, &proposal) {
                     if t2.total < last.total {

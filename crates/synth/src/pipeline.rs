@@ -53,7 +53,7 @@ pub struct DatasetRun {
 
 impl DatasetRun {
     /// A run of `per_object` grasps per object of `split` (meshes under `objects`) into `out`,
-    /// with the defaults: seed 0, the annealing optimiser on 800 steps, 8 attempts per chunk, one
+    /// with the defaults: seed 0, the annealing optimiser on 1,600 steps, 8 attempts per chunk, one
     /// thread, the built-in hand, every object.
     pub fn new(
         objects: impl Into<PathBuf>,
@@ -72,7 +72,7 @@ impl DatasetRun {
             resume: false,
             merge_only: false,
             optimizer: "anneal".into(),
-            steps: 800,
+            steps: 1600,
             chunk_size: 8,
             threads: 1,
             only: Vec::new(),
@@ -98,8 +98,9 @@ pub struct SynthSummary {
     pub cpu_seconds: f64,
     pub accepted_per_cpu_hour: Option<f64>,
     pub cpu_seconds_per_grasp: Option<f64>,
-    pub isaac_pass_rate: Option<f64>,
-    /// Share of attempts accepted (`isaac`, clean `strict`, every perturbed run).
+    /// Share of attempts passing `strict`.
+    pub strict_pass_rate: Option<f64>,
+    /// Share of attempts accepted (clean `strict`, `isaac`, every perturbed run).
     pub acceptance_rate: Option<f64>,
     pub strict_success_rate: Option<f64>,
     pub diversity_rad: Option<f64>,
@@ -284,13 +285,13 @@ pub fn run_synth(args: &DatasetRun, progress: &dyn Progress) -> Result<SynthSumm
                         &format!("{} {}/{}", p.task.name, p.kept.len(), p.task.target),
                     );
                     progress.log(&format!(
-                        "{} chunk {}: {} attempts, {} pass isaac, {} strict, {} clean, {} hold with margin, {}/{} kept, {:.0} cpu-s",
+                        "{} chunk {}: {} attempts, {} pass strict, {} clean, {} isaac, {} hold with margin, {}/{} kept, {:.0} cpu-s",
                         p.task.name,
                         p.chunks - 1,
                         p.attempts,
-                        p.isaac_passed,
                         p.strict_passed,
                         p.strict_clean,
+                        p.isaac_passed,
                         p.accepted,
                         p.kept.len(),
                         p.task.target,
@@ -391,7 +392,7 @@ fn summary(m: &Manifest, files: Vec<PathBuf>) -> SynthSummary {
         cpu_seconds: m.totals.cpu_seconds,
         accepted_per_cpu_hour: m.totals.accepted_per_cpu_hour,
         cpu_seconds_per_grasp: m.totals.cpu_seconds_per_grasp,
-        isaac_pass_rate: m.totals.isaac_pass_rate,
+        strict_pass_rate: m.totals.strict_pass_rate,
         acceptance_rate: m.totals.acceptance_rate,
         strict_success_rate: m.totals.strict_success_rate,
         diversity_rad: m.totals.diversity_rad,

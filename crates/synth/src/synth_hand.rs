@@ -9,17 +9,41 @@
 //! * Self-penetration keypoints (DexGraspNet's `penetration_keypoints`) lie on each phalanx's axis, at
 //!   a quarter and three quarters of the way from its joint to the next; pairs on different fingers
 //!   closer than [`KEYPOINT_CLEARANCE`] are penalised.
+//! * Pads: a candidate is a pad when, in the canonical posture, its outward normal points within
+//!   [`PAD_CONE_DEG`] of the grasp centre, [`GRASP_CENTRE_REACH`] in front of the palm centre along the
+//!   palm normal: the side of a link that the closure squeeze presses into an object held in the
+//!   hand. [`ContactRule::ThumbOpposed`] puts the first contact on a pad of the thumb's middle or
+//!   distal phalanx and the others on pads of the other phalanges or the palm, so that the contacts
+//!   the force-closure term balances are the ones the fingers can press with.
 //! * The palm normal is the direction the middle finger's middle phalanx moves in the palm frame when
 //!   MFJ3 flexes, made orthogonal to the palm's long axis `z`; the palm centre is the mean of the palm
 //!   surface points that face that way.
 
 use geom::vec3::{add, dot, norm, normalize, scale, sub, Vec3};
 use hand::{HandModel, LinkPoint, Pose, Shape};
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SynthError};
 
 /// Two keypoints on different fingers closer than this (m) are in self-penetration (DexGraspNet: 0.02).
 pub const KEYPOINT_CLEARANCE: f64 = 0.018;
+
+/// Half-angle (degrees) of the cone about the direction to the grasp centre that a pad's normal lies in.
+pub const PAD_CONE_DEG: f64 = 60.0;
+
+/// Distance (m) of the grasp centre in front of the palm centre.
+pub const GRASP_CENTRE_REACH: f64 = 0.04;
+
+/// Which candidates each contact slot may take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ContactRule {
+    /// Every slot anywhere on the palm and the phalanges (DexGraspNet).
+    Anywhere,
+    /// Slot 0 on a pad of the thumb's middle or distal phalanx, the others on pads of the other
+    /// phalanges or the palm's grasping side.
+    ThumbOpposed,
+}
 
 /// A collision primitive of a link, placed in the link frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,6 +150,8 @@ pub struct PalmFrame {
 pub struct SynthHand {
     pub model: HandModel,
     pub candidates: Vec<LinkPoint>,
+    /// Outward unit normal of each candidate, in its link frame.
+    pub candidate_normals: Vec<Vec3>,
     pub penetration_points: Vec<LinkPoint>,
     pub keypoints: Vec<LinkPoint>,
     /// Finger of each keypoint (keypoints of one finger are never paired).
@@ -134,6 +160,10 @@ pub struct SynthHand {
     pub palm: PalmFrame,
     /// The joint posture initialisation jitters around.
     pub canonical: Vec<f64>,
+    /// Every candidate index, the thumb's pads and the other pads (see [`ContactRule`]).
+    anywhere: Vec<usize>,
+    thumb_pads: Vec<usize>,
+    opposing_pads: Vec<usize>,
 }
 
 fn is_phalanx(name: &str) -> bool {
@@ -146,12 +176,13 @@ impl SynthHand {
         let tree = model.tree();
         let names: Vec<&str> = tree.links().iter().map(|l| l.name.as_str()).collect();
         let surface = model.surface();
-        let candidates: Vec<LinkPoint> = surface
+        let (candidates, candidate_normals): (Vec<LinkPoint>, Vec<Vec3>) = surface
             .points
             .iter()
-            .filter(|p| names[p.link] == "palm" || is_phalanx(names[p.link]))
-            .copied()
-            .collect();
+            .zip(&surface.normals)
+            .filter(|(p, _)| names[p.link] == "palm" || is_phalanx(names[p.link]))
+            .map(|(p, n)| (*p, *n))
+            .unzip();
         if candidates.is_empty() {
             return Err(SynthError::InvalidArgument(format!(
                 "hand {} has no palm or phalanx surface points for contacts",
@@ -212,7 +243,35 @@ impl SynthHand {
         }
         let palm = palm_frame(&model)?;
         let canonical = canonical_posture(&model);
+        let poses = tree.link_poses(&canonical);
+        let centre =
+            poses[palm.link].apply(add(palm.center, scale(palm.normal, GRASP_CENTRE_REACH)));
+        let cone = PAD_CONE_DEG.to_radians().cos();
+        let (mut thumb_pads, mut opposing_pads) = (Vec::new(), Vec::new());
+        for (i, (lp, n)) in candidates.iter().zip(&candidate_normals).enumerate() {
+            let x = poses[lp.link].apply(lp.local);
+            let towards = normalize(sub(centre, x));
+            if dot(poses[lp.link].rotate(*n), towards) < cone {
+                continue;
+            }
+            let name = names[lp.link];
+            if name == "thmiddle" || name == "thdistal" {
+                thumb_pads.push(i);
+            } else if !name.starts_with("th") {
+                opposing_pads.push(i);
+            }
+        }
+        if thumb_pads.is_empty() || opposing_pads.is_empty() {
+            return Err(SynthError::InvalidArgument(format!(
+                "hand {} has no thumb pads or no opposing pads facing its grasp centre",
+                model.name()
+            )));
+        }
         Ok(SynthHand {
+            candidate_normals,
+            anywhere: (0..candidates.len()).collect(),
+            thumb_pads,
+            opposing_pads,
             penetration_points: surface.points.clone(),
             model,
             candidates,
@@ -222,6 +281,17 @@ impl SynthHand {
             palm,
             canonical,
         })
+    }
+}
+
+impl SynthHand {
+    /// The candidates contact slot `slot` may take under `rule`.
+    pub fn pool(&self, rule: ContactRule, slot: usize) -> &[usize] {
+        match (rule, slot) {
+            (ContactRule::Anywhere, _) => &self.anywhere,
+            (ContactRule::ThumbOpposed, 0) => &self.thumb_pads,
+            (ContactRule::ThumbOpposed, _) => &self.opposing_pads,
+        }
     }
 }
 

@@ -41,13 +41,13 @@ fn two_objects_from_job_to_dataset_files() {
         .collect();
     for p in &progress {
         println!(
-            "FUNNEL {}: {} attempts, {} prefiltered, {} isaac, {} strict, {} clean, {} accepted",
+            "FUNNEL {}: {} attempts, {} prefiltered, {} strict, {} clean, {} isaac, {} accepted",
             p.task.name,
             p.attempts,
             p.prefiltered,
-            p.isaac_passed,
             p.strict_passed,
             p.strict_clean,
+            p.isaac_passed,
             p.accepted
         );
     }

@@ -96,3 +96,40 @@ fn gradient_matches_finite_differences() {
         "no sample exercised penetration and joint-limit terms"
     );
 }
+
+/// Outside the box `may_be_inside` bounds, the field is non-negative at every point tried, and the
+/// box is not empty: the energy may skip those points without changing a value.
+#[test]
+fn points_outside_the_inside_box_never_penetrate() {
+    let Some(data) = shared_data_dir() else {
+        println!("skipped: no shared data");
+        return;
+    };
+    let mesh = load_mesh(data.join("multidex/objects/ycb/lemon/lemon.stl")).unwrap();
+    let grid = SignedDistanceField::build(
+        &mesh,
+        &SdfOptions {
+            resolution: 32,
+            padding: 0.05,
+        },
+    )
+    .unwrap();
+    let field = TrilinearField::from_grid(&grid);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut skipped, mut inside) = (0, 0);
+    for _ in 0..200_000 {
+        let p: Vec3 = [0; 3].map(|_| rand::Rng::random_range(&mut rng, -0.12..0.12));
+        let d = field.distance(p);
+        if d < 0.0 {
+            inside += 1;
+        }
+        if !field.may_be_inside(p) {
+            skipped += 1;
+            assert!(d >= 0.0, "{p:?}: d = {d} outside the inside box");
+        }
+    }
+    assert!(
+        inside > 0 && skipped > inside,
+        "inside {inside}, skipped {skipped}"
+    );
+}
