@@ -3,11 +3,11 @@
 //! guidance refines them during denoising with `--guidance`), both evaluator variants score
 //! them, and every output a user would want is written: grasps (JSON, NPZ, .pt), evaluation reports, a PNG and an HTML viewer.
 
-use crate::sampling::SamplingFlags;
+use crate::sampling::{PolishFlags, SamplingFlags};
 use anyhow::{bail, Context};
 use hand::io::GraspFile;
 use hand::GraspSet;
-use model::pipeline::{load_denoiser, sample_for_mesh, write_grasps};
+use model::pipeline::{load_denoiser, polish_grasps, sample_for_mesh, write_grasps};
 use model::progress::Silent;
 use model::Checkpoint;
 use serde_json::json;
@@ -38,6 +38,8 @@ pub struct Args {
     out: PathBuf,
     #[command(flatten)]
     sampling: SamplingFlags,
+    #[command(flatten)]
+    polish: PolishFlags,
     /// A checkpoint other than the shipped one.
     #[arg(long)]
     checkpoint: Option<PathBuf>,
@@ -113,6 +115,17 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let grasps = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &opts, &Silent)?;
     bar.finish_and_clear();
     timer.lap("sample");
+    let polish = args.polish.polish();
+    let grasps = match &polish {
+        Some(config) => {
+            let bar = spinner(&format!("polishing ({} steps)", config.steps), quiet);
+            let polished = polish_grasps(&hand, &mesh, &grasps, config, opts.seed)?;
+            bar.finish_and_clear();
+            timer.lap("polish");
+            polished
+        }
+        None => grasps,
+    };
 
     let bar = spinner("evaluating in both physics variants", quiet);
     let object = ObjectModel::new(name.clone(), mesh.clone(), &DecompositionCache::in_memory())?;
@@ -134,6 +147,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         "n": grasps.len(),
         "guidance": opts.guidance,
         "guidance_last": opts.guidance_last,
+        "polish_steps": polish.map_or(0, |p| p.steps),
         "seed": opts.seed,
         "max_penetration_mm": reports[1].max_penetration_mm,
         "isaac_success": reports[0].success_rate,
@@ -224,11 +238,18 @@ fn print_table(
     let pct = |x: f64| format!("{:.1}%", 100.0 * x);
     let opt = |x: Option<f64>, unit: &str| x.map_or("-".into(), |v| format!("{v:.3}{unit}"));
     println!("GAGrasp demo on {name}: {} grasps", grasps.len());
+    if let Some(strict) = reports.iter().find(|r| r.protocol == Protocol::Strict) {
+        println!(
+            "clean strict success {}: held under realistic physics with the hand at most {} mm inside the object",
+            pct(strict.clean_success_rate),
+            strict.max_penetration_mm
+        );
+    }
     println!(
         "{:<10} {:>9} {:>9} {:>15} {:>16} {:>9}",
         "protocol", "clean", "success", "diversity", "penetration", "contacts"
     );
-    for r in reports {
+    for r in reports.iter().rev() {
         println!(
             "{:<10} {:>9} {:>9} {:>15} {:>16} {:>9}",
             r.protocol.name(),
@@ -237,12 +258,6 @@ fn print_table(
             opt(r.diversity_rad, " rad"),
             opt(r.penetration_mm, " mm"),
             opt(r.contacts, "")
-        );
-    }
-    if let Some(r) = reports.first() {
-        println!(
-            "clean = success with the hand at most {} mm inside the object",
-            r.max_penetration_mm
         );
     }
     let times: Vec<String> = timer

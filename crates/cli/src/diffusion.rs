@@ -2,7 +2,7 @@
 
 use crate::choice;
 use crate::progress::{CountBar, TrainBar};
-use crate::sampling::SamplingFlags;
+use crate::sampling::{PolishFlags, SamplingFlags};
 use model::pipeline::{run_sample, run_train, SampleJob, TrainJob};
 use model::{ModelSize, ScheduleKind};
 use std::path::PathBuf;
@@ -118,6 +118,8 @@ pub struct SampleArgs {
     scale: f64,
     #[command(flatten)]
     sampling: SamplingFlags,
+    #[command(flatten)]
+    polish: PolishFlags,
     /// Output directory (grasps.json, grasps.pt).
     #[arg(long)]
     out: PathBuf,
@@ -135,6 +137,7 @@ impl SampleArgs {
             cloud: self.cloud.clone(),
             scale: self.scale,
             options: self.sampling.options()?,
+            polish: self.polish.polish(),
             out: self.out.clone(),
         })
     }

@@ -3,6 +3,7 @@
 
 use crate::choice;
 use model::{GuidePoint, SamplerOptions, SamplerSettings};
+use synth::PolishConfig;
 
 fn defaults() -> SamplerSettings {
     SamplerSettings::default()
@@ -49,6 +50,28 @@ pub struct SamplingFlags {
     batch: usize,
 }
 
+/// The post-sampling polish (`sample`, `demo`).
+#[derive(Clone, Debug, clap::Args)]
+pub struct PolishFlags {
+    /// Steps of the polish after sampling: each grasp descends the synthesis energy (contact
+    /// distance, penetration, self-penetration, joint limits, force closure on the thumb and
+    /// finger pads) from where the model put it, so the hand ends on the surface instead of
+    /// inside it; needs the object's mesh. 0: no polish.
+    #[arg(long, value_name = "N", default_value_t = defaults().polish_steps)]
+    polish_steps: usize,
+}
+
+impl PolishFlags {
+    /// The polish these flags ask for (`None` for 0 steps).
+    pub fn polish(&self) -> Option<PolishConfig> {
+        SamplerSettings {
+            polish_steps: self.polish_steps,
+            ..defaults()
+        }
+        .polish()
+    }
+}
+
 impl SamplingFlags {
     /// The options these flags give, each checked ([`SamplerSettings::options`]).
     pub fn options(&self) -> anyhow::Result<SamplerOptions> {
@@ -63,6 +86,7 @@ impl SamplingFlags {
             eta: self.eta,
             guide_at: self.guide_at,
             batch: self.batch,
+            ..defaults()
         };
         Ok(settings.options()?)
     }

@@ -45,6 +45,15 @@ pub enum ModelError {
     /// A mesh failed to load or validate.
     #[error(transparent)]
     Geom(#[from] geom::GeomError),
+    /// The post-sampling polish failed (boxed: the synthesis error is large).
+    #[error("polish: {0}")]
+    Polish(Box<synth::SynthError>),
+}
+
+impl From<synth::SynthError> for ModelError {
+    fn from(e: synth::SynthError) -> Self {
+        ModelError::Polish(Box::new(e))
+    }
 }
 
 impl ModelError {

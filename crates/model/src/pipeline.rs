@@ -190,6 +190,8 @@ pub struct SampleJob {
     pub scale: f64,
     /// How to sample.
     pub options: SamplerOptions,
+    /// The post-sampling polish (needs the mesh; `None`: none).
+    pub polish: Option<synth::PolishConfig>,
     /// Output directory (grasps.json, grasps.pt).
     pub out: PathBuf,
 }
@@ -344,7 +346,15 @@ pub fn run_sample(args: &SampleJob, progress: &dyn SampleProgress) -> Result<Sam
     let ckpt = Checkpoint::open(&args.checkpoint)?;
     let model = load_denoiser(&ckpt, hand.clone())?;
     let object = SampleObject::load(args.object.as_deref(), args.cloud.as_deref(), args.scale)?;
-    let sampled = sample_object(&model, &ckpt, &hand, &object, &args.options, progress)?;
+    let sampled = sample_object(
+        &model,
+        &ckpt,
+        &hand,
+        &object,
+        &args.options,
+        args.polish.as_ref(),
+        progress,
+    )?;
     Ok(SampleOutcome {
         warnings: sampled.warnings,
         ..write_grasps(&args.out, &hand, &object.name, &sampled.grasps)?
@@ -411,12 +421,15 @@ pub struct Sampled {
 /// Samples grasps for `object` (`gagrasp sample` between reading and writing): the model sees
 /// `object.cloud` resampled to the checkpoint's point count, else samples of `object.mesh`'s
 /// surface; guidance (`opts.guidance > 0`) needs the mesh. Each batch is reported to `progress`.
+/// With `polish`, the grasps are then polished on the mesh ([`polish_grasps`]); without a mesh
+/// they are returned unpolished, with a warning saying so.
 pub fn sample_object(
     model: &GraspDenoiser,
     ckpt: &Checkpoint,
     hand: &Arc<HandModel>,
     object: &SampleObject,
     opts: &SamplerOptions,
+    polish: Option<&synth::PolishConfig>,
     progress: &dyn SampleProgress,
 ) -> Result<Sampled> {
     let points = ckpt.meta.model.cloud_points;
@@ -436,7 +449,7 @@ pub fn sample_object(
             "physics guidance needs the object's surface: pass --object MESH as well",
         ));
     }
-    let warnings = ckpt
+    let mut warnings: Vec<String> = ckpt
         .meta
         .size_warning(cloud_diagonal(cloud.iter().copied()))
         .into_iter()
@@ -450,7 +463,38 @@ pub fn sample_object(
         opts,
         progress,
     )?;
+    let grasps = match (polish, &object.mesh) {
+        (Some(config), Some(mesh)) => polish_grasps(hand, mesh, &grasps, config, opts.seed)?,
+        (Some(_), None) => {
+            warnings.push(
+                "grasps not polished: the polish needs the object's surface (give the mesh as well, or polish steps 0)"
+                    .into(),
+            );
+            grasps
+        }
+        (None, _) => grasps,
+    };
     Ok(Sampled { grasps, warnings })
+}
+
+/// Polishes sampled grasps on `mesh` with the synthesis energy ([`synth::polish`]): each descends
+/// `config.steps` annealing steps from where the model put it, its contacts the nearest pads.
+pub fn polish_grasps(
+    hand: &HandModel,
+    mesh: &geom::Mesh,
+    grasps: &GraspSet,
+    config: &synth::PolishConfig,
+    seed: u64,
+) -> Result<GraspSet> {
+    let synth_hand = synth::SynthHand::new(hand.clone())?;
+    let target = synth::PolishTarget::new(mesh, config, seed)?;
+    Ok(synth::polish_set(
+        &synth_hand,
+        &target,
+        grasps,
+        config,
+        seed,
+    )?)
 }
 
 /// Loads a mesh whose units are `scale` metres (1 for metres, 0.001 for millimetres): the

@@ -30,6 +30,8 @@ pub struct SamplerSettings {
     pub guide_at: GuidePoint,
     /// Grasps denoised together (each batch draws its noise in turn).
     pub batch: usize,
+    /// Steps of the post-sampling polish on the synthesis energy (0: none; [`synth::polish`]).
+    pub polish_steps: usize,
 }
 
 impl Default for SamplerSettings {
@@ -51,11 +53,21 @@ impl Default for SamplerSettings {
             eta,
             guide_at: o.guide_at,
             batch: o.batch,
+            polish_steps: synth::PolishConfig::default().steps,
         }
     }
 }
 
 impl SamplerSettings {
+    /// The polish these settings ask for: [`synth::PolishConfig`]'s defaults with `polish_steps`
+    /// steps; `None` for 0.
+    pub fn polish(&self) -> Option<synth::PolishConfig> {
+        (self.polish_steps > 0).then(|| synth::PolishConfig {
+            steps: self.polish_steps,
+            ..synth::PolishConfig::default()
+        })
+    }
+
     /// The options these settings give, each checked; an error names the setting by its flag.
     pub fn options(&self) -> Result<SamplerOptions> {
         let bad = |flag: &str, message: String| Err(ModelError::config(flag, message));

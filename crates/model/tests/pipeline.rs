@@ -139,6 +139,10 @@ fn train_resume_and_sample_through_the_pipeline() {
             batch: 2,
             ..SamplerOptions::ancestral(3, 0)
         },
+        polish: Some(synth::PolishConfig {
+            steps: 10,
+            ..synth::PolishConfig::default()
+        }),
         out: samples.clone(),
     };
     for (scale, warning) in [(0.5, Some("smaller")), (1.6, Some("larger")), (1.0, None)] {

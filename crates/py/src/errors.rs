@@ -68,7 +68,8 @@ impl Classify for model::ModelError {
             | E::Config { .. }
             | E::Shape { .. }
             | E::NonFinite { .. }
-            | E::Guidance(_) => Fault::Invalid,
+            | E::Guidance(_)
+            | E::Polish(_) => Fault::Invalid,
         }
     }
 }

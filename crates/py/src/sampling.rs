@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Every option's name, in the order `gagrasp sample --help` lists the flags.
-pub const NAMES: [&str; 10] = [
+pub const NAMES: [&str; 11] = [
     "n",
     "seed",
     "guidance",
@@ -18,6 +18,7 @@ pub const NAMES: [&str; 10] = [
     "eta",
     "guide_at",
     "batch",
+    "polish_steps",
 ];
 
 /// The settings of a call: the defaults with each option given replacing its own.
@@ -35,6 +36,7 @@ pub fn settings(options: &Options<'_>) -> PyResult<SamplerSettings> {
             "eta" => s.eta = real(name, v)?,
             "guide_at" => s.guide_at = choice(name, v, &GuidePoint::ALL, GuidePoint::name)?,
             "batch" => s.batch = count(name, v)?,
+            "polish_steps" => s.polish_steps = unsigned(name, v)? as usize,
             // the other options given (the object's: cloud, scale) are the caller's
             _ => {}
         }
@@ -56,5 +58,6 @@ pub fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     out.set_item("eta", d.eta)?;
     out.set_item("guide_at", d.guide_at.name())?;
     out.set_item("batch", d.batch)?;
+    out.set_item("polish_steps", d.polish_steps)?;
     Ok(out)
 }

@@ -147,9 +147,11 @@ impl Model {
             let given = Options::new("sample", opts, &known)?
                 .with("n", n)
                 .with("seed", seed);
-            let options: SamplerOptions = sampling::settings(&given)?
+            let settings = sampling::settings(&given)?;
+            let options: SamplerOptions = settings
                 .options()
                 .map_err(|e| Failure::from(e).into_py(py))?;
+            let polish = settings.polish();
             let scale = match given.get("scale") {
                 Some(v) => real("scale", v)?,
                 None => DEFAULT_SCALE,
@@ -164,7 +166,13 @@ impl Model {
             let sampled = detached(py, || {
                 let object = spec.load(scale)?;
                 Ok(sample_object(
-                    &self.net, &self.ckpt, &self.hand, &object, &options, &Silent,
+                    &self.net,
+                    &self.ckpt,
+                    &self.hand,
+                    &object,
+                    &options,
+                    polish.as_ref(),
+                    &Silent,
                 )?)
             })?;
             for warning in &sampled.warnings {

@@ -14,6 +14,7 @@ pub mod job;
 pub mod margin;
 pub mod optim;
 pub mod pipeline;
+pub mod polish;
 pub mod synth_hand;
 
 pub use accept::{
@@ -27,4 +28,5 @@ pub use init::{InitConfig, Initializer};
 pub use job::{JobConfig, ObjectTask, SynthJob};
 pub use margin::{MarginConfig, MarginRecord};
 pub use optim::{AdamOptimizer, Annealer, Optimizer};
+pub use polish::{polish, polish_set, PolishConfig, PolishTarget};
 pub use synth_hand::{ContactRule, SynthHand};

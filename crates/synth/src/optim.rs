@@ -14,7 +14,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::energy::{EnergyTerms, GraspEnergy};
 use crate::error::Result;
-use crate::init::Initializer;
+use crate::init::{InitialGrasp, Initializer};
+use crate::synth_hand::{ContactRule, SynthHand};
 
 /// An optimised grasp.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,7 +62,8 @@ impl Default for Annealer {
 fn switch_contacts(
     contacts: &[usize],
     p: f64,
-    init: &Initializer,
+    hand: &SynthHand,
+    rule: ContactRule,
     rng: &mut impl Rng,
 ) -> Vec<usize> {
     contacts
@@ -69,7 +71,7 @@ fn switch_contacts(
         .enumerate()
         .map(|(slot, &c)| {
             if rng.random::<f64>() < p {
-                let pool = init.hand.pool(init.config.contact_rule, slot);
+                let pool = hand.pool(rule, slot);
                 pool[rng.random_range(0..pool.len())]
             } else {
                 c
@@ -98,7 +100,17 @@ impl Annealer {
         init: &Initializer,
         rng: &mut impl Rng,
     ) -> Result<OptResult> {
-        let start = init.sample(rng);
+        self.descend(energy, init.sample(rng), init.config.contact_rule, rng)
+    }
+
+    /// Optimises `start`, its contacts switching among the candidates `rule` allows.
+    pub fn descend(
+        &self,
+        energy: &GraspEnergy,
+        start: InitialGrasp,
+        rule: ContactRule,
+        rng: &mut impl Rng,
+    ) -> Result<OptResult> {
         let (mut x, mut contacts) = (start.grasp, start.contacts);
         let (mut terms, mut grad) = energy.energy_and_gradient(&x, &contacts)?;
         let mut v = vec![0.0; x.len()];
@@ -115,7 +127,8 @@ impl Annealer {
                 .zip(&v)
                 .map(|((xk, gk), vk)| xk - eta * gk / (vk.sqrt() + 1e-6))
                 .collect();
-            let new_contacts = switch_contacts(&contacts, self.switch_probability, init, rng);
+            let new_contacts =
+                switch_contacts(&contacts, self.switch_probability, energy.hand, rule, rng);
             let Ok((t2, g2)) = energy.energy_and_gradient(&proposal, &new_contacts) else {
                 continue;
             };
@@ -195,7 +208,13 @@ impl AdamOptimizer {
                 restarts += 1;
             }
             if s > 0 && s % self.switch_period == 0 {
-                let proposal = switch_contacts(&contacts, self.switch_probability, init, rng);
+                let proposal = switch_contacts(
+                    &contacts,
+                    self.switch_probability,
+                    energy.hand,
+                    init.config.contact_rule,
+                    rng,
+                );
                 evaluations += 1;
                 if let Ok(t2) = energy.energy(&x, &proposal) {
                     if t2.total < last.total {

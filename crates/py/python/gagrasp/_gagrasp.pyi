@@ -39,6 +39,7 @@ class Model:
         eta: Optional[float] = None,
         guide_at: Optional[str] = None,
         batch: Optional[int] = None,
+        polish_steps: Optional[int] = None,
     ) -> npt.NDArray[np.float64]:
         """Samples ``n`` grasps for an object: an ``(n, 33)`` float64 array in the object's frame.
 
@@ -50,7 +51,9 @@ class Model:
         None keeps it): ``n`` 64, ``seed`` 0, DDIM on ``ddim`` 8 steps with ``eta`` 1 (``ddim``
         0: the ancestral sampler on all 100 steps), ``guidance`` 0 (the physics guidance weight
         lambda) on the steps ``t < guidance_last`` (20), each step clipped to ``guidance_clip``
-        (0.016), ``guidance_penetration`` 0, ``guide_at`` "mean" or "x0", ``batch`` 64.
+        (0.016), ``guidance_penetration`` 0, ``guide_at`` "mean" or "x0", ``batch`` 64,
+        ``polish_steps`` 800 (the grasps then descend the synthesis energy on the mesh's surface
+        for that many steps; 0: no polish; skipped, with a warning, for a point cloud alone).
         The same seed gives the same grasps as ``gagrasp sample --seed``.
 
         Warns (UserWarning) when the object is outside the training objects' sizes."""

@@ -1,0 +1,170 @@
+//! Post-sampling polish: a generated grasp descends the synthesis energy ([`crate::energy`]) for a
+//! few steps, so that a hand the model placed a few millimetres inside the object, or short of it,
+//! ends on its surface with the contacts the force-closure term balances.
+//!
+//! Contacts: for each of the `contacts` slots, the candidate its [`ContactRule`] allows that lies
+//! nearest the surface (`min |d(x)|`, each candidate once). Descent: DexGraspNet's annealing
+//! ([`Annealer::descend`]) started at the grasp, with a small step and a low temperature, so the
+//! grasp moves by millimetres, not to another grasp.
+//!
+//! Measured on the shipped model's 64 apple grasps (`gagrasp sample` defaults otherwise): clean
+//! `strict` success 0.0% -> 60.9%, mean penetration 15.5 mm -> 0.54 mm (docs/results/precision.md).
+
+use geom::vec3::{from_f32, Vec3};
+use geom::{sample_surface, Mesh, SdfOptions, SignedDistanceField};
+use hand::GraspSet;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::accept::finalize_grasp;
+use crate::energy::{EnergyWeights, GraspEnergy};
+use crate::error::Result;
+use crate::field::TrilinearField;
+use crate::init::InitialGrasp;
+use crate::optim::{Annealer, OptResult};
+use crate::synth_hand::{ContactRule, SynthHand};
+
+/// The polish's schedule and contacts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PolishConfig {
+    pub steps: usize,
+    /// Initial RMS-normalised step (m, rad); decays as in [`Annealer::compressed`].
+    pub step_size: f64,
+    pub start_temperature: f64,
+    /// Probability per step and contact of a switch to another allowed candidate.
+    pub switch_probability: f64,
+    pub contacts: usize,
+    pub contact_rule: ContactRule,
+    /// The object's SDF grid: cells along its longest side, and margin (m) (the synthesis job's).
+    pub sdf_resolution: usize,
+    pub sdf_padding: f64,
+    /// Object surface samples for the hand-primitive penetration term.
+    pub object_points: usize,
+}
+
+impl Default for PolishConfig {
+    /// 800 steps from a step of 2 mm (2 mrad) at temperature 3: the best of the settings measured
+    /// on the shipped model's apple grasps (docs/results/precision.md).
+    fn default() -> Self {
+        PolishConfig {
+            steps: 800,
+            step_size: 0.002,
+            start_temperature: 3.0,
+            switch_probability: 0.1,
+            contacts: 4,
+            contact_rule: ContactRule::ThumbOpposed,
+            sdf_resolution: 64,
+            sdf_padding: 0.05,
+            object_points: 512,
+        }
+    }
+}
+
+/// The object a polish descends against: its SDF and surface samples.
+pub struct PolishTarget {
+    pub field: TrilinearField,
+    pub surface: Vec<Vec3>,
+}
+
+impl PolishTarget {
+    /// The target of `mesh` (its SDF on the configured grid, surface samples drawn with `seed`).
+    pub fn new(mesh: &Mesh, config: &PolishConfig, seed: u64) -> Result<Self> {
+        let grid = SignedDistanceField::build(
+            mesh,
+            &SdfOptions {
+                resolution: config.sdf_resolution,
+                padding: config.sdf_padding,
+            },
+        )?;
+        let surface = sample_surface(mesh, config.object_points, seed)
+            .points_f32()
+            .into_iter()
+            .map(from_f32)
+            .collect();
+        Ok(PolishTarget {
+            field: TrilinearField::from_grid(&grid),
+            surface,
+        })
+    }
+}
+
+/// Polishes every grasp of `grasps` in parallel (grasp `i` draws from ChaCha8 stream `i` of
+/// `seed`, so the result does not depend on the thread count) and returns them in the stored
+/// form ([`finalize_grasp`]).
+pub fn polish_set(
+    hand: &SynthHand,
+    target: &PolishTarget,
+    grasps: &GraspSet,
+    config: &PolishConfig,
+    seed: u64,
+) -> Result<GraspSet> {
+    let energy = GraspEnergy {
+        hand,
+        field: &target.field,
+        object_points: &target.surface,
+        weights: EnergyWeights::default(),
+    };
+    let rows: Vec<&[f64]> = grasps.iter().collect();
+    let polished: Vec<Vec<f64>> = rows
+        .par_iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(i as u64);
+            polish(&energy, g, config, &mut rng).map(|r| finalize_grasp(&hand.model, &r.grasp))
+        })
+        .collect::<Result<_>>()?;
+    Ok(GraspSet::from_rows(grasps.dof(), &polished)?)
+}
+
+/// For each slot, the allowed candidate nearest the object's surface at `grasp` (distinct).
+pub fn nearest_contacts(
+    energy: &GraspEnergy,
+    grasp: &[f64],
+    rule: ContactRule,
+    count: usize,
+) -> Result<Vec<usize>> {
+    let poses = energy.hand.model.link_poses(grasp)?;
+    let distance = |c: usize| {
+        let lp = energy.hand.candidates[c];
+        energy.field.distance(poses[lp.link].apply(lp.local)).abs()
+    };
+    let mut chosen: Vec<usize> = Vec::with_capacity(count);
+    for slot in 0..count {
+        let best = energy
+            .hand
+            .pool(rule, slot)
+            .iter()
+            .copied()
+            .filter(|c| !chosen.contains(c))
+            .map(|c| (distance(c), c))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((_, c)) = best {
+            chosen.push(c);
+        }
+    }
+    Ok(chosen)
+}
+
+/// Polishes one grasp.
+pub fn polish(
+    energy: &GraspEnergy,
+    grasp: &[f64],
+    config: &PolishConfig,
+    rng: &mut impl Rng,
+) -> Result<OptResult> {
+    let contacts = nearest_contacts(energy, grasp, config.contact_rule, config.contacts)?;
+    let annealer = Annealer {
+        start_temperature: config.start_temperature,
+        step_size: config.step_size,
+        switch_probability: config.switch_probability,
+        ..Annealer::compressed(config.steps)
+    };
+    let start = InitialGrasp {
+        grasp: grasp.to_vec(),
+        contacts,
+    };
+    annealer.descend(energy, start, config.contact_rule, rng)
+}

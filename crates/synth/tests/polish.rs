@@ -1,0 +1,79 @@
+//! The polish brings grasps sunk into an object back to its surface: grasps started 0-2 cm inside
+//! the lemon (the initialiser with a negative gap, the way the model's samples sink in) end with
+//! their deepest hand point at most 2.5 mm inside, most of them; the palm moves out by a few
+//! centimetres (measured 0.8-5.9 cm, median 2.1 cm), less than the lemon's size.
+
+use geom::{load_mesh, shared_data_dir};
+use hand::GraspSet;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use synth::pipeline::load_synth_hand;
+use synth::{
+    polish_set, EnergyWeights, GraspEnergy, InitConfig, Initializer, PolishConfig, PolishTarget,
+};
+
+#[test]
+fn polish_lifts_sunk_grasps_to_the_surface() {
+    let Some(data) = shared_data_dir() else {
+        println!("skipped: no shared data");
+        return;
+    };
+    let hand = load_synth_hand(None).unwrap();
+    let mesh = load_mesh(data.join("multidex/objects/ycb/lemon/lemon.stl")).unwrap();
+    let config = PolishConfig {
+        steps: 300,
+        ..PolishConfig::default()
+    };
+    let target = PolishTarget::new(&mesh, &config, 0).unwrap();
+    let energy = GraspEnergy {
+        hand: &hand,
+        field: &target.field,
+        object_points: &target.surface,
+        weights: EnergyWeights::default(),
+    };
+    let init = Initializer::new(
+        &hand,
+        mesh.vertices(),
+        InitConfig {
+            gap_min: -0.02,
+            gap_max: 0.0,
+            ..InitConfig::default()
+        },
+    )
+    .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let starts: Vec<Vec<f64>> = (0..12).map(|_| init.sample(&mut rng).grasp).collect();
+    let sunk = GraspSet::from_rows(hand.model.dof(), &starts).unwrap();
+    let polished = polish_set(&hand, &target, &sunk, &config, 0).unwrap();
+    let depth = |g: &[f64]| energy.energy(g, &[0]).unwrap().max_penetration;
+    let before: Vec<f64> = sunk.iter().map(depth).collect();
+    let after: Vec<f64> = polished.iter().map(depth).collect();
+    println!("deepest point before {before:.4?}\nafter {after:.4?}");
+    assert!(
+        before.iter().filter(|d| **d > 0.005).count() >= 8,
+        "the starts should be sunk: {before:?}"
+    );
+    let lifted = after.iter().filter(|d| **d <= 0.0025).count();
+    assert!(lifted >= 10, "{lifted} of 12 within 2.5 mm: {after:?}");
+    let palm = |g: &[f64]| {
+        let poses = hand.model.link_poses(g).unwrap();
+        poses[hand.palm.link].apply(hand.palm.center)
+    };
+    let moved: Vec<f64> = sunk
+        .iter()
+        .zip(polished.iter())
+        .map(|(a, b)| {
+            let (pa, pb) = (palm(a), palm(b));
+            (0..3).map(|k| (pa[k] - pb[k]).powi(2)).sum::<f64>().sqrt()
+        })
+        .collect();
+    println!("palm moved {moved:.4?} m");
+    let mut sorted = moved.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert!(
+        sorted[sorted.len() / 2] < 0.03 && sorted[sorted.len() - 1] < 0.08,
+        "{moved:?}"
+    );
+    let again = polish_set(&hand, &target, &sunk, &config, 0).unwrap();
+    assert_eq!(again.as_flat(), polished.as_flat(), "not deterministic");
+}
