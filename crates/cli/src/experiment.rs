@@ -76,6 +76,10 @@ pub struct Args {
     /// Steps of standalone `refine` after sampling, in `refinement`.
     #[arg(long, default_value_t = defaults().refine_iters)]
     refine_iters: usize,
+    /// Steps of the post-sampling polish (`sample --polish-steps`) in `refinement`'s polish row
+    /// (0: no such row).
+    #[arg(long, default_value_t = defaults().polish_steps)]
+    polish_steps: usize,
     /// Never train: build the report from the score ledger and the models already trained.
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
@@ -106,6 +110,7 @@ impl Args {
             lambdas: self.lambdas.clone(),
             lambda: self.lambda,
             refine_iters: self.refine_iters,
+            polish_steps: self.polish_steps,
             no_train: self.no_train,
             probe: self.probe.clone(),
             sampling: self.sampling.options()?,

@@ -118,6 +118,8 @@ pub struct Setup {
     pub lambda: f64,
     /// Standalone refinement steps of the refinement experiment.
     pub refine_iters: usize,
+    /// Polish steps of the refinement experiment's polish row (0: none).
+    pub polish_steps: usize,
     pub out: PathBuf,
     pub command: String,
     pub hand: Arc<HandModel>,
@@ -422,14 +424,15 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
 
 fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
     report.line(&format!(
-        "Two ways to use the refinement layer, against neither: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the denoising steps t < {} (iterative generators only; the paper's L_phys), and standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`).",
+        "Two ways to use the refinement layer, against neither: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the denoising steps t < {} (iterative generators only; the paper's L_phys), and standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`); and the polish `gagrasp sample` applies by default, {} annealing steps on the synthesis energy (contact distance, penetration, self-penetration, joint limits, force closure on thumb and finger pads) from each unguided sample.",
         setup.lambda,
         setup
             .scoring
             .sampling
             .guidance_last
             .map_or("T".to_string(), |k| k.to_string()),
-        setup.refine_iters
+        setup.refine_iters,
+        setup.polish_steps
     ));
     models_trained_note(setup, report, 1.0);
     let mut rows = Vec::new();
@@ -455,6 +458,15 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
                 format!("{} lambda=0 + refine {}", m.name(), setup.refine_iters),
                 Scoring {
                     refine_iters: setup.refine_iters,
+                    ..setup.scoring
+                },
+            ));
+        }
+        if setup.polish_steps > 0 {
+            runs.push((
+                format!("{} lambda=0 + polish {}", m.name(), setup.polish_steps),
+                Scoring {
+                    polish_steps: setup.polish_steps,
                     ..setup.scoring
                 },
             ));

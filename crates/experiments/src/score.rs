@@ -35,9 +35,13 @@ pub struct Scoring {
     /// Refine the sampled grasps afterwards with `K` steps of `diffphys::refine`
     /// (`PhysConfig::refinement`, default step sizes; 0: no refinement).
     pub refine_iters: usize,
+    /// Then polish them on the synthesis energy for this many steps (`synth::polish`, the
+    /// `gagrasp sample` polish; 0: none).
+    pub polish_steps: usize,
 }
 
-/// What a score's key records: every setting that changes the grasps, as JSON.
+/// What a score's key records: every setting that changes the grasps, as JSON (a scoring
+/// without polish keeps the key it had before the polish existed).
 #[derive(Serialize)]
 struct ScoringKey {
     sampling: SamplerOptions,
@@ -45,6 +49,12 @@ struct ScoringKey {
     reach: f64,
     partial_view: bool,
     refine_iters: usize,
+    #[serde(skip_serializing_if = "is_zero")]
+    polish_steps: usize,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 impl Scoring {
@@ -56,6 +66,7 @@ impl Scoring {
             reach: 0.2,
             partial_view: false,
             refine_iters: 0,
+            polish_steps: 0,
         }
     }
 
@@ -98,6 +109,7 @@ impl Scoring {
             reach: self.reach,
             partial_view: self.partial_view,
             refine_iters: self.refine_iters,
+            polish_steps: self.polish_steps,
         };
         serde_json::to_string(&key).unwrap_or_default()
     }
@@ -122,6 +134,9 @@ pub struct ObjectScore {
     /// Share of grasps in contact whose contacts are all on distal phalanges.
     pub fingertip_share: Option<f64>,
     pub sample_seconds: f64,
+    /// Wall time of the polish stage (0 without one).
+    #[serde(default)]
+    pub polish_seconds: f64,
 }
 
 /// A model's figures over the objects.
@@ -314,6 +329,15 @@ pub fn score(
         if scoring.refine_iters > 0 {
             grasps = refine_grasps(hand, object, &grasps, scoring.refine_iters)?;
         }
+        let start = std::time::Instant::now();
+        if scoring.polish_steps > 0 {
+            let config = synth::PolishConfig {
+                steps: scoring.polish_steps,
+                ..synth::PolishConfig::default()
+            };
+            grasps = model::pipeline::polish_grasps(hand, &object.mesh, &grasps, &config, seed)?;
+        }
+        let polish_seconds = start.elapsed().as_secs_f64();
         let isaac = EvalReport::new(
             isaac_eval.params(),
             isaac_eval.evaluate(&object.model, &grasps, 0),
@@ -343,6 +367,7 @@ pub fn score(
             fingertip_share: (!kinds.is_empty())
                 .then(|| kinds.iter().filter(|&&k| k).count() as f64 / kinds.len() as f64),
             sample_seconds,
+            polish_seconds,
         });
     }
     progress.update(objects.len(), generator.name());
@@ -368,6 +393,8 @@ mod tests {
         unused.sampling.guidance_penetration = 0.1;
         unused.sampling.guide_at = GuidePoint::PredictedX0;
         assert_eq!(base.key(), unused.key());
+        // scorings without a polish keep the keys they had before it existed
+        assert!(!base.key().contains("polish"), "{}", base.key());
         let guided = base.guided(1.0);
         let with = |f: &dyn Fn(&mut Scoring)| {
             let mut s = guided;
@@ -388,6 +415,10 @@ mod tests {
             with(&|s| s.sampling.method = SamplingMethod::Ddim { steps: 8, eta: 0.0 }),
             Scoring {
                 refine_iters: 100,
+                ..base
+            },
+            Scoring {
+                polish_steps: 800,
                 ..base
             },
             Scoring {

@@ -54,6 +54,8 @@ pub struct ExperimentJob {
     pub lambda: f64,
     /// Steps of standalone `refine` after sampling, in `refinement`.
     pub refine_iters: usize,
+    /// Steps of the post-sampling polish (`gagrasp sample`'s) in `refinement` (0: no such row).
+    pub polish_steps: usize,
     /// Never train: build the report from the score ledger and the models already trained.
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
@@ -87,6 +89,7 @@ impl ExperimentJob {
             lambdas: "0,0.3,1,3,10".into(),
             lambda: 1.0,
             refine_iters: 100,
+            polish_steps: synth::PolishConfig::default().steps,
             no_train: false,
             probe: None,
         }
@@ -138,7 +141,7 @@ fn sampling_flags(o: &SamplerOptions) -> String {
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentJob) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --split {}{}{} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --refine-iters {}{}",
+        "gagrasp experiment {} --data {} --models {} --split {}{}{} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --refine-iters {} --polish-steps {}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -151,6 +154,7 @@ fn command_line(a: &ExperimentJob) -> String {
         a.lambdas,
         a.lambda,
         a.refine_iters,
+        a.polish_steps,
         if a.scales.trim() == "1" {
             String::new()
         } else {
@@ -238,6 +242,7 @@ pub fn run_experiment(
         no_train: args.no_train,
         lambda: args.lambda,
         refine_iters: args.refine_iters,
+        polish_steps: args.polish_steps,
         out: args.out.clone(),
         command: command_line(args),
         hand,
