@@ -8,7 +8,7 @@
 use anyhow::{bail, Context};
 use hand::{GraspSet, HandModel};
 use model::data::{object_cloud, RawObject};
-use model::pipeline::{load_denoiser, sample_for_mesh};
+use model::pipeline::{load_denoiser, polish_grasps, sample_for_mesh};
 use model::progress::Silent;
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
@@ -111,6 +111,22 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
             Ok(())
         })?;
         rows.push((format!("sample {} grasps, {label}", args.n), t, "s".into()));
+    }
+    let defaulted = model::SamplerSettings::default();
+    if let Some(polish) = defaulted.polish() {
+        let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &defaults, &Silent)?;
+        let t = median_s(args.repeats, || {
+            polish_grasps(&hand, &mesh, &sampled, &polish, args.seed)?;
+            Ok(())
+        })?;
+        rows.push((
+            format!(
+                "polish {} grasps ({} steps, the sample default; its SDF included)",
+                args.n, polish.steps
+            ),
+            t,
+            "s".into(),
+        ));
     }
 
     let field = diffphys::ObjectField::from_mesh(&mesh, &diffphys::FieldOptions::default())?;
