@@ -424,7 +424,7 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
 
 fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
     report.line(&format!(
-        "Two ways to use the refinement layer, against neither: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the denoising steps t < {} (iterative generators only; the paper's L_phys), and standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`); and the polish `gagrasp sample` applies by default, {} annealing steps on the synthesis energy (contact distance, penetration, self-penetration, joint limits, force closure on thumb and finger pads) from each unguided sample.",
+        "Three ways to refine the samples, against none: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the denoising steps t < {} (iterative generators only; the paper's L_phys), standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`), and the polish `gagrasp sample` applies by default, {} annealing steps on the synthesis energy (contact distance, penetration, self-penetration, joint limits, force closure on thumb and finger pads) from each unguided sample.",
         setup.lambda,
         setup
             .scoring
