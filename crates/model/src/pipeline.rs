@@ -479,6 +479,8 @@ pub fn sample_object(
 
 /// Polishes sampled grasps on `mesh` with the synthesis energy ([`synth::polish`]): each descends
 /// `config.steps` annealing steps from where the model put it, its contacts the nearest pads.
+/// The object's polish target (its SDF: a second or more to build) is kept for the next call, so
+/// sampling one object again and again builds it once.
 pub fn polish_grasps(
     hand: &HandModel,
     mesh: &geom::Mesh,
@@ -487,7 +489,7 @@ pub fn polish_grasps(
     seed: u64,
 ) -> Result<GraspSet> {
     let synth_hand = synth::SynthHand::new(hand.clone())?;
-    let target = synth::PolishTarget::new(mesh, config, seed)?;
+    let target = polish_target(mesh, config)?;
     Ok(synth::polish_set(
         &synth_hand,
         &target,
@@ -495,6 +497,32 @@ pub fn polish_grasps(
         config,
         seed,
     )?)
+}
+
+/// The last polish target built, with the mesh hash and grid settings it was built for.
+type TargetMemo = Option<(String, Arc<synth::PolishTarget>)>;
+static LAST_TARGET: std::sync::Mutex<TargetMemo> = std::sync::Mutex::new(None);
+
+fn polish_target(
+    mesh: &geom::Mesh,
+    config: &synth::PolishConfig,
+) -> Result<Arc<synth::PolishTarget>> {
+    let key = format!(
+        "{} {} {} {}",
+        mesh.content_hash(),
+        config.sdf_resolution,
+        config.sdf_padding,
+        config.object_points
+    );
+    let mut memo = LAST_TARGET.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((k, target)) = memo.as_ref() {
+        if *k == key {
+            return Ok(target.clone());
+        }
+    }
+    let target = Arc::new(synth::PolishTarget::new(mesh, config)?);
+    *memo = Some((key, target.clone()));
+    Ok(target)
 }
 
 /// Loads a mesh whose units are `scale` metres (1 for metres, 0.001 for millimetres): the

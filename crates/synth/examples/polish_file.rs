@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let file = read_grasp_file(Path::new(&args[0]), &model)?;
     let mesh = load_mesh(&args[1])?;
     let t = Instant::now();
-    let target = PolishTarget::new(&mesh, &config, 0)?;
+    let target = PolishTarget::new(&mesh, &config)?;
     let prep = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let grasps = GraspSet::from_rows(model.dof(), &file.grasps)?;

@@ -69,8 +69,9 @@ pub struct PolishTarget {
 }
 
 impl PolishTarget {
-    /// The target of `mesh` (its SDF on the configured grid, surface samples drawn with `seed`).
-    pub fn new(mesh: &Mesh, config: &PolishConfig, seed: u64) -> Result<Self> {
+    /// The target of `mesh`: its SDF on the configured grid and surface samples drawn with a
+    /// fixed seed, so that one target serves every polish of the object.
+    pub fn new(mesh: &Mesh, config: &PolishConfig) -> Result<Self> {
         let grid = SignedDistanceField::build(
             mesh,
             &SdfOptions {
@@ -78,7 +79,7 @@ impl PolishTarget {
                 padding: config.sdf_padding,
             },
         )?;
-        let surface = sample_surface(mesh, config.object_points, seed)
+        let surface = sample_surface(mesh, config.object_points, 0)
             .points_f32()
             .into_iter()
             .map(from_f32)

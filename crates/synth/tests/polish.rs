@@ -24,7 +24,7 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
         steps: 300,
         ..PolishConfig::default()
     };
-    let target = PolishTarget::new(&mesh, &config, 0).unwrap();
+    let target = PolishTarget::new(&mesh, &config).unwrap();
     let energy = GraspEnergy {
         hand: &hand,
         field: &target.field,
