@@ -12,7 +12,7 @@ use model::pipeline::{load_denoiser, sample_for_mesh};
 use model::progress::Silent;
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
-use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
+use sim::{DecompositionCache, Engine, Evaluator, ObjectModel, Protocol};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -126,28 +126,38 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     ));
 
     let object = ObjectModel::new(name.clone(), mesh.clone(), &DecompositionCache::in_memory())?;
+    let engines: Vec<Engine> = Engine::ALL
+        .into_iter()
+        .filter(|e| e.is_available())
+        .collect();
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let evaluator = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, (*hand).clone())?;
-        let mut per_grasp = Vec::new();
-        let t = median_s(args.repeats, || {
-            per_grasp = evaluator.evaluate(&object, &grasps, 0);
-            Ok(())
-        })?;
-        rows.push((
-            format!("evaluate ({}), throughput", protocol.name()),
-            grasps.len() as f64 / t,
-            "grasps/s".into(),
-        ));
-        let report = EvalReport::new(evaluator.params(), per_grasp);
-        for (what, rate) in [
-            ("success", report.success_rate),
-            ("clean success", report.clean_success_rate),
-        ] {
-            rows.push((
-                format!("evaluate ({}), {what}", protocol.name()),
-                100.0 * rate,
-                "%".into(),
-            ));
+        let mut rapier_rate = None;
+        for &engine in &engines {
+            let evaluator =
+                Evaluator::new(protocol, sim::protocol::PUSH_STEPS, (*hand).clone())?.on(engine)?;
+            let mut per_grasp = Vec::new();
+            let t = median_s(args.repeats, || {
+                per_grasp = evaluator.evaluate(&object, &grasps, 0);
+                Ok(())
+            })?;
+            let rate = grasps.len() as f64 / t;
+            let label = format!("evaluate ({}, {engine})", protocol.name());
+            rows.push((format!("{label}, throughput"), rate, "grasps/s".into()));
+            match rapier_rate {
+                None => rapier_rate = Some(rate),
+                Some(base) => rows.push((
+                    format!("{label}, throughput / rapier's"),
+                    rate / base,
+                    "x".into(),
+                )),
+            }
+            let report = evaluator.report(per_grasp);
+            for (what, rate) in [
+                ("success", report.success_rate),
+                ("clean success", report.clean_success_rate),
+            ] {
+                rows.push((format!("{label}, {what}"), 100.0 * rate, "%".into()));
+            }
         }
     }
 

@@ -35,6 +35,7 @@ choices!(
     model::ScheduleKind,
     model::GuidePoint,
     sim::Protocol,
+    sim::Engine,
     experiments::Experiment,
 );
 

@@ -11,7 +11,7 @@ use model::pipeline::{load_denoiser, sample_for_mesh, write_grasps};
 use model::progress::Silent;
 use model::Checkpoint;
 use serde_json::json;
-use sim::{DecompositionCache, EvalReport, Evaluator, ObjectModel, Protocol};
+use sim::{DecompositionCache, Engine, EvalReport, Evaluator, ObjectModel, Protocol};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -47,6 +47,9 @@ pub struct Args {
     /// Print the summary as JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// The physics engine that scores the grasps.
+    #[arg(long, default_value = "rapier", value_parser = crate::choice::parser::<Engine>())]
+    engine: Engine,
 }
 
 /// One phase's wall time, for the summary.
@@ -72,6 +75,7 @@ fn spinner(message: &str, quiet: bool) -> indicatif::ProgressBar {
 /// Runs the demo.
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let opts = args.sampling.options()?;
+    args.engine.check_available()?;
     let parent = match args.out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -118,9 +122,10 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let object = ObjectModel::new(name.clone(), mesh.clone(), &DecompositionCache::in_memory())?;
     let mut reports = Vec::new();
     for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let evaluator = Evaluator::new(protocol, sim::protocol::PUSH_STEPS, (*hand).clone())?;
+        let evaluator =
+            Evaluator::new(protocol, sim::protocol::PUSH_STEPS, (*hand).clone())?.on(args.engine)?;
         let per_grasp = evaluator.evaluate(&object, &grasps, 0);
-        reports.push(EvalReport::new(evaluator.params(), per_grasp));
+        reports.push(evaluator.report(per_grasp));
     }
     bar.finish_and_clear();
     timer.lap("evaluate");
@@ -135,6 +140,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         "guidance": opts.guidance,
         "guidance_last": opts.guidance_last,
         "seed": opts.seed,
+        "engine": args.engine.name(),
         "max_penetration_mm": reports[1].max_penetration_mm,
         "isaac_success": reports[0].success_rate,
         "isaac_clean_success": reports[0].clean_success_rate,

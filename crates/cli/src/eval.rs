@@ -36,6 +36,9 @@ pub struct Args {
     /// A successful grasp is clean when its hand lies at most this deep inside the object (mm).
     #[arg(long, default_value_t = sim::protocol::MAX_PENETRATION_MM)]
     max_penetration_mm: f64,
+    /// The physics engine that steps the test.
+    #[arg(long, default_value = "rapier", value_parser = choice::parser::<sim::Engine>())]
+    engine: sim::Engine,
 }
 
 /// Evaluates, prints the per-object table and writes the JSON report.
@@ -50,6 +53,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     eval.hand = args.hand.clone();
     eval.cache_dir = args.cache_dir.clone();
     eval.max_penetration_mm = args.max_penetration_mm;
+    eval.engine = args.engine;
     let report = sim::job::run_eval(&eval)?;
     print!("{}", report.table());
     if let Some(summary) = report.error_summary() {

@@ -84,6 +84,9 @@ pub struct Args {
     /// Internal: measure one model for `params` and print JSON.
     #[arg(long, hide = true)]
     probe: Option<String>,
+    /// The physics engine every score is evaluated on (its scores are kept apart in the ledger).
+    #[arg(long, default_value = defaults().engine.name(), value_parser = choice::parser::<sim::Engine>())]
+    engine: sim::Engine,
 }
 
 impl Args {
@@ -109,12 +112,14 @@ impl Args {
             no_train: self.no_train,
             probe: self.probe.clone(),
             sampling: self.sampling.options()?,
+            engine: self.engine,
         })
     }
 }
 
 /// Runs the experiment and names its report (a probe prints its measurement as one JSON line).
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    args.engine.check_available()?;
     let shipped = match &args.checkpoint {
         Some(c) => c.clone(),
         None => crate::shipped::checkpoint()?,

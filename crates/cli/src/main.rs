@@ -10,6 +10,7 @@ mod demo;
 mod diffusion;
 mod eval;
 mod experiment;
+mod export;
 mod output;
 mod progress;
 mod refine;
@@ -60,6 +61,13 @@ enum Command {
     ///
     /// Example: gagrasp eval --grasps grasps.json --object apple.stl --protocol isaac --json report.json
     Eval(eval::Args),
+    /// Write one grasp as a self-contained MuJoCo scene (MJCF): the hand's collision shapes, the
+    /// object's convex decomposition, the protocol's actuators aiming at the squeeze targets and the
+    /// grasp as the keyframe "grasp", for MuJoCo's viewer or mujoco.MjModel.from_xml_path.
+    ///
+    /// Example: gagrasp export-mjcf --grasps grasps.json --object apple.stl --index 0 --out scene
+    #[command(name = "export-mjcf")]
+    ExportMjcf(export::Args),
     /// Synthesise a MultiDex-like, simulation-validated grasp dataset (resumable, shardable).
     ///
     /// Example: gagrasp synth --objects ../shared/data/multidex/objects --split ../shared/data/multidex/split_train_validate_objects.json --per-object 250 --seed 0 --out data/synth --resume
@@ -90,6 +98,7 @@ fn main() -> ExitCode {
         Command::Selftest(args) => selftest::run(&args),
         Command::Refine(args) => refine::run(args),
         Command::Eval(args) => eval::run(&args),
+        Command::ExportMjcf(args) => export::run(&args),
         Command::Synth(args) => synthesis::run(&args),
         Command::Train(args) => diffusion::train(&args),
         Command::Sample(args) => diffusion::sample(&args),

@@ -15,7 +15,7 @@ use model::{Guidance, PhysGuidance, SamplerOptions};
 use rand::SeedableRng;
 use serde::Serialize;
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
-use sim::{EvalReport, Evaluator, Progress, Protocol};
+use sim::{Engine, Evaluator, Progress, Protocol};
 use std::sync::Arc;
 
 /// How to score.
@@ -35,9 +35,12 @@ pub struct Scoring {
     /// Refine the sampled grasps afterwards with `K` steps of `diffphys::refine`
     /// (`PhysConfig::refinement`, default step sizes; 0: no refinement).
     pub refine_iters: usize,
+    /// The physics engine that evaluates the grasps.
+    pub engine: Engine,
 }
 
-/// What a score's key records: every setting that changes the grasps, as JSON.
+/// What a score's key records: every setting that changes the grasps or their scores, as JSON.
+/// Rapier's scores keep the key they had before there were two engines.
 #[derive(Serialize)]
 struct ScoringKey {
     sampling: SamplerOptions,
@@ -45,6 +48,12 @@ struct ScoringKey {
     reach: f64,
     partial_view: bool,
     refine_iters: usize,
+    #[serde(skip_serializing_if = "is_rapier")]
+    engine: Engine,
+}
+
+fn is_rapier(engine: &Engine) -> bool {
+    *engine == Engine::Rapier
 }
 
 impl Scoring {
@@ -56,6 +65,7 @@ impl Scoring {
             reach: 0.2,
             partial_view: false,
             refine_iters: 0,
+            engine: Engine::Rapier,
         }
     }
 
@@ -98,6 +108,7 @@ impl Scoring {
             reach: self.reach,
             partial_view: self.partial_view,
             refine_iters: self.refine_iters,
+            engine: self.engine,
         };
         serde_json::to_string(&key).unwrap_or_default()
     }
@@ -259,8 +270,10 @@ pub fn score(
             "guided sampling in random poses is not supported: score poses with lambda = 0".into(),
         ));
     }
-    let evaluators = [Protocol::Isaac, Protocol::Strict]
-        .map(|p| Evaluator::new(p, sim::protocol::PUSH_STEPS, (**hand).clone()));
+    let evaluators = [Protocol::Isaac, Protocol::Strict].map(|p| {
+        Evaluator::new(p, sim::protocol::PUSH_STEPS, (**hand).clone())
+            .and_then(|e| e.on(scoring.engine))
+    });
     let [isaac_eval, strict_eval] = evaluators;
     let (isaac_eval, strict_eval) = (isaac_eval?, strict_eval?);
     let mut per_object = Vec::with_capacity(objects.len());
@@ -314,14 +327,8 @@ pub fn score(
         if scoring.refine_iters > 0 {
             grasps = refine_grasps(hand, object, &grasps, scoring.refine_iters)?;
         }
-        let isaac = EvalReport::new(
-            isaac_eval.params(),
-            isaac_eval.evaluate(&object.model, &grasps, 0),
-        );
-        let strict = EvalReport::new(
-            strict_eval.params(),
-            strict_eval.evaluate(&object.model, &grasps, 0),
-        );
+        let isaac = isaac_eval.report(isaac_eval.evaluate(&object.model, &grasps, 0));
+        let strict = strict_eval.report(strict_eval.evaluate(&object.model, &grasps, 0));
         let kinds: Vec<bool> = grasps
             .iter()
             .map(|g| fingertip_only(hand, object, g))
@@ -399,6 +406,10 @@ mod tests {
                 ..base
             },
             Scoring { reach: 0.3, ..base },
+            Scoring {
+                engine: Engine::Mujoco,
+                ..base
+            },
         ];
         let keys: std::collections::HashSet<String> = variants.iter().map(Scoring::key).collect();
         assert_eq!(keys.len(), variants.len());

@@ -60,13 +60,16 @@ pub struct ExperimentJob {
     pub no_train: bool,
     /// Measure only this model for `params` (the child side of [`crate::Hooks::probe`]).
     pub probe: Option<String>,
+    /// The physics engine every score is evaluated on.
+    pub engine: sim::Engine,
 }
 
 impl ExperimentJob {
     /// `experiment` with the defaults: the synthesised dataset in `data/synth`, reports in
     /// `docs/results`, models in `runs/experiments`, the score ledger in `docs/results/scores`,
     /// GAGrasp, the matched SceneDiffuser-like model, FFHNet-like and the training-grasps control,
-    /// small models trained for 300 updates, the default sampler ([`SamplerOptions::default`]).
+    /// small models trained for 300 updates, the default sampler ([`SamplerOptions::default`]),
+    /// Rapier.
     pub fn new(experiment: Experiment) -> Self {
         ExperimentJob {
             experiment,
@@ -89,6 +92,7 @@ impl ExperimentJob {
             refine_iters: 100,
             no_train: false,
             probe: None,
+            engine: sim::Engine::Rapier,
         }
     }
 }
@@ -228,7 +232,10 @@ pub fn run_experiment(
         store,
         models,
         objects,
-        scoring: Scoring::new(args.sampling),
+        scoring: Scoring {
+            engine: args.engine,
+            ..Scoring::new(args.sampling)
+        },
         fractions,
         lambdas,
         scales,

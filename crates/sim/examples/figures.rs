@@ -7,7 +7,6 @@ use std::time::Instant;
 use sim::job::load_hand;
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::Protocol;
-use sim::report::EvalReport;
 use sim::Evaluator;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -92,7 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let t = Instant::now();
         let rows = ev.evaluate(&apple, &grasps, 0);
         let secs = t.elapsed().as_secs_f64();
-        let report = EvalReport::new(ev.params(), rows);
+        let report = ev.report(rows);
         if let Some(e) = report.per_grasp.iter().find_map(|r| r.error.clone()) {
             println!("first error: {e}");
         }

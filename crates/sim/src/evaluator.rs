@@ -7,9 +7,11 @@ use rayon::prelude::*;
 
 use crate::contact::{SurfaceContact, CONTACT_DISTANCE};
 use crate::error::{Result, SimError};
+use crate::mjcf::{Actuation, GraspWorld, Mjcf};
 use crate::object::ObjectModel;
+use crate::physics::{Engine, Physics};
 use crate::protocol::{Protocol, ProtocolParams};
-use crate::report::GraspReport;
+use crate::report::{EvalReport, GraspReport};
 use crate::rig::HandRig;
 use crate::scene::Scene;
 use crate::squeeze::squeeze_targets;
@@ -19,11 +21,12 @@ use hand::JOINT_LIMIT_TOLERANCE;
 /// Smallest accepted norm of each 6D rotation column.
 pub const MIN_ROT6D_NORM: f64 = 1e-6;
 
-/// A grasp evaluator for one hand and one protocol variant.
+/// A grasp evaluator for one hand, one protocol variant and one physics engine.
 pub struct Evaluator {
     params: ProtocolParams,
     hand: HandModel,
     rig: HandRig,
+    engine: Engine,
 }
 
 /// Everything measured for one valid grasp.
@@ -50,7 +53,33 @@ impl Evaluator {
             ));
         }
         let rig = HandRig::new(&hand)?;
-        Ok(Evaluator { params, hand, rig })
+        Ok(Evaluator {
+            params,
+            hand,
+            rig,
+            engine: Engine::Rapier,
+        })
+    }
+
+    /// The same evaluator on `engine` (Rapier by default); fails when this build lacks it.
+    pub fn on(self, engine: Engine) -> Result<Self> {
+        engine.check_available()?;
+        Ok(Evaluator { engine, ..self })
+    }
+
+    /// The physics engine in use.
+    pub fn engine(&self) -> Engine {
+        self.engine
+    }
+
+    /// The report of `per_grasp` (rows this evaluator made).
+    pub fn report(&self, per_grasp: Vec<GraspReport>) -> EvalReport {
+        EvalReport::new(&self.params, self.engine, per_grasp)
+    }
+
+    /// The hand's rigid bodies.
+    pub fn rig(&self) -> &HandRig {
+        &self.rig
     }
 
     /// The parameters in use.
@@ -104,22 +133,70 @@ impl Evaluator {
         let cutoff = CONTACT_DISTANCE.max(self.params.squeeze.contact_distance);
         let contact = SurfaceContact::measure(&self.hand, object, &grasp, cutoff)?;
         let targets = squeeze_targets(&self.params.squeeze, &self.hand, &grasp, &contact)?;
-        let mut scene = Scene::with_hand(
-            &self.params,
-            object,
-            &self.hand,
-            &self.rig,
-            &grasp,
-            &targets,
-        )?;
-        settle(&self.params, &mut scene);
-        let push = push_test(&self.params, object, &mut scene, Pushes::UntilFailure);
+        let push = match self.engine {
+            Engine::Rapier => self.trial(
+                object,
+                Scene::with_hand(
+                    &self.params,
+                    object,
+                    &self.hand,
+                    &self.rig,
+                    &grasp,
+                    &targets,
+                )?,
+            ),
+            #[cfg(feature = "mujoco")]
+            Engine::Mujoco => self.trial(
+                object,
+                crate::mujoco::MjScene::with_hand(&GraspWorld {
+                    params: &self.params,
+                    object,
+                    hand: &self.hand,
+                    rig: &self.rig,
+                    grasp: &grasp,
+                    targets: &targets,
+                })?,
+            ),
+            #[cfg(not(feature = "mujoco"))]
+            Engine::Mujoco => return Err(Engine::Mujoco.unavailable()),
+        };
         Ok(GraspOutcome {
             push,
             penetration_mm: contact.penetration_mm(),
             contacts: contact.links_within(CONTACT_DISTANCE),
             targets,
         })
+    }
+
+    /// The MuJoCo scene (MJCF, [`crate::mjcf`]) of one grasp (input frame, checked as
+    /// [`Evaluator::validate`] does) with MuJoCo's own position actuators aiming at the squeeze
+    /// targets: what `gagrasp export-mjcf` writes. Needs no MuJoCo library.
+    pub fn mjcf(&self, object: &ObjectModel, index: usize, grasp: &[f64]) -> Result<Mjcf> {
+        let grasp = self.validate(index, grasp)?;
+        let grasp = object.frame().grasp(&grasp, self.hand.decoding());
+        let cutoff = CONTACT_DISTANCE.max(self.params.squeeze.contact_distance);
+        let contact = SurfaceContact::measure(&self.hand, object, &grasp, cutoff)?;
+        let targets = squeeze_targets(&self.params.squeeze, &self.hand, &grasp, &contact)?;
+        let title = format!(
+            "gagrasp: {} grasp {index}, protocol {}",
+            object.name(),
+            self.params.protocol.name()
+        );
+        let world = GraspWorld {
+            params: &self.params,
+            object,
+            hand: &self.hand,
+            rig: &self.rig,
+            grasp: &grasp,
+            targets: &targets,
+        };
+        crate::mjcf::grasp_scene(&world, Actuation::Position, &title)
+    }
+
+    /// Settles `scene` and runs its pushes.
+    fn trial(&self, object: &ObjectModel, mut scene: impl Physics) -> PushOutcome {
+        settle(&self.params, &mut scene);
+        push_test(&self.params, object, &mut scene, Pushes::UntilFailure)
     }
 
     /// [`Evaluator::run`], with a panic inside the physics engine or a simulation that diverged

@@ -12,6 +12,7 @@ use crate::error::{Result, SimError};
 use crate::evaluator::Evaluator;
 use crate::grasp_input::{read_grasps, GraspInput};
 use crate::object::{DecompositionCache, ObjectModel};
+use crate::physics::Engine;
 use crate::protocol::{Protocol, ProtocolParams, MAX_PENETRATION_MM, PUSH_STEPS};
 use crate::report::{EvalReport, GraspReport};
 
@@ -33,10 +34,13 @@ pub struct EvalJob {
     pub cache_dir: Option<PathBuf>,
     /// Penetration bound (mm) of the clean verdict.
     pub max_penetration_mm: f64,
+    /// The physics engine.
+    pub engine: Engine,
 }
 
 impl EvalJob {
-    /// A job with the defaults ([`PUSH_STEPS`], built-in hand, no disk cache, 2 mm clean bound).
+    /// A job with the defaults ([`PUSH_STEPS`], built-in hand, no disk cache, 2 mm clean bound,
+    /// Rapier).
     pub fn new(grasps: impl Into<PathBuf>, protocol: Protocol) -> Self {
         EvalJob {
             grasps: grasps.into(),
@@ -47,6 +51,7 @@ impl EvalJob {
             hand: None,
             cache_dir: None,
             max_penetration_mm: MAX_PENETRATION_MM,
+            engine: Engine::Rapier,
         }
     }
 }
@@ -101,9 +106,10 @@ pub fn run_eval(args: &EvalJob) -> Result<EvalReport> {
     evaluate_checked(args, hand, set)
 }
 
-/// Refuses settings no evaluation can run with: no object, or a clean bound that is not a finite
-/// depth >= 0.
+/// Refuses settings no evaluation can run with: an engine this build lacks, no object, or a clean
+/// bound that is not a finite depth >= 0.
 fn check_settings(args: &EvalJob) -> Result<()> {
+    args.engine.check_available()?;
     if args.object.is_none() && args.objects.is_none() {
         return Err(SimError::InvalidArgument(
             "give --object MESH or --objects DIR".into(),
@@ -157,7 +163,8 @@ fn evaluate_checked(args: &EvalJob, hand: HandModel, set: GraspInput) -> Result<
             ..args.protocol.params(args.steps)
         },
         hand,
-    )?;
+    )?
+    .on(args.engine)?;
     let cache = match &args.cache_dir {
         Some(d) => DecompositionCache::with_dir(d),
         None => DecompositionCache::in_memory(),
@@ -200,7 +207,7 @@ fn evaluate_checked(args: &EvalJob, hand: HandModel, set: GraspInput) -> Result<
         rows.extend(out);
     }
     rows.sort_by_key(|r| r.index);
-    let report = EvalReport::new(evaluator.params(), rows);
+    let report = evaluator.report(rows);
     if report.errors == report.n {
         return Err(SimError::NothingScored(
             report.error_summary().unwrap_or_default(),

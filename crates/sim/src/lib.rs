@@ -1,4 +1,4 @@
-//! The physics grasp evaluator.
+//! The physics grasp evaluator: Rapier, and MuJoCo with the `mujoco` feature ([`physics`]).
 
 pub mod contact;
 mod convert;
@@ -9,7 +9,11 @@ pub mod grasp_input;
 pub mod grid;
 pub mod job;
 pub mod metrics;
+pub mod mjcf;
+#[cfg(feature = "mujoco")]
+pub mod mujoco;
 pub mod object;
+pub mod physics;
 pub mod progress;
 pub mod protocol;
 pub mod report;
@@ -22,6 +26,7 @@ pub use error::{Result, SimError};
 pub use evaluator::Evaluator;
 pub use frame::SceneFrame;
 pub use object::{ConvexDecomposition, DecompositionCache, ObjectModel};
+pub use physics::Engine;
 pub use progress::{Progress, Quiet};
 pub use protocol::{Protocol, ProtocolParams};
 pub use report::{EvalReport, GraspReport, ObjectSummary};

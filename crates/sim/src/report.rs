@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::{diversity, mean};
+use crate::physics::Engine;
 use crate::protocol::{Protocol, ProtocolParams};
 
 /// The outcome for one grasp. A grasp that could not be evaluated has `error` set and counts as a failure.
@@ -121,6 +122,10 @@ pub const SHOWN_ERRORS: usize = 3;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {
     pub protocol: Protocol,
+    /// The physics engine that stepped the test (reports written before there were two name
+    /// none: Rapier).
+    #[serde(default)]
+    pub engine: Engine,
     /// Steps per push direction.
     pub steps: usize,
     /// Grasps in the input.
@@ -147,7 +152,7 @@ pub struct EvalReport {
 
 impl EvalReport {
     /// Aggregates per-grasp results.
-    pub fn new(params: &ProtocolParams, per_grasp: Vec<GraspReport>) -> Self {
+    pub fn new(params: &ProtocolParams, engine: Engine, per_grasp: Vec<GraspReport>) -> Self {
         let mut by_object: BTreeMap<String, Vec<&GraspReport>> = BTreeMap::new();
         for g in &per_grasp {
             by_object.entry(g.object.clone()).or_default().push(g);
@@ -160,6 +165,7 @@ impl EvalReport {
         let overall = ObjectSummary::of(&all);
         EvalReport {
             protocol: params.protocol,
+            engine,
             steps: params.push_steps,
             n: per_grasp.len(),
             max_penetration_mm: params.max_penetration_mm,
@@ -213,9 +219,10 @@ impl EvalReport {
     pub fn table(&self) -> String {
         let f = |v: Option<f64>, p: usize| v.map_or("-".to_string(), |x| format!("{x:.p$}"));
         let mut out = format!(
-            "protocol {} ({} steps per direction), {} grasps, {} errors; clean = success with at most {} mm penetration\n{:<32} {:>6} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8}\n",
+            "protocol {} ({} steps per direction, engine {}), {} grasps, {} errors; clean = success with at most {} mm penetration\n{:<32} {:>6} {:>8} {:>8} {:>9} {:>9} {:>9} {:>8}\n",
             self.protocol.name(),
             self.steps,
+            self.engine.name(),
             self.n,
             self.errors,
             self.max_penetration_mm,

@@ -51,6 +51,9 @@ pub struct RigLink {
     pub joint: Option<RigJoint>,
     /// Collision shapes in the body frame, with their poses.
     pub shapes: Vec<(RPose, SharedShape)>,
+    /// The same shapes as the hand model gives them (primitives centred, cylinders and capsules
+    /// along z), with their poses in the body frame: what an engine other than Rapier builds from.
+    pub geometry: Vec<(Pose, Shape)>,
 }
 
 /// The hand's bodies in tree order (parents before children; body 0 is the root).
@@ -76,6 +79,7 @@ impl HandRig {
             parent: None,
             joint: None,
             shapes: Vec::new(),
+            geometry: Vec::new(),
         });
         // joints are listed so that a joint's parent link is placed before its child (depth-first)
         for joint in tree.joints() {
@@ -113,6 +117,7 @@ impl HandRig {
                     limits: joint.limits.unwrap_or((f64::NEG_INFINITY, f64::INFINITY)),
                 }),
                 shapes: Vec::new(),
+                geometry: Vec::new(),
             });
         }
         for (l, placed) in body_of.iter().enumerate() {
@@ -121,8 +126,10 @@ impl HandRig {
             };
             for g in hand.collision(l) {
                 let (local, shape) = collision_shape(&g.shape)?;
-                let at = pose(&in_body.compose(&g.origin)) * local;
+                let placed = in_body.compose(&g.origin);
+                let at = pose(&placed) * local;
                 links[*body].shapes.push((at, shape));
+                links[*body].geometry.push((placed, g.shape.clone()));
             }
         }
         Ok(HandRig { links })

@@ -48,7 +48,9 @@ use crate::convert::{pose, vector};
 use crate::error::{Result, SimError};
 use crate::frame::SceneGrasp;
 use crate::object::ObjectModel;
-use crate::protocol::{Damping, ProtocolParams};
+pub use crate::physics::ObjectStep;
+use crate::physics::Physics;
+use crate::protocol::ProtocolParams;
 use crate::rig::{is_wrist_joint, HandRig, RigJointKind};
 
 /// Density given to the hand's collision shapes (kg/m^3): with the ShadowHand's boxes it gives link
@@ -73,17 +75,6 @@ pub const SOLVER_ITERATIONS: usize = 8;
 
 const HAND_GROUP: Group = Group::GROUP_1;
 const OBJECT_GROUP: Group = Group::GROUP_2;
-
-/// How the object's velocity advances in one step, besides contacts.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ObjectStep {
-    /// PhysX's order: `v <- (v + F/m dt) max(0, 1 - c dt)` and `w <- w max(0, 1 - c_w dt)` with `F`
-    /// applied at the object's centre of mass, then the solve.
-    Explicit { force: [f64; 3], damping: Damping },
-    /// Kick-drift-kick for a uniform acceleration `a`: `v += a dt / 2`, solve and drift, `v += a dt / 2`.
-    /// A free body then moves exactly `a t^2 / 2`.
-    Leapfrog { acceleration: [f64; 3] },
-}
 
 /// The simulation state that a reset restores (everything but the pipeline's scratch space).
 #[derive(Clone)]
@@ -387,11 +378,8 @@ impl Scene {
             ObjectStep::Explicit { force, damping } => {
                 let rb = &mut self.state.bodies[self.object];
                 rb.apply_impulse(vector(force) * dt, true);
-                let keep = |c: f64| (1.0 - c * dt as f64).max(0.0) as f32;
-                let (v, w) = (
-                    rb.linvel() * keep(damping.linear),
-                    rb.angvel() * keep(damping.angular),
-                );
+                let (linear, angular) = ObjectStep::keep(damping, dt as f64);
+                let (v, w) = (rb.linvel() * linear as f32, rb.angvel() * angular as f32);
                 rb.set_linvel(v, true);
                 rb.set_angvel(w, true);
             }
@@ -430,5 +418,41 @@ impl Scene {
                 }
             }
         }
+    }
+}
+
+impl Physics for Scene {
+    type Pose = RPose;
+    type Snapshot = Snapshot;
+
+    fn step(&mut self, object_step: ObjectStep) {
+        Scene::step(self, object_step);
+    }
+
+    fn object_pose(&self) -> RPose {
+        Scene::object_pose(self)
+    }
+
+    fn motion(start: &RPose, end: &RPose) -> (f64, f64) {
+        (
+            (end.translation - start.translation).length() as f64,
+            crate::convert::rotation_angle_deg(start.rotation, end.rotation),
+        )
+    }
+
+    fn object_mass(&self) -> f64 {
+        Scene::object_mass(self)
+    }
+
+    fn stop_object(&mut self) {
+        Scene::stop_object(self);
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Scene::snapshot(self)
+    }
+
+    fn restore(&mut self, snapshot: &Snapshot) {
+        Scene::restore(self, snapshot);
     }
 }

@@ -1,4 +1,5 @@
-//! The test proper: settle with the squeeze target held, then the six loads, and the success rule.
+//! The test proper: settle with the squeeze target held, then the six loads, and the success rule,
+//! on any engine's world ([`Physics`]).
 //!
 //! Early stop ([`Pushes::UntilFailure`], what the evaluator runs): success needs every direction under
 //! its limits, so the first direction that breaks one decides the verdict (a failure), and the
@@ -6,10 +7,9 @@
 //! report) and [`PushOutcome::pushes_run`] says how many ran. The directions that do run are the same
 //! steps from the same state as without the stop, so every verdict is unchanged.
 
-use crate::convert::rotation_angle_deg;
 use crate::object::ObjectModel;
+use crate::physics::{ObjectStep, Physics};
 use crate::protocol::{Load, ProtocolParams, DIRECTIONS};
-use crate::scene::{ObjectStep, Scene};
 
 /// What happened to the object in the six directions.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,7 +59,7 @@ pub fn settle_step(params: &ProtocolParams) -> ObjectStep {
 }
 
 /// Settles `scene` for the variant's settle steps ([`settle_step`] each).
-pub fn settle(params: &ProtocolParams, scene: &mut Scene) {
+pub fn settle(params: &ProtocolParams, scene: &mut impl Physics) {
     let rest = settle_step(params);
     for _ in 0..params.settle_steps {
         scene.step(rest);
@@ -86,10 +86,10 @@ fn holds(params: &ProtocolParams, displacement: f64, rotation: f64) -> bool {
 
 /// Runs the loads on a settled scene, back to back (`isaac`) or each from the settled state
 /// (`strict`), as many as `pushes` says (see the module docs), and applies the success rule.
-pub fn push_test(
+pub fn push_test<S: Physics>(
     params: &ProtocolParams,
     object: &ObjectModel,
-    scene: &mut Scene,
+    scene: &mut S,
     pushes: Pushes,
 ) -> PushOutcome {
     let settled = params.reset_each_direction.then(|| scene.snapshot());
@@ -107,8 +107,7 @@ pub fn push_test(
             scene.step(step);
         }
         let end = scene.object_pose();
-        displacement_m[k] = (end.translation - start.translation).length() as f64;
-        rotation_deg[k] = rotation_angle_deg(start.rotation, end.rotation);
+        (displacement_m[k], rotation_deg[k]) = S::motion(&start, &end);
         pushes_run = run + 1;
         if pushes == Pushes::UntilFailure && !holds(params, displacement_m[k], rotation_deg[k]) {
             break;

@@ -3,7 +3,8 @@
 //! directions onto themselves) and a translation of up to 2 m leaves every verdict, every
 //! displacement (carried to the direction it now acts along) and every penetration unchanged, on
 //! real grasps (GenDexGrasp's and the project's own training grasps), in both variants. Rounding
-//! the grasps to f32 leaves the verdicts unchanged too. Needs ../shared/data (skips without it).
+//! the grasps to f32 leaves the verdicts unchanged too. On every engine of the build (Rapier, and
+//! MuJoCo with the `mujoco` feature). Needs ../shared/data (skips without it).
 
 use hand::pose::{mat_t_vec, Mat3};
 use hand::{HandModel, Pose};
@@ -11,7 +12,7 @@ use rand::{Rng, SeedableRng};
 use sim::grasp_input::read_grasps;
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::{Protocol, DIRECTIONS};
-use sim::{Evaluator, GraspReport};
+use sim::{Engine, Evaluator, GraspReport};
 
 const APPLE: &str = "contactdb+apple";
 /// Grasps taken from each set.
@@ -108,19 +109,23 @@ fn verdicts_displacements_and_penetration_ignore_the_scene_frame() {
             }
         })
         .collect();
-    for protocol in [Protocol::Isaac, Protocol::Strict] {
-        let ev = Evaluator::new(protocol, 60, hand.clone()).unwrap();
+    let engines = Engine::ALL.into_iter().filter(|e| e.is_available());
+    for (engine, protocol) in engines.flat_map(|e| Protocol::ALL.map(|p| (e, p))) {
+        let ev = Evaluator::new(protocol, 60, hand.clone())
+            .unwrap()
+            .on(engine)
+            .unwrap();
         let base = evaluate(&ev, &mesh, &grasps, &Pose::IDENTITY);
         assert!(base.iter().all(|r| r.error.is_none()), "{base:?}");
         assert!(
             base.iter().any(|r| r.success),
-            "{}: nothing holds",
+            "{engine} {}: nothing holds",
             protocol.name()
         );
         for by in &motions {
             let other = evaluate(&ev, &mesh, &grasps, by);
             for (i, (a, b)) in base.iter().zip(&other).enumerate() {
-                let label = format!("{} grasp {i} under {by:?}", protocol.name());
+                let label = format!("{engine} {} grasp {i} under {by:?}", protocol.name());
                 assert_eq!(a.success, b.success, "{label}");
                 assert_eq!(a.clean, b.clean, "{label}");
                 assert_eq!(a.pushes_run, b.pushes_run, "{label}");
@@ -160,6 +165,11 @@ fn verdicts_displacements_and_penetration_ignore_the_scene_frame() {
             .zip(&rounded)
             .filter(|(a, b)| a.success == b.success)
             .count();
-        assert_eq!(agree, base.len(), "{}: f32 copies", protocol.name());
+        assert_eq!(
+            agree,
+            base.len(),
+            "{engine} {}: f32 copies",
+            protocol.name()
+        );
     }
 }

@@ -1,0 +1,173 @@
+//! Per-grasp agreement of the two engines (docs/results/engines.md): GenDexGrasp's apple grasps,
+//! the project's training grasps (`data/synth/grasps.json`, the first `N` of each of its first
+//! objects) and any grasp files given after `N` as `GRASPS=MESH` (the first `N` grasps, all on
+//! that mesh: what `gagrasp sample` writes), each under `isaac` and `strict`, on Rapier and on
+//! MuJoCo.
+//!
+//! `cargo run --release -p sim --features mujoco --example engines -- [N] [GRASPS=MESH ...]`
+//!
+//! A grasp *holds with margin* on an engine when it succeeds there with every displacement at
+//! most half the limit (1 cm) and, under `strict`, every rotation at most half its limit (7.5
+//! degrees): a verdict far from the edge, which a second engine should repeat.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use hand::HandModel;
+use sim::grasp_input::read_grasps;
+use sim::object::{DecompositionCache, ObjectModel};
+use sim::protocol::{Protocol, ProtocolParams};
+use sim::{Engine, Evaluator, GraspReport};
+
+/// Objects of the training set taken (in the file's order).
+const TRAINING_OBJECTS: usize = 8;
+
+struct Set {
+    name: String,
+    /// (object name, its mesh, grasps)
+    groups: Vec<(String, std::path::PathBuf, Vec<Vec<f64>>)>,
+}
+
+fn holds_with_margin(params: &ProtocolParams, r: &GraspReport) -> bool {
+    r.success
+        && r.displacement_m
+            .iter()
+            .all(|&d| d <= params.max_displacement / 2.0)
+        && params
+            .max_rotation_deg
+            .is_none_or(|limit| r.rotation_deg.iter().all(|&a| a <= limit / 2.0))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let Some((data, n)) = common::data_and_count(16)? else {
+        return Ok(());
+    };
+    let hand = HandModel::shadowhand()?;
+    let objects_dir = data.join("multidex/objects");
+    let mut sets = Vec::new();
+    let apple_mesh = sim::job::multidex_mesh_path(&objects_dir, "contactdb+apple");
+    let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
+    let mut apple = read_grasps(&npy, &hand)?.grasps;
+    apple.truncate(n);
+    sets.push(Set {
+        name: "GenDexGrasp apple".into(),
+        groups: vec![("contactdb+apple".into(), apple_mesh, apple)],
+    });
+    let training =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/synth/grasps.json");
+    let set = read_grasps(&training, &hand)?;
+    let mut groups: BTreeMap<String, Vec<Vec<f64>>> = BTreeMap::new();
+    let mut order: Vec<String> = Vec::new();
+    for (g, o) in set.grasps.into_iter().zip(set.objects) {
+        let o = o.ok_or("a training grasp names no object")?;
+        if !groups.contains_key(&o) {
+            order.push(o.clone());
+        }
+        let group = groups.entry(o).or_default();
+        if group.len() < n {
+            group.push(g);
+        }
+    }
+    let groups = order
+        .into_iter()
+        .map(|o| (sim::job::multidex_mesh_path(&objects_dir, &o), o))
+        .filter(|(mesh, o)| {
+            let exists = mesh.is_file();
+            if !exists {
+                eprintln!("training: no mesh for {o}, left out");
+            }
+            exists
+        })
+        .take(TRAINING_OBJECTS)
+        .filter_map(|(mesh, o)| groups.remove(&o).map(|g| (o, mesh, g)))
+        .collect();
+    sets.push(Set {
+        name: format!("training (data/synth, first {TRAINING_OBJECTS} objects)"),
+        groups,
+    });
+    for arg in std::env::args().skip(2) {
+        let (file, mesh) = arg
+            .split_once('=')
+            .ok_or_else(|| format!("{arg}: expected GRASPS=MESH"))?;
+        let mut grasps = read_grasps(std::path::Path::new(file), &hand)?.grasps;
+        grasps.truncate(n);
+        let mesh = std::path::PathBuf::from(mesh);
+        let name = mesh.file_stem().map_or_else(
+            || mesh.display().to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
+        sets.push(Set {
+            name: format!("sampled ({name})"),
+            groups: vec![(name, mesh, grasps)],
+        });
+    }
+    let cache = DecompositionCache::in_memory();
+    println!(
+        "| set | protocol | n | rapier holds | mujoco holds | agree | rapier holds with margin: mujoco agrees | mujoco holds with margin: rapier agrees | rapier s | mujoco s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for set in &sets {
+        let objects: Vec<(ObjectModel, &Vec<Vec<f64>>)> = set
+            .groups
+            .iter()
+            .map(|(name, mesh, g)| ObjectModel::load(name.clone(), mesh, &cache).map(|o| (o, g)))
+            .collect::<Result<_, _>>()?;
+        for protocol in Protocol::ALL {
+            let mut rows: Vec<[Vec<GraspReport>; 2]> = Vec::new();
+            let mut seconds = [0.0; 2];
+            let params = protocol.params(sim::protocol::PUSH_STEPS);
+            for (object, grasps) in &objects {
+                let mut pair: [Vec<GraspReport>; 2] = [Vec::new(), Vec::new()];
+                for (e, engine) in Engine::ALL.into_iter().enumerate() {
+                    let ev = Evaluator::with_params(params, hand.clone())?.on(engine)?;
+                    let start = Instant::now();
+                    pair[e] = ev.evaluate(object, grasps.iter(), 0);
+                    seconds[e] += start.elapsed().as_secs_f64();
+                }
+                rows.push(pair);
+            }
+            let (mut total, mut held, mut agree) = (0, [0, 0], 0);
+            let (mut margin, mut margin_agree) = ([0, 0], [0, 0]);
+            for [r, m] in &rows {
+                for (a, b) in r.iter().zip(m) {
+                    if a.error.is_some() || b.error.is_some() {
+                        eprintln!("error: {:?} / {:?}", a.error, b.error);
+                        continue;
+                    }
+                    total += 1;
+                    held[0] += a.success as usize;
+                    held[1] += b.success as usize;
+                    agree += (a.success == b.success) as usize;
+                    for (e, (x, y)) in [(a, b), (b, a)].into_iter().enumerate() {
+                        if holds_with_margin(&params, x) {
+                            margin[e] += 1;
+                            margin_agree[e] += y.success as usize;
+                        }
+                    }
+                }
+            }
+            let pct = |a: usize, b: usize| {
+                if b == 0 {
+                    "-".to_string()
+                } else {
+                    format!("{a}/{b} ({:.0}%)", 100.0 * a as f64 / b as f64)
+                }
+            };
+            println!(
+                "| {} | {} | {total} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+                set.name,
+                protocol.name(),
+                pct(held[0], total),
+                pct(held[1], total),
+                pct(agree, total),
+                pct(margin_agree[0], margin[0]),
+                pct(margin_agree[1], margin[1]),
+                seconds[0],
+                seconds[1]
+            );
+        }
+    }
+    Ok(())
+}

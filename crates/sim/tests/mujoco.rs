@@ -1,0 +1,187 @@
+//! The protocol's facts on the MuJoCo engine (feature `mujoco`): the free-object calibration, the
+//! hand where forward kinematics puts it, the held pinch and the pinch moved away, GenDexGrasp's
+//! 64 apple grasps under `isaac`, grasps 30 cm away. The frame invariance runs on both engines in
+//! `frame_invariance.rs`. The apple cases need ../shared/data (they skip without it).
+
+#![cfg(feature = "mujoco")]
+
+mod common;
+
+use hand::HandModel;
+use sim::grasp_input::read_grasps;
+use sim::mujoco::MjScene;
+use sim::object::{DecompositionCache, ObjectModel};
+use sim::physics::{Engine, ObjectStep, Physics};
+use sim::protocol::{Load, Protocol};
+use sim::trial::{push_test, Pushes};
+use sim::Evaluator;
+
+fn box_object() -> ObjectModel {
+    let mesh = geom::primitives::box_mesh([0.025, 0.03, 0.035]).unwrap();
+    ObjectModel::new("box", mesh, &DecompositionCache::in_memory()).unwrap()
+}
+
+/// PhysX's discretisation, `v <- (v + a dt) max(0, 1 - c dt)` then `x += v dt`, summed in f64.
+fn physx_free_motion(a: f64, c: f64, dt: f64, steps: usize) -> f64 {
+    let (mut v, mut x) = (0.0, 0.0);
+    for _ in 0..steps {
+        v = (v + a * dt) * (1.0 - c * dt).max(0.0);
+        x += v * dt;
+    }
+    x
+}
+
+#[test]
+fn mujoco_isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
+    let params = Protocol::Isaac.params(60);
+    let object = box_object();
+    let mut scene = MjScene::object_only(&params, &object).unwrap();
+    let volume = 0.05 * 0.06 * 0.07;
+    let mass = scene.object_mass();
+    assert!(
+        (mass - 10_000.0 * volume).abs() < 1e-3 * 10_000.0 * volume,
+        "{mass} kg"
+    );
+    let outcome = push_test(&params, &object, &mut scene, Pushes::All);
+    let d = outcome.displacement_m[object.frame().loads()[0].0];
+    let expected = physx_free_motion(0.5, 10.0, 1.0 / 60.0, 60);
+    assert!((0.038..=0.045).contains(&d), "{d} m");
+    assert!((d - expected).abs() < 2e-4, "{d} m vs {expected} m");
+    assert!(!outcome.success);
+    for (k, d) in outcome.displacement_m.iter().enumerate() {
+        assert!(*d > 0.02 && *d < 0.045, "direction {k}: {d} m");
+        assert!(
+            outcome.rotation_deg[k] < 1e-6,
+            "a load at the centre of mass turns nothing"
+        );
+    }
+}
+
+#[test]
+fn mujoco_strict_free_object_falls_half_a_t_squared() {
+    let params = Protocol::Strict.params(60);
+    let Load::Acceleration(a) = params.load else {
+        panic!("strict loads by acceleration");
+    };
+    let object = box_object();
+    let mut scene = MjScene::object_only(&params, &object).unwrap();
+    let outcome = push_test(&params, &object, &mut scene, Pushes::All);
+    let expected = 0.5 * a;
+    for d in outcome.displacement_m {
+        assert!((d - expected).abs() < 1e-3 * expected, "{d} vs {expected}");
+    }
+    // and without the reset an explicit step keeps the velocity it gained
+    let mut scene = MjScene::object_only(&params, &object).unwrap();
+    let start = scene.object_pose();
+    scene.step(ObjectStep::Leapfrog {
+        acceleration: [a, 0.0, 0.0],
+    });
+    let (d, _) = MjScene::motion(&start, &scene.object_pose());
+    assert!((d - a / 7200.0).abs() < 1e-9, "{d}");
+}
+
+#[test]
+fn mujoco_scene_places_the_hand_at_the_grasp() {
+    let hand = HandModel::shadowhand().unwrap();
+    let (grasp, object) = common::pinch(&hand, common::GAP);
+    let params = Protocol::Isaac.params(60);
+    let rig = sim::rig::HandRig::new(&hand).unwrap();
+    let in_scene = object.frame().grasp(&grasp, hand.decoding());
+    let world = sim::mjcf::GraspWorld {
+        params: &params,
+        object: &object,
+        hand: &hand,
+        rig: &rig,
+        grasp: &in_scene,
+        targets: &in_scene.joints().to_vec(),
+    };
+    let scene = MjScene::with_hand(&world).unwrap();
+    let mjcf = sim::mjcf::grasp_scene(&world, sim::mjcf::Actuation::Torque, "pinch").unwrap();
+    let q = scene.joint_coordinates();
+    assert_eq!(q.len(), mjcf.joints.len());
+    for (j, v) in mjcf.joints.iter().zip(&q) {
+        assert!((v - in_scene.joints()[j.dof]).abs() < 1e-12, "{}", j.name);
+    }
+    // 22 finger joints: the wrist is held
+    assert_eq!(q.len(), hand.dof() - 2);
+}
+
+#[test]
+fn mujoco_pinch_passes_isaac_and_fails_2_cm_away() {
+    let hand = HandModel::shadowhand().unwrap();
+    let (grasp, object) = common::pinch(&hand, common::GAP);
+    let ev = Evaluator::new(Protocol::Isaac, 60, hand)
+        .unwrap()
+        .on(Engine::Mujoco)
+        .unwrap();
+    let mut held = 0;
+    for k in 0..8 {
+        let g = ev.validate(0, &common::jittered(&grasp, k)).unwrap();
+        held += ev.run(&object, &g).unwrap().push.success as usize;
+    }
+    assert!(held >= 5, "{held} of 8 held");
+    let mut away = grasp.clone();
+    away[2] += 0.02;
+    let g = ev.validate(0, &away).unwrap();
+    assert!(!ev.run(&object, &g).unwrap().push.success);
+}
+
+/// GenDexGrasp's first 64 apple grasps and the apple.
+fn apple(n: usize) -> Option<(HandModel, ObjectModel, Vec<Vec<f64>>)> {
+    let Some(data) = geom::shared_data_dir() else {
+        eprintln!("skipped: ../shared/data not found");
+        return None;
+    };
+    let hand = HandModel::shadowhand().unwrap();
+    let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
+    let mut grasps = read_grasps(&npy, &hand).unwrap().grasps;
+    grasps.truncate(n);
+    let mesh = sim::job::multidex_mesh_path(&data.join("multidex/objects"), "contactdb+apple");
+    let object =
+        ObjectModel::load("contactdb+apple", &mesh, &DecompositionCache::in_memory()).unwrap();
+    Some((hand, object, grasps))
+}
+
+#[test]
+fn mujoco_holds_95_percent_of_gendexgrasp_apple_grasps_under_isaac() {
+    let Some((hand, object, grasps)) = apple(64) else {
+        return;
+    };
+    let ev = Evaluator::new(Protocol::Isaac, 60, hand)
+        .unwrap()
+        .on(Engine::Mujoco)
+        .unwrap();
+    let rows = ev.evaluate(&object, &grasps, 0);
+    assert!(rows.iter().all(|r| r.error.is_none()), "{rows:?}");
+    let held = rows.iter().filter(|r| r.success).count();
+    assert!(held * 100 >= 95 * rows.len(), "{held} of {}", rows.len());
+    let report = ev.report(rows);
+    assert_eq!(report.engine, Engine::Mujoco);
+}
+
+#[test]
+fn mujoco_grasps_30_cm_away_hold_nothing() {
+    let Some((hand, object, grasps)) = apple(8) else {
+        return;
+    };
+    let far: Vec<Vec<f64>> = grasps
+        .iter()
+        .map(|g| {
+            let mut g = g.clone();
+            g[0] += 0.3;
+            g
+        })
+        .collect();
+    for protocol in Protocol::ALL {
+        let ev = Evaluator::new(protocol, 60, hand.clone())
+            .unwrap()
+            .on(Engine::Mujoco)
+            .unwrap();
+        let rows = ev.evaluate(&object, &far, 0);
+        assert!(
+            rows.iter().all(|r| r.error.is_none() && !r.success),
+            "{rows:?}"
+        );
+        assert!(rows.iter().all(|r| r.contacts == 0));
+    }
+}
