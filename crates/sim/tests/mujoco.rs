@@ -93,7 +93,7 @@ fn mujoco_scene_places_the_hand_at_the_grasp() {
         hand: &hand,
         rig: &rig,
         grasp: &in_scene,
-        targets: &in_scene.joints().to_vec(),
+        targets: in_scene.joints(),
     };
     let scene = MjScene::with_hand(&world).unwrap();
     let mjcf = sim::mjcf::grasp_scene(&world, sim::mjcf::Actuation::Torque, "pinch").unwrap();
