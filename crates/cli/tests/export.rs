@@ -1,7 +1,8 @@
 //! `gagrasp export-mjcf` end to end: the scene of a GenDexGrasp apple grasp loads in MuJoCo's
 //! Python package (`MjModel.from_xml_path`), its keyframe applies and it steps without error;
-//! a bad index writes nothing. Needs ../shared (skips without it); the MuJoCo check needs the
-//! Python that `scripts/mujoco-env.sh` prints as GAGRASP_MUJOCO_PYTHON (skips without it).
+//! a bad index writes nothing; a build without MuJoCo refuses `--engine mujoco`. Needs ../shared
+//! (skips without it); the MuJoCo check needs the Python that `scripts/mujoco-env.sh` prints as
+//! GAGRASP_MUJOCO_PYTHON (skips without it).
 
 use std::process::Command;
 
@@ -82,4 +83,28 @@ fn an_exported_scene_loads_steps_in_mujoco_and_bad_indices_write_nothing() {
         }
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A build without the `mujoco` feature refuses `--engine mujoco` before reading anything, and
+/// says how to get it.
+#[cfg(not(feature = "mujoco"))]
+#[test]
+fn eval_on_mujoco_without_the_feature_says_how_to_build_it() {
+    let out = gagrasp()
+        .args([
+            "eval",
+            "--grasps",
+            "missing.json",
+            "--object",
+            "missing.stl",
+            "--protocol",
+            "isaac",
+            "--engine",
+            "mujoco",
+        ])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--features mujoco"), "{stderr}");
 }
