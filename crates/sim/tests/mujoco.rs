@@ -1,14 +1,13 @@
 //! The protocol's facts on the MuJoCo engine (feature `mujoco`): the free-object calibration, the
-//! hand where forward kinematics puts it, the held pinch and the pinch moved away, GenDexGrasp's
-//! 64 apple grasps under `isaac`, grasps 30 cm away. The frame invariance runs on both engines in
-//! `frame_invariance.rs`. The apple cases need ../shared/data (they skip without it).
+//! hand where the grasp puts it, the held pinch and the pinch moved away. GenDexGrasp's apple
+//! grasps, grasps 30 cm away (`engines.rs`) and the frame invariance (`frame_invariance.rs`) run
+//! on every engine of the build.
 
 #![cfg(feature = "mujoco")]
 
 mod common;
 
 use hand::HandModel;
-use sim::grasp_input::read_grasps;
 use sim::mujoco::MjScene;
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::physics::{Engine, ObjectStep, Physics};
@@ -124,64 +123,4 @@ fn mujoco_pinch_passes_isaac_and_fails_2_cm_away() {
     away[2] += 0.02;
     let g = ev.validate(0, &away).unwrap();
     assert!(!ev.run(&object, &g).unwrap().push.success);
-}
-
-/// GenDexGrasp's first 64 apple grasps and the apple.
-fn apple(n: usize) -> Option<(HandModel, ObjectModel, Vec<Vec<f64>>)> {
-    let Some(data) = geom::shared_data_dir() else {
-        eprintln!("skipped: ../shared/data not found");
-        return None;
-    };
-    let hand = HandModel::shadowhand().unwrap();
-    let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
-    let mut grasps = read_grasps(&npy, &hand).unwrap().grasps;
-    grasps.truncate(n);
-    let mesh = sim::job::multidex_mesh_path(&data.join("multidex/objects"), "contactdb+apple");
-    let object =
-        ObjectModel::load("contactdb+apple", &mesh, &DecompositionCache::in_memory()).unwrap();
-    Some((hand, object, grasps))
-}
-
-#[test]
-fn mujoco_holds_95_percent_of_gendexgrasp_apple_grasps_under_isaac() {
-    let Some((hand, object, grasps)) = apple(64) else {
-        return;
-    };
-    let ev = Evaluator::new(Protocol::Isaac, 60, hand)
-        .unwrap()
-        .on(Engine::Mujoco)
-        .unwrap();
-    let rows = ev.evaluate(&object, &grasps, 0);
-    assert!(rows.iter().all(|r| r.error.is_none()), "{rows:?}");
-    let held = rows.iter().filter(|r| r.success).count();
-    assert!(held * 100 >= 95 * rows.len(), "{held} of {}", rows.len());
-    let report = ev.report(rows);
-    assert_eq!(report.engine, Engine::Mujoco);
-}
-
-#[test]
-fn mujoco_grasps_30_cm_away_hold_nothing() {
-    let Some((hand, object, grasps)) = apple(8) else {
-        return;
-    };
-    let far: Vec<Vec<f64>> = grasps
-        .iter()
-        .map(|g| {
-            let mut g = g.clone();
-            g[0] += 0.3;
-            g
-        })
-        .collect();
-    for protocol in Protocol::ALL {
-        let ev = Evaluator::new(protocol, 60, hand.clone())
-            .unwrap()
-            .on(Engine::Mujoco)
-            .unwrap();
-        let rows = ev.evaluate(&object, &far, 0);
-        assert!(
-            rows.iter().all(|r| r.error.is_none() && !r.success),
-            "{rows:?}"
-        );
-        assert!(rows.iter().all(|r| r.contacts == 0));
-    }
 }
