@@ -15,7 +15,7 @@ use model::{Guidance, PhysGuidance, SamplerOptions};
 use rand::SeedableRng;
 use serde::Serialize;
 use sim::contact::{SurfaceContact, CONTACT_DISTANCE};
-use sim::{EvalReport, Evaluator, Progress, Protocol};
+use sim::{Engine, Evaluator, Progress, Protocol};
 use std::sync::Arc;
 
 /// How to score.
@@ -38,10 +38,13 @@ pub struct Scoring {
     /// Then polish them on the synthesis energy for this many steps (`synth::polish`, the
     /// `gagrasp sample` polish; 0: none).
     pub polish_steps: usize,
+    /// The physics engine that evaluates the grasps.
+    pub engine: Engine,
 }
 
-/// What a score's key records: every setting that changes the grasps, as JSON (a scoring
-/// without polish keeps the key it had before the polish existed).
+/// What a score's key records: every setting that changes the grasps or their scores, as JSON.
+/// A scoring without polish keeps the key it had before the polish existed, and Rapier's scores
+/// the key they had before there were two engines.
 #[derive(Serialize)]
 struct ScoringKey {
     sampling: SamplerOptions,
@@ -51,10 +54,16 @@ struct ScoringKey {
     refine_iters: usize,
     #[serde(skip_serializing_if = "is_zero")]
     polish_steps: usize,
+    #[serde(skip_serializing_if = "is_rapier")]
+    engine: Engine,
 }
 
 fn is_zero(v: &usize) -> bool {
     *v == 0
+}
+
+fn is_rapier(engine: &Engine) -> bool {
+    *engine == Engine::Rapier
 }
 
 impl Scoring {
@@ -67,6 +76,7 @@ impl Scoring {
             partial_view: false,
             refine_iters: 0,
             polish_steps: 0,
+            engine: Engine::Rapier,
         }
     }
 
@@ -110,6 +120,7 @@ impl Scoring {
             partial_view: self.partial_view,
             refine_iters: self.refine_iters,
             polish_steps: self.polish_steps,
+            engine: self.engine,
         };
         serde_json::to_string(&key).unwrap_or_default()
     }
@@ -274,8 +285,10 @@ pub fn score(
             "guided sampling in random poses is not supported: score poses with lambda = 0".into(),
         ));
     }
-    let evaluators = [Protocol::Isaac, Protocol::Strict]
-        .map(|p| Evaluator::new(p, sim::protocol::PUSH_STEPS, (**hand).clone()));
+    let evaluators = [Protocol::Isaac, Protocol::Strict].map(|p| {
+        Evaluator::new(p, sim::protocol::PUSH_STEPS, (**hand).clone())
+            .and_then(|e| e.on(scoring.engine))
+    });
     let [isaac_eval, strict_eval] = evaluators;
     let (isaac_eval, strict_eval) = (isaac_eval?, strict_eval?);
     let mut per_object = Vec::with_capacity(objects.len());
@@ -338,14 +351,8 @@ pub fn score(
             grasps = model::pipeline::polish_grasps(hand, &object.mesh, &grasps, &config, seed)?;
         }
         let polish_seconds = start.elapsed().as_secs_f64();
-        let isaac = EvalReport::new(
-            isaac_eval.params(),
-            isaac_eval.evaluate(&object.model, &grasps, 0),
-        );
-        let strict = EvalReport::new(
-            strict_eval.params(),
-            strict_eval.evaluate(&object.model, &grasps, 0),
-        );
+        let isaac = isaac_eval.report(isaac_eval.evaluate(&object.model, &grasps, 0));
+        let strict = strict_eval.report(strict_eval.evaluate(&object.model, &grasps, 0));
         let kinds: Vec<bool> = grasps
             .iter()
             .map(|g| fingertip_only(hand, object, g))
@@ -430,6 +437,10 @@ mod tests {
                 ..base
             },
             Scoring { reach: 0.3, ..base },
+            Scoring {
+                engine: Engine::Mujoco,
+                ..base
+            },
         ];
         let keys: std::collections::HashSet<String> = variants.iter().map(Scoring::key).collect();
         assert_eq!(keys.len(), variants.len());
