@@ -453,23 +453,26 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
                 m.name()
             ));
         }
-        if setup.refine_iters > 0 {
-            runs.push((
-                format!("{} lambda=0 + refine {}", m.name(), setup.refine_iters),
+        let after = [
+            (
+                "refine",
+                setup.refine_iters,
                 Scoring {
                     refine_iters: setup.refine_iters,
                     ..setup.scoring
                 },
-            ));
-        }
-        if setup.polish_steps > 0 {
-            runs.push((
-                format!("{} lambda=0 + polish {}", m.name(), setup.polish_steps),
+            ),
+            (
+                "polish",
+                setup.polish_steps,
                 Scoring {
                     polish_steps: setup.polish_steps,
                     ..setup.scoring
                 },
-            ));
+            ),
+        ];
+        for (stage, steps, scoring) in after.into_iter().filter(|(_, steps, _)| *steps > 0) {
+            runs.push((format!("{} lambda=0 + {stage} {steps}", m.name()), scoring));
         }
         for (label, scoring) in runs {
             let s = cached_score(setup, m, 1.0, &scoring)?;

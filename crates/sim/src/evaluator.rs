@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use crate::contact::{SurfaceContact, CONTACT_DISTANCE};
 use crate::error::{Result, SimError};
+use crate::frame::SceneGrasp;
 use crate::mjcf::{Actuation, GraspWorld, Mjcf};
 use crate::object::ObjectModel;
 use crate::physics::{Engine, Physics};
@@ -129,10 +130,7 @@ impl Evaluator {
 
     /// Runs the whole test on one validated grasp (in the object's input frame).
     pub fn run(&self, object: &ObjectModel, grasp: &[f64]) -> Result<GraspOutcome> {
-        let grasp = object.frame().grasp(grasp, self.hand.decoding());
-        let cutoff = CONTACT_DISTANCE.max(self.params.squeeze.contact_distance);
-        let contact = SurfaceContact::measure(&self.hand, object, &grasp, cutoff)?;
-        let targets = squeeze_targets(&self.params.squeeze, &self.hand, &grasp, &contact)?;
+        let (grasp, contact, targets) = self.squeezed(object, grasp)?;
         let push = match self.engine {
             Engine::Rapier => self.trial(
                 object,
@@ -168,15 +166,25 @@ impl Evaluator {
         })
     }
 
+    /// A validated grasp (input frame) in the scene frame, its surface contact and its squeeze's
+    /// drive targets.
+    fn squeezed(
+        &self,
+        object: &ObjectModel,
+        grasp: &[f64],
+    ) -> Result<(SceneGrasp, SurfaceContact, Vec<f64>)> {
+        let grasp = object.frame().grasp(grasp, self.hand.decoding());
+        let cutoff = CONTACT_DISTANCE.max(self.params.squeeze.contact_distance);
+        let contact = SurfaceContact::measure(&self.hand, object, &grasp, cutoff)?;
+        let targets = squeeze_targets(&self.params.squeeze, &self.hand, &grasp, &contact)?;
+        Ok((grasp, contact, targets))
+    }
+
     /// The MuJoCo scene (MJCF, [`crate::mjcf`]) of one grasp (input frame, checked as
     /// [`Evaluator::validate`] does) with MuJoCo's own position actuators aiming at the squeeze
     /// targets: what `gagrasp export-mjcf` writes. Needs no MuJoCo library.
     pub fn mjcf(&self, object: &ObjectModel, index: usize, grasp: &[f64]) -> Result<Mjcf> {
-        let grasp = self.validate(index, grasp)?;
-        let grasp = object.frame().grasp(&grasp, self.hand.decoding());
-        let cutoff = CONTACT_DISTANCE.max(self.params.squeeze.contact_distance);
-        let contact = SurfaceContact::measure(&self.hand, object, &grasp, cutoff)?;
-        let targets = squeeze_targets(&self.params.squeeze, &self.hand, &grasp, &contact)?;
+        let (grasp, _, targets) = self.squeezed(object, &self.validate(index, grasp)?)?;
         let title = format!(
             "gagrasp: {} grasp {index}, protocol {}",
             object.name(),

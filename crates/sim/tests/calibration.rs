@@ -1,14 +1,11 @@
 //! Free-object calibration: with no hand, the load alone moves the object by the protocol's figures.
 
+mod common;
+
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::{Load, Protocol};
 use sim::scene::{ObjectStep, Scene};
 use sim::trial::{push_test, Pushes};
-
-fn box_object() -> ObjectModel {
-    let mesh = geom::primitives::box_mesh([0.025, 0.03, 0.035]).unwrap();
-    ObjectModel::new("box", mesh, &DecompositionCache::in_memory()).unwrap()
-}
 
 /// The displacement over the first load the test runs (from rest); the order of the six follows
 /// the object's scene frame (`sim::frame`).
@@ -16,25 +13,15 @@ fn first_run(object: &ObjectModel, outcome: &sim::trial::PushOutcome) -> f64 {
     outcome.displacement_m[object.frame().loads()[0].0]
 }
 
-/// PhysX's discretisation, `v <- (v + a dt) max(0, 1 - c dt)` then `x += v dt`, summed in f64.
-fn physx_free_motion(a: f64, c: f64, dt: f64, steps: usize) -> f64 {
-    let (mut v, mut x) = (0.0, 0.0);
-    for _ in 0..steps {
-        v = (v + a * dt) * (1.0 - c * dt).max(0.0);
-        x += v * dt;
-    }
-    x
-}
-
 #[test]
 fn isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     let params = Protocol::Isaac.params(60);
-    let object = box_object();
+    let object = common::box_object();
     let mut scene = Scene::object_only(&params, &object);
     // mass = density x hull volume; the force is 5000 x mesh volume, so a = 0.5 m/s^2
     let volume = 0.05 * 0.06 * 0.07;
     assert!((scene.object_mass() - 10_000.0 * volume).abs() < 1e-3 * 10_000.0 * volume);
-    let expected = physx_free_motion(0.5, 10.0, 1.0 / 60.0, 60);
+    let expected = common::physx_free_motion(0.5, 10.0, 1.0 / 60.0, 60);
     // from rest (the first direction)
     let outcome = push_test(&params, &object, &mut scene, Pushes::All);
     let d = first_run(&object, &outcome);
@@ -94,7 +81,7 @@ fn isaac_without_damping_moves_25_cm() {
     let mut params = Protocol::Isaac.params(60);
     params.load_damping.linear = 0.0;
     params.load_damping.angular = 0.0;
-    let object = box_object();
+    let object = common::box_object();
     let mut scene = Scene::object_only(&params, &object);
     let d = first_run(
         &object,
@@ -109,7 +96,7 @@ fn strict_free_object_falls_half_a_t_squared() {
     let Load::Acceleration(a) = params.load else {
         panic!("strict loads by acceleration");
     };
-    let object = box_object();
+    let object = common::box_object();
     let mut scene = Scene::object_only(&params, &object);
     let outcome = push_test(&params, &object, &mut scene, Pushes::All);
     let t = 60.0 / 60.0;

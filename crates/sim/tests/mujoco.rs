@@ -9,31 +9,15 @@ mod common;
 
 use hand::HandModel;
 use sim::mujoco::MjScene;
-use sim::object::{DecompositionCache, ObjectModel};
 use sim::physics::{Engine, ObjectStep, Physics};
 use sim::protocol::{Load, Protocol};
 use sim::trial::{push_test, Pushes};
 use sim::Evaluator;
 
-fn box_object() -> ObjectModel {
-    let mesh = geom::primitives::box_mesh([0.025, 0.03, 0.035]).unwrap();
-    ObjectModel::new("box", mesh, &DecompositionCache::in_memory()).unwrap()
-}
-
-/// PhysX's discretisation, `v <- (v + a dt) max(0, 1 - c dt)` then `x += v dt`, summed in f64.
-fn physx_free_motion(a: f64, c: f64, dt: f64, steps: usize) -> f64 {
-    let (mut v, mut x) = (0.0, 0.0);
-    for _ in 0..steps {
-        v = (v + a * dt) * (1.0 - c * dt).max(0.0);
-        x += v * dt;
-    }
-    x
-}
-
 #[test]
 fn mujoco_isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     let params = Protocol::Isaac.params(60);
-    let object = box_object();
+    let object = common::box_object();
     let mut scene = MjScene::object_only(&params, &object).unwrap();
     let volume = 0.05 * 0.06 * 0.07;
     let mass = scene.object_mass();
@@ -43,7 +27,7 @@ fn mujoco_isaac_free_object_moves_3_8_to_4_5_cm_in_60_steps() {
     );
     let outcome = push_test(&params, &object, &mut scene, Pushes::All);
     let d = outcome.displacement_m[object.frame().loads()[0].0];
-    let expected = physx_free_motion(0.5, 10.0, 1.0 / 60.0, 60);
+    let expected = common::physx_free_motion(0.5, 10.0, 1.0 / 60.0, 60);
     assert!((0.038..=0.045).contains(&d), "{d} m");
     assert!((d - expected).abs() < 2e-4, "{d} m vs {expected} m");
     assert!(!outcome.success);
@@ -62,7 +46,7 @@ fn mujoco_strict_free_object_falls_half_a_t_squared() {
     let Load::Acceleration(a) = params.load else {
         panic!("strict loads by acceleration");
     };
-    let object = box_object();
+    let object = common::box_object();
     let mut scene = MjScene::object_only(&params, &object).unwrap();
     let outcome = push_test(&params, &object, &mut scene, Pushes::All);
     let expected = 0.5 * a;

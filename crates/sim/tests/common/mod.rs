@@ -1,4 +1,5 @@
-//! A hand-made pinch: the ShadowHand's index and thumb tips on either side of a small box.
+//! A hand-made pinch: the ShadowHand's index and thumb tips on either side of a small box; the
+//! free-object calibration's box and its expected motion.
 
 #![allow(dead_code)]
 
@@ -98,4 +99,20 @@ pub fn pinch_with(
     let mesh = geom::primitives::box_mesh([half, side, side]).unwrap();
     let object = ObjectModel::new("pinch-box", mesh, &DecompositionCache::in_memory()).unwrap();
     (g, object)
+}
+
+/// The calibration's object: a 5 x 6 x 7 cm box.
+pub fn box_object() -> ObjectModel {
+    let mesh = geom::primitives::box_mesh([0.025, 0.03, 0.035]).unwrap();
+    ObjectModel::new("box", mesh, &DecompositionCache::in_memory()).unwrap()
+}
+
+/// PhysX's discretisation, `v <- (v + a dt) max(0, 1 - c dt)` then `x += v dt`, summed in f64.
+pub fn physx_free_motion(a: f64, c: f64, dt: f64, steps: usize) -> f64 {
+    let (mut v, mut x) = (0.0, 0.0);
+    for _ in 0..steps {
+        v = (v + a * dt) * (1.0 - c * dt).max(0.0);
+        x += v * dt;
+    }
+    x
 }
