@@ -146,14 +146,7 @@ impl Evaluator {
             #[cfg(feature = "mujoco")]
             Engine::Mujoco => self.trial(
                 object,
-                crate::mujoco::MjScene::with_hand(&GraspWorld {
-                    params: &self.params,
-                    object,
-                    hand: &self.hand,
-                    rig: &self.rig,
-                    grasp: &grasp,
-                    targets: &targets,
-                })?,
+                crate::mujoco::MjScene::with_hand(&self.world(object, &grasp, &targets))?,
             ),
             #[cfg(not(feature = "mujoco"))]
             Engine::Mujoco => return Err(Engine::Mujoco.unavailable()),
@@ -190,15 +183,25 @@ impl Evaluator {
             object.name(),
             self.params.protocol.name()
         );
-        let world = GraspWorld {
+        let world = self.world(object, &grasp, &targets);
+        crate::mjcf::grasp_scene(&world, Actuation::Position, &title)
+    }
+
+    /// The world of one grasp on `object`, as the MJCF scene reads it.
+    fn world<'a>(
+        &'a self,
+        object: &'a ObjectModel,
+        grasp: &'a SceneGrasp,
+        targets: &'a [f64],
+    ) -> GraspWorld<'a> {
+        GraspWorld {
             params: &self.params,
             object,
             hand: &self.hand,
             rig: &self.rig,
-            grasp: &grasp,
-            targets: &targets,
-        };
-        crate::mjcf::grasp_scene(&world, Actuation::Position, &title)
+            grasp,
+            targets,
+        }
     }
 
     /// Settles `scene` and runs its pushes.

@@ -14,8 +14,26 @@
 //! with a negative node: [`TrilinearField::may_be_inside`] is false outside the box of those cells,
 //! where `d ≥ 0` exactly, and the energy skips such points without sampling them.
 
-use geom::vec3::Vec3;
-use geom::SignedDistanceField;
+use geom::vec3::{from_f32, Vec3};
+use geom::{sample_surface, Mesh, SignedDistanceField};
+
+/// The object's SDF grid for the energy, by default (the synthesis job's and the polish's): cells
+/// along the longest side of the padded box, and the padding (m).
+pub const DEFAULT_SDF_RESOLUTION: usize = 64;
+pub const DEFAULT_SDF_PADDING: f64 = 0.05;
+
+/// Object surface samples for the energy's hand-primitive penetration term, by default.
+pub const DEFAULT_OBJECT_POINTS: usize = 512;
+
+/// `count` samples of `mesh`'s surface drawn with `seed`, in `f64`: the object points the energy
+/// pushes out of the hand's collision primitives.
+pub fn surface_samples(mesh: &Mesh, count: usize, seed: u64) -> Vec<Vec3> {
+    sample_surface(mesh, count, seed)
+        .points_f32()
+        .into_iter()
+        .map(from_f32)
+        .collect()
+}
 
 /// A 3×3 matrix, row-major.
 pub type Mat3 = [[f64; 3]; 3];

@@ -161,10 +161,7 @@ impl<'a> Initializer<'a> {
         grasp.extend(matrix_to_rot6d(&root.rotation));
         grasp.extend(q);
         let contacts = (0..c.contacts)
-            .map(|slot| {
-                let pool = self.hand.pool(c.contact_rule, slot);
-                pool[rng.random_range(0..pool.len())]
-            })
+            .map(|slot| self.hand.draw_contact(c.contact_rule, slot, rng))
             .collect();
         InitialGrasp { grasp, contacts }
     }

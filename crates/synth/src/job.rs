@@ -9,8 +9,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use geom::vec3::{from_f32, Vec3};
-use geom::{load_mesh, sample_surface, SdfCache, SdfOptions};
+use geom::vec3::Vec3;
+use geom::{load_mesh, SdfCache, SdfOptions};
 use hand::GraspSet;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -24,7 +24,10 @@ use crate::accept::{
 };
 use crate::energy::{EnergyTerms, EnergyWeights, GraspEnergy};
 use crate::error::{Result, SynthError};
-use crate::field::TrilinearField;
+use crate::field::{
+    surface_samples, TrilinearField, DEFAULT_OBJECT_POINTS, DEFAULT_SDF_PADDING,
+    DEFAULT_SDF_RESOLUTION,
+};
 use crate::init::{InitConfig, Initializer};
 use crate::margin::MarginRecord;
 use crate::optim::Optimizer;
@@ -68,9 +71,9 @@ impl JobConfig {
             acceptance: AcceptanceConfig::default(),
             dedup: DedupThresholds::default(),
             chunk_size: 8,
-            object_points: 512,
-            sdf_resolution: 64,
-            sdf_padding: 0.05,
+            object_points: DEFAULT_OBJECT_POINTS,
+            sdf_resolution: DEFAULT_SDF_RESOLUTION,
+            sdf_padding: DEFAULT_SDF_PADDING,
             max_attempts_per_grasp: 40,
             give_up_attempts: 4000,
             give_up_yield: 0.02,
@@ -250,18 +253,17 @@ impl SynthJob {
         let (grid, _) = SdfCache::new(self.cache_dir.join("sdf"))
             .load_or_build(&mesh, &options)
             .map_err(|e| fault(e.to_string()))?;
-        let samples = sample_surface(
-            &mesh,
-            self.config.object_points,
-            fnv1a(task.name.as_bytes()),
-        );
         let decomposition = DecompositionCache::with_dir(self.cache_dir.join("decomposition"));
         let model = ObjectModel::new(task.name.clone(), mesh.clone(), &decomposition)
             .map_err(|e| fault(e.to_string()))?;
         Ok(PreparedObject {
             field: TrilinearField::from_grid(&grid),
             vertices: mesh.vertices().to_vec(),
-            surface: samples.points_f32().into_iter().map(from_f32).collect(),
+            surface: surface_samples(
+                &mesh,
+                self.config.object_points,
+                fnv1a(task.name.as_bytes()),
+            ),
             model,
         })
     }

@@ -71,8 +71,7 @@ fn switch_contacts(
         .enumerate()
         .map(|(slot, &c)| {
             if rng.random::<f64>() < p {
-                let pool = hand.pool(rule, slot);
-                pool[rng.random_range(0..pool.len())]
+                hand.draw_contact(rule, slot, rng)
             } else {
                 c
             }

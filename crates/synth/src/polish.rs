@@ -4,14 +4,15 @@
 //!
 //! Contacts: for each of the `contacts` slots, the candidate its [`ContactRule`] allows that lies
 //! nearest the surface (`min |d(x)|`, each candidate once). Descent: DexGraspNet's annealing
-//! ([`Annealer::descend`]) started at the grasp, with a small step and a low temperature, so the
-//! grasp moves by millimetres, not to another grasp.
+//! ([`Annealer::descend`]) started at the grasp, with a small step (2 mm) and a moderate
+//! temperature: a hand sunk into the object comes out by as much as it sank (the palm moves by a
+//! few centimetres at most, `tests/polish.rs`), and the set keeps its diversity.
 //!
 //! Measured on the shipped model's 64 apple grasps (`gagrasp sample` defaults otherwise): clean
 //! `strict` success 0.0% -> 60.9%, mean penetration 15.5 mm -> 0.54 mm (docs/results/precision.md).
 
-use geom::vec3::{from_f32, Vec3};
-use geom::{sample_surface, Mesh, SdfOptions, SignedDistanceField};
+use geom::vec3::Vec3;
+use geom::{Mesh, SdfOptions, SignedDistanceField};
 use hand::GraspSet;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -21,7 +22,10 @@ use serde::{Deserialize, Serialize};
 use crate::accept::finalize_grasp;
 use crate::energy::{EnergyWeights, GraspEnergy};
 use crate::error::Result;
-use crate::field::TrilinearField;
+use crate::field::{
+    surface_samples, TrilinearField, DEFAULT_OBJECT_POINTS, DEFAULT_SDF_PADDING,
+    DEFAULT_SDF_RESOLUTION,
+};
 use crate::init::InitialGrasp;
 use crate::optim::{Annealer, OptResult};
 use crate::synth_hand::{ContactRule, SynthHand};
@@ -55,9 +59,9 @@ impl Default for PolishConfig {
             switch_probability: 0.1,
             contacts: 4,
             contact_rule: ContactRule::ThumbOpposed,
-            sdf_resolution: 64,
-            sdf_padding: 0.05,
-            object_points: 512,
+            sdf_resolution: DEFAULT_SDF_RESOLUTION,
+            sdf_padding: DEFAULT_SDF_PADDING,
+            object_points: DEFAULT_OBJECT_POINTS,
         }
     }
 }
@@ -79,11 +83,7 @@ impl PolishTarget {
                 padding: config.sdf_padding,
             },
         )?;
-        let surface = sample_surface(mesh, config.object_points, 0)
-            .points_f32()
-            .into_iter()
-            .map(from_f32)
-            .collect();
+        let surface = surface_samples(mesh, config.object_points, 0);
         Ok(PolishTarget {
             field: TrilinearField::from_grid(&grid),
             surface,

@@ -21,6 +21,7 @@
 
 use geom::vec3::{add, dot, norm, normalize, scale, sub, Vec3};
 use hand::{HandModel, LinkPoint, Pose, Shape};
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SynthError};
@@ -282,9 +283,7 @@ impl SynthHand {
             canonical,
         })
     }
-}
 
-impl SynthHand {
     /// The candidates contact slot `slot` may take under `rule`.
     pub fn pool(&self, rule: ContactRule, slot: usize) -> &[usize] {
         match (rule, slot) {
@@ -292,6 +291,12 @@ impl SynthHand {
             (ContactRule::ThumbOpposed, 0) => &self.thumb_pads,
             (ContactRule::ThumbOpposed, _) => &self.opposing_pads,
         }
+    }
+
+    /// A candidate for slot `slot` under `rule`, uniform among those it may take.
+    pub fn draw_contact(&self, rule: ContactRule, slot: usize, rng: &mut impl Rng) -> usize {
+        let pool = self.pool(rule, slot);
+        pool[rng.random_range(0..pool.len())]
     }
 }
 
