@@ -4,7 +4,10 @@
 //! that mesh: what `gagrasp sample` writes), each under `isaac` and `strict`, on Rapier and on
 //! MuJoCo.
 //!
-//! `cargo run --release -p sim --features mujoco --example engines -- [N] [GRASPS=MESH ...]`
+//! `cargo run --release -p sim --features mujoco --example engines -- [N] [--given-only] [GRASPS=MESH ...]`
+//!
+//! `--given-only` leaves out GenDexGrasp's and the training grasps. A row is named after the
+//! grasp file's stem and the mesh's (`sampled (camera)` for `DIR/grasps.json=.../camera.stl`).
 //!
 //! A grasp *holds with margin* on an engine when it succeeds there with every displacement at
 //! most half the limit (1 cm) and, under `strict`, every rotation at most half its limit (7.5
@@ -47,6 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let hand = HandModel::shadowhand()?;
     let objects_dir = data.join("multidex/objects");
     let mut sets = Vec::new();
+    let given_only = std::env::args().nth(2).is_some_and(|a| a == "--given-only");
     let apple_mesh = sim::job::multidex_mesh_path(&objects_dir, "contactdb+apple");
     let npy = data.join("reference/gendexgrasp_apple_grasps/apple_final_q.npy");
     let mut apple = read_grasps(&npy, &hand)?.grasps;
@@ -87,7 +91,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         name: format!("training (data/synth, first {TRAINING_OBJECTS} objects)"),
         groups,
     });
-    for arg in std::env::args().skip(2) {
+    if given_only {
+        sets.clear();
+    }
+    for arg in std::env::args().skip(2 + given_only as usize) {
         let (file, mesh) = arg
             .split_once('=')
             .ok_or_else(|| format!("{arg}: expected GRASPS=MESH"))?;
@@ -98,8 +105,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             || mesh.display().to_string(),
             |s| s.to_string_lossy().into_owned(),
         );
+        let stem = std::path::Path::new(file)
+            .file_stem()
+            .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+        let kind = if stem == "grasps" {
+            "sampled".into()
+        } else {
+            stem
+        };
         sets.push(Set {
-            name: format!("sampled ({name})"),
+            name: format!("{kind} ({name})"),
             groups: vec![(name, mesh, grasps)],
         });
     }

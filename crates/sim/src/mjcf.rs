@@ -16,8 +16,8 @@
 //!   limits, the protocol's armature and no passive damping, at the grasp's angle;
 //! - hand links collide only with the object (`contype` / `conaffinity`), both with the protocol's
 //!   friction (MuJoCo takes the larger of two geoms' frictions; they are equal), elliptic friction
-//!   cones with [`IMPRATIO`], contacts as stiff as MuJoCo allows (`solref` time constant two time
-//!   steps, critically damped; [`SUBSTEPS`]);
+//!   cones with [`IMPRATIO`], torsional friction ([`TORSIONAL_FRICTION`]), contacts as stiff as
+//!   MuJoCo allows (`solref` time constant two time steps, critically damped; [`SUBSTEPS`]);
 //! - gravity off, time step `dt / SUBSTEPS` ([`SUBSTEPS`]), the `implicitfast` integrator;
 //! - one actuator per finger joint, its force clipped to the joint's torque limit (MuJoCo's
 //!   `forcerange` clips the whole actuator force, stiffness and damping terms together, as the
@@ -56,6 +56,20 @@ pub const SUBSTEPS: usize = 4;
 /// larger ratio with elliptic cones for grasping. With MuJoCo's default contacts, GenDexGrasp's
 /// first 64 apple grasps hold 60 times under `isaac` at 1, 61 at 10 (Rapier 63).
 pub const IMPRATIO: f64 = 10.0;
+
+/// Torsional friction (m): the torque a contact resists about its normal, per newton of normal
+/// force (MuJoCo's `condim` 4, its default coefficient), the soft-finger contact model of grasp
+/// analysis. Rapier resists the same turn through its manifolds: its friction model adds a twist
+/// constraint per contact manifold of two or more points, bounded by the friction times the
+/// points' normal impulses and their distances from the manifold's centre. MuJoCo's convex
+/// collider gives one point per pair of convex shapes, so without it (`condim` 3) nothing but the
+/// spread of the fingers stops the object turning about a contact: of 128 grasps of the
+/// `strict`-validated set (16 each of eight objects, every one holding in Rapier's perturbed runs)
+/// MuJoCo holds 102 under `strict` with `condim` 3 and 117 with 4, most of the difference being
+/// objects turned past the 15 degree limit (docs/results/engines.md). MuJoCo's `multiccd` (several
+/// points per convex pair) and `noslip` iterations change nothing there, harder `solimp` makes it
+/// worse (94).
+pub const TORSIONAL_FRICTION: f64 = 0.005;
 
 /// MuJoCo's scratch memory per world (the arena holds the contacts and the constraint solver).
 const ARENA: &str = "32M";
@@ -273,7 +287,7 @@ fn document(params: &ProtocolParams, object: &ObjectModel, hand: &HandXml, title
     body.push_str("    </body>\n");
     let dt = params.dt / SUBSTEPS as f64;
     let title = title.replace(['"', '<', '>', '&', '-'], "_");
-    let friction = format!("{} 0.005 0.0001", params.friction);
+    let friction = format!("{} {TORSIONAL_FRICTION} 0.0001", params.friction);
     let mut xml = String::new();
     writeln!(xml, "<!-- {title} -->").ok();
     writeln!(xml, "<mujoco model=\"{title}\">").ok();
@@ -298,7 +312,7 @@ fn document(params: &ProtocolParams, object: &ObjectModel, hand: &HandXml, title
     .ok();
     writeln!(xml, "    <default class=\"hand\">\n      <geom contype=\"1\" conaffinity=\"2\" density=\"{HAND_DENSITY}\" friction=\"{friction}\" rgba=\"0.8 0.65 0.55 1\"/>\n    </default>").ok();
     writeln!(xml, "    <default class=\"object\">\n      <geom contype=\"2\" conaffinity=\"1\" density=\"{}\" friction=\"{friction}\" rgba=\"0.4 0.6 0.9 1\"/>\n    </default>", params.object_density).ok();
-    writeln!(xml, "    <geom solref=\"{} 1\"/>", 2.0 * dt).ok();
+    writeln!(xml, "    <geom solref=\"{} 1\" condim=\"4\"/>", 2.0 * dt).ok();
     writeln!(xml, "  </default>").ok();
     writeln!(xml, "  <asset>\n{assets}{}  </asset>", hand.assets).ok();
     writeln!(xml, "  <worldbody>\n    <light pos=\"0 0 1\" dir=\"0 0 -1\" directional=\"true\"/>\n{body}{}  </worldbody>", hand.body).ok();

@@ -1,7 +1,7 @@
 //! A verdict does not depend on the frame the scene is written in: moving the apple mesh and its
 //! grasps together by a rotation of the cube group (the 24 rotations that map the six push
 //! directions onto themselves) and a translation of up to 2 m leaves every verdict, every
-//! displacement (carried to the direction it now acts along) and every penetration unchanged, on
+//! displacement (carried to the direction it now acts along, up to rounding) and every penetration unchanged, on
 //! real grasps (GenDexGrasp's and the project's own training grasps), in both variants. Rounding
 //! the grasps to f32 leaves the verdicts unchanged too. On every engine of the build (Rapier, and
 //! MuJoCo with the `mujoco` feature). Needs ../shared/data (skips without it).
@@ -19,6 +19,13 @@ const APPLE: &str = "contactdb+apple";
 const PER_SET: usize = 5;
 /// Random group elements tried.
 const MOTIONS: usize = 4;
+
+/// Relative difference allowed between a displacement (or rotation) and its moved counterpart,
+/// on top of 1 µm (1 mdeg): the moved scene starts from the same state up to the rounding of
+/// the motion, which 60 steps of contact dynamics carry further. Rapier stays within 1 µm and
+/// 1 mdeg; MuJoCo with torsional friction (`sim::mjcf::TORSIONAL_FRICTION`) reaches 0.3%
+/// (1.3 µm on a 1.9 mm displacement, 0.04 degree on 14). Every verdict must be equal exactly.
+const ROUNDING: f64 = 1e-2;
 
 /// The 24 proper rotations among the signed permutation matrices.
 fn cube_group() -> Vec<Mat3> {
@@ -144,12 +151,12 @@ fn verdicts_displacements_and_penetration_ignore_the_scene_frame() {
                         .unwrap();
                     let (x, y) = (a.displacement_m[j], b.displacement_m[k]);
                     assert!(
-                        (x.is_nan() && y.is_nan()) || (x - y).abs() < 1e-6,
+                        (x.is_nan() && y.is_nan()) || (x - y).abs() < 1e-6 + ROUNDING * x.abs(),
                         "{label}: direction {k}: {y} m, {x} m unmoved"
                     );
                     let (x, y) = (a.rotation_deg[j], b.rotation_deg[k]);
                     assert!(
-                        (x.is_nan() && y.is_nan()) || (x - y).abs() < 1e-3,
+                        (x.is_nan() && y.is_nan()) || (x - y).abs() < 1e-3 + ROUNDING * x.abs(),
                         "{label}: direction {k}: {y} deg, {x} deg unmoved"
                     );
                 }
