@@ -63,6 +63,11 @@ pub struct Args {
     /// SDF and decomposition cache (default: OUT/.cache, git-ignored).
     #[arg(long)]
     cache_dir: Option<PathBuf>,
+    /// The engines every physics test of the acceptance runs on, in order (comma-separated or
+    /// repeated); a grasp must pass on each (`rapier,mujoco`: both).
+    #[arg(long = "engine", value_delimiter = ',', default_values_t = defaults().engines,
+          value_parser = crate::choice::parser::<sim::Engine>())]
+    engines: Vec<sim::Engine>,
     /// No progress bar (log lines instead).
     #[arg(long)]
     no_progress: bool,
@@ -88,12 +93,16 @@ impl Args {
             skip_missing: self.skip_missing,
             hand: self.hand.clone(),
             cache_dir: self.cache_dir.clone(),
+            engines: self.engines.clone(),
         }
     }
 }
 
 /// Runs (or resumes) a synthesis job and prints its summary.
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
+    for engine in &args.engines {
+        engine.check_available()?;
+    }
     let progress = if args.no_progress {
         CountBar::lines("grasps")
     } else {

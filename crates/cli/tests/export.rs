@@ -1,8 +1,8 @@
 //! `gagrasp export-mjcf` end to end: the scene of a GenDexGrasp apple grasp loads in MuJoCo's
 //! Python package (`MjModel.from_xml_path`), its keyframe applies and it steps without error;
-//! a bad index writes nothing; a build without MuJoCo refuses `--engine mujoco`. Needs ../shared
-//! (skips without it); the MuJoCo check needs the Python that `scripts/mujoco-env.sh` prints as
-//! GAGRASP_MUJOCO_PYTHON (skips without it).
+//! a bad index writes nothing; a build without MuJoCo refuses `--engine mujoco` (`eval`,
+//! `synth`). Needs ../shared (skips without it); the MuJoCo check needs the Python that
+//! `scripts/mujoco-env.sh` prints as GAGRASP_MUJOCO_PYTHON (skips without it).
 
 use std::process::Command;
 
@@ -107,4 +107,31 @@ fn eval_on_mujoco_without_the_feature_says_how_to_build_it() {
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("--features mujoco"), "{stderr}");
+}
+
+/// `synth --engine rapier,mujoco` without the feature is refused before anything is written.
+#[cfg(not(feature = "mujoco"))]
+#[test]
+fn synth_accepting_on_mujoco_without_the_feature_writes_nothing() {
+    let out_dir = std::env::temp_dir().join(format!("gagrasp_synth_mj_{}", std::process::id()));
+    let out = gagrasp()
+        .args([
+            "synth",
+            "--objects",
+            "missing",
+            "--split",
+            "missing.json",
+            "--per-object",
+            "1",
+            "--engine",
+            "rapier,mujoco",
+            "--out",
+        ])
+        .arg(&out_dir)
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--features mujoco"), "{stderr}");
+    assert!(!out_dir.exists(), "{} written", out_dir.display());
 }

@@ -1,6 +1,6 @@
 //! `gagrasp.evaluate`: the physics success test of `gagrasp eval`, its JSON report as a dict.
 
-use crate::errors::{detached, guarded};
+use crate::errors::{detached, guarded, Failure};
 use crate::inputs::{existing_path, path_or_array, Input};
 use crate::options::{count, pick, real, Options};
 use crate::outputs::from_json;
@@ -9,11 +9,12 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sim::grasp_input::GraspInput;
 use sim::job::{evaluate_input, load_hand, run_eval, EvalJob};
-use sim::Protocol;
+use sim::{Engine, Protocol};
 use std::ffi::CString;
 
 /// The keyword options, `gagrasp eval`'s flags with underscores.
-const NAMES: [&str; 5] = [
+const NAMES: [&str; 6] = [
+    "engine",
     "objects",
     "steps",
     "max_penetration_mm",
@@ -26,7 +27,8 @@ const NAMES: [&str; 5] = [
 /// success, clean success, diversity, penetration, contacts. Returns the report `gagrasp eval
 /// --json` writes, as a dict. Options: `objects` (a MultiDex objects folder for files that name
 /// their objects), `steps` (per push), `max_penetration_mm` (the clean bound), `hand` (a URDF
-/// file), `cache_dir` (convex decompositions); defaults as `gagrasp eval`'s.
+/// file), `cache_dir` (convex decompositions), `engine` ("rapier", or "mujoco" in a module built
+/// with the `mujoco` feature); defaults as `gagrasp eval`'s.
 #[pyfunction]
 #[pyo3(signature = (grasps, mesh=None, protocol="strict", **opts))]
 pub fn evaluate<'py>(
@@ -47,6 +49,14 @@ pub fn evaluate<'py>(
         };
         let mut job = EvalJob::new(label, protocol);
         job.object = mesh.map(|m| existing_path(m, "mesh")).transpose()?;
+        if let Some(v) = options.get("engine") {
+            let name: String = v.extract()?;
+            job.engine =
+                pick("engine", &name, &Engine::ALL, Engine::name).map_err(|f| f.into_py(py))?;
+            job.engine
+                .check_available()
+                .map_err(|e| Failure::from(e).into_py(py))?;
+        }
         if let Some(v) = options.get("objects") {
             job.objects = Some(existing_path(v, "objects")?);
         }

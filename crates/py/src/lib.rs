@@ -27,12 +27,24 @@ fn sampler_defaults(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> 
     sampling::defaults(py)
 }
 
+/// The physics engines this module can evaluate on (`evaluate(..., engine=)`): "rapier", and
+/// "mujoco" when the module was built with the `mujoco` feature.
+#[pyfunction]
+fn engines() -> Vec<&'static str> {
+    sim::Engine::ALL
+        .into_iter()
+        .filter(|e| e.is_available())
+        .map(sim::Engine::name)
+        .collect()
+}
+
 #[pymodule]
 fn _gagrasp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     gatr::threads::single_candle_pool();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<trained::Model>()?;
     m.add_function(wrap_pyfunction!(sampler_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(engines, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(refine::refine, m)?)?;
     m.add_function(wrap_pyfunction!(grasps::load_grasps, m)?)?;

@@ -43,6 +43,15 @@ fn stage_package(profile: &Path) -> PathBuf {
     root
 }
 
+/// The engines the module was built with, which its `engines()` must list.
+fn sim_engines() -> &'static str {
+    if cfg!(feature = "mujoco") {
+        "rapier,mujoco"
+    } else {
+        "rapier"
+    }
+}
+
 #[test]
 fn the_python_package_passes_its_tests() {
     let Some(python) = std::env::var_os("GAGRASP_PYTHON") else {
@@ -57,6 +66,7 @@ fn the_python_package_passes_its_tests() {
         .arg(&tests)
         .env("PYTHONPATH", &root)
         .env("GAGRASP_BIN", profile.join("gagrasp"))
+        .env("GAGRASP_ENGINES", sim_engines())
         .output()
         .expect("runs pytest");
     let report = format!(

@@ -1,6 +1,7 @@
 """evaluate (the report of `gagrasp eval --json`), refine and hand_points."""
 
 import json
+import os
 import subprocess
 
 import numpy as np
@@ -44,6 +45,29 @@ def test_evaluate_on_a_multidex_object(model, shared_data):
     report = gagrasp.evaluate(g, apple, protocol="isaac", steps=20)
     assert report["steps"] == 20 and report["n"] == 4
     assert list(report["per_object"]) == ["apple"]
+
+
+def test_engines_are_those_the_module_was_built_with():
+    assert gagrasp.engines()[0] == "rapier"
+    expected = os.environ.get("GAGRASP_ENGINES")
+    if expected is not None:
+        assert gagrasp.engines() == expected.split(",")
+
+
+def test_evaluate_runs_on_every_engine_of_the_build(grasps, egg):
+    for engine in gagrasp.engines():
+        report = gagrasp.evaluate(grasps[:4], egg, "isaac", steps=20, engine=engine)
+        assert report["engine"] == engine and report["n"] == 4 and report["errors"] == 0
+    default = gagrasp.evaluate(grasps[:4], egg, "isaac", steps=20)
+    assert default == gagrasp.evaluate(grasps[:4], egg, "isaac", steps=20, engine="rapier")
+
+
+def test_an_engine_not_in_the_build_or_unknown_is_refused(grasps, egg):
+    with pytest.raises(ValueError, match="engine.*rapier, mujoco"):
+        gagrasp.evaluate(grasps, egg, engine="physx")
+    if "mujoco" not in gagrasp.engines():
+        with pytest.raises(gagrasp.InvalidInputError, match="mujoco.*not in this build"):
+            gagrasp.evaluate(grasps, egg, engine="mujoco")
 
 
 def test_refine_moves_the_grasps_and_keeps_their_shape(grasps, egg):

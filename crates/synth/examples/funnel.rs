@@ -43,10 +43,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         config.init.contact_rule = serde_json::from_str(&format!("\"{rule}\""))?;
     }
     let cache = std::env::temp_dir().join("gagrasp-funnel-cache");
-    let job = SynthJob::new(config, hand.clone(), &cache, &cache)?;
+    let job = SynthJob::new(config.clone(), hand.clone(), &cache, &cache)?;
     let isaac = sim::Evaluator::new(sim::Protocol::Isaac, 60, model.clone())?;
     let strict = sim::Evaluator::new(sim::Protocol::Strict, 60, model.clone())?;
-    let margin = MarginTest::new(&model, 60, config.acceptance.margin)?;
+    let margin = MarginTest::new(&model, 60, config.acceptance.margin, sim::Engine::Rapier)?;
     let acceptance = synth::Acceptance::new(&model, config.acceptance)?;
     let names: Vec<String> = model
         .tree()

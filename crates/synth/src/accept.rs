@@ -5,17 +5,21 @@
 //! pre-filter's self-penetration bound, and holds in every perturbed run. `strict` goes first because
 //! it rejects most attempts (about half of those `isaac` passes), so `isaac` runs only for the few
 //! that `strict` keeps.
+//!
+//! The tests run on every engine of [`AcceptanceConfig::engines`] in turn (Rapier by default; the
+//! MuJoCo engine in a build with the `mujoco` feature), each engine only for the grasps every
+//! engine before it accepted: a grasp of the set holds in all of them.
 
 use hand::{matrix_to_rot6d, rot6d_to_matrix, HandModel};
 use serde::{Deserialize, Serialize};
-use sim::{Evaluator, GraspReport, ObjectModel, Protocol};
+use sim::{Engine, Evaluator, GraspReport, ObjectModel, Protocol};
 
 use crate::energy::EnergyTerms;
-use crate::error::Result;
+use crate::error::{Result, SynthError};
 use crate::margin::{MarginConfig, MarginRecord, MarginTest};
 
-/// Thresholds of the pre-filter and the physics test's push steps.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Thresholds of the pre-filter, the physics test's push steps and the engines it runs on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AcceptanceConfig {
     /// Deepest hand point inside the object (m), by the energy's SDF grid: a little above the clean
     /// bound, which the evaluator checks exactly.
@@ -28,6 +32,18 @@ pub struct AcceptanceConfig {
     pub push_steps: usize,
     /// The perturbed `strict` runs a grasp must also pass.
     pub margin: MarginConfig,
+    /// The engines every physics test runs on, in order; a grasp must pass on each. Left out of
+    /// the configuration's JSON (and so of its fingerprint) when Rapier alone.
+    #[serde(default = "rapier_only", skip_serializing_if = "is_rapier_only")]
+    pub engines: Vec<Engine>,
+}
+
+fn rapier_only() -> Vec<Engine> {
+    vec![Engine::Rapier]
+}
+
+fn is_rapier_only(engines: &Vec<Engine>) -> bool {
+    *engines == rapier_only()
 }
 
 impl Default for AcceptanceConfig {
@@ -38,6 +54,7 @@ impl Default for AcceptanceConfig {
             max_self_penetration: 0.005,
             push_steps: 60,
             margin: MarginConfig::default(),
+            engines: rapier_only(),
         }
     }
 }
@@ -93,11 +110,13 @@ pub fn finalize_grasp(hand: &HandModel, grasp: &[f64]) -> Vec<f64> {
     g.into_iter().map(|v| round(v, 1e-6)).collect()
 }
 
-/// The verdicts of one grasp, each present when the test before it passed.
-#[derive(Debug, Clone, PartialEq)]
+/// The verdicts of one grasp on one engine, each present when the test before it passed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Judgement {
     pub strict: SimVerdict,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub isaac: Option<SimVerdict>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margin: Option<MarginRecord>,
 }
 
@@ -111,35 +130,56 @@ impl Judgement {
     }
 }
 
-/// The acceptance test.
-pub struct Acceptance {
-    pub config: AcceptanceConfig,
+/// One engine's verdicts, for the engines after the first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EngineJudgement {
+    pub engine: Engine,
+    #[serde(flatten)]
+    pub judgement: Judgement,
+}
+
+/// The verdicts of one grasp on the acceptance's engines: the first engine's, then each further
+/// engine's while every one before accepted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdicts {
+    pub first: Judgement,
+    pub then: Vec<EngineJudgement>,
+    /// Engines in the acceptance.
+    engines: usize,
+}
+
+impl Verdicts {
+    /// Accepted on every engine.
+    pub fn accepted(&self) -> bool {
+        self.then.len() + 1 == self.engines
+            && self.first.accepted()
+            && self.then.iter().all(|j| j.judgement.accepted())
+    }
+}
+
+/// The tests on one engine.
+struct EngineTests {
+    engine: Engine,
     isaac: Evaluator,
     strict: Evaluator,
     margin: MarginTest,
 }
 
-impl Acceptance {
-    /// Evaluators of both protocols and the perturbed runs for `hand`.
-    pub fn new(hand: &HandModel, config: AcceptanceConfig) -> Result<Self> {
-        Ok(Acceptance {
-            config,
-            isaac: Evaluator::new(Protocol::Isaac, config.push_steps, hand.clone())?,
-            strict: Evaluator::new(Protocol::Strict, config.push_steps, hand.clone())?,
-            margin: MarginTest::new(hand, config.push_steps, config.margin)?,
+impl EngineTests {
+    fn new(hand: &HandModel, config: &AcceptanceConfig, engine: Engine) -> Result<Self> {
+        let evaluator = |p: Protocol| -> Result<Evaluator> {
+            Ok(Evaluator::new(p, config.push_steps, hand.clone())?.on(engine)?)
+        };
+        Ok(EngineTests {
+            engine,
+            isaac: evaluator(Protocol::Isaac)?,
+            strict: evaluator(Protocol::Strict)?,
+            margin: MarginTest::new(hand, config.push_steps, config.margin, engine)?,
         })
     }
 
-    /// Whether the energy terms are good enough to be worth simulating.
-    pub fn prefilter(&self, t: &EnergyTerms) -> bool {
-        t.total.is_finite()
-            && t.max_penetration <= self.config.max_penetration
-            && t.max_contact_distance <= self.config.max_contact_distance
-            && t.spen <= self.config.max_self_penetration
-    }
-
     /// The tests in order, each only when the one before passed.
-    pub fn judge(&self, object: &ObjectModel, grasp: &[f64]) -> Judgement {
+    fn judge(&self, object: &ObjectModel, grasp: &[f64]) -> Judgement {
         let strict = SimVerdict::from(&self.strict.evaluate_one(object, 0, grasp));
         let isaac = (strict.success && strict.clean)
             .then(|| SimVerdict::from(&self.isaac.evaluate_one(object, 0, grasp)));
@@ -151,6 +191,74 @@ impl Acceptance {
             strict,
             isaac,
             margin,
+        }
+    }
+}
+
+/// The acceptance test.
+pub struct Acceptance {
+    pub config: AcceptanceConfig,
+    first: EngineTests,
+    then: Vec<EngineTests>,
+}
+
+impl Acceptance {
+    /// Evaluators of both protocols and the perturbed runs for `hand` on each engine of `config`
+    /// (an engine this build lacks is an error, as is an empty or repeated list).
+    pub fn new(hand: &HandModel, config: AcceptanceConfig) -> Result<Self> {
+        let (&first, then) = config.engines.split_first().ok_or_else(|| {
+            SynthError::InvalidArgument("the acceptance needs at least one engine".into())
+        })?;
+        if let Some(e) = config
+            .engines
+            .iter()
+            .enumerate()
+            .find_map(|(i, e)| config.engines[..i].contains(e).then_some(e))
+        {
+            return Err(SynthError::InvalidArgument(format!(
+                "engine {e} named twice in the acceptance (first: {first})"
+            )));
+        }
+        let first = EngineTests::new(hand, &config, first)?;
+        let then = then
+            .iter()
+            .map(|&e| EngineTests::new(hand, &config, e))
+            .collect::<Result<_>>()?;
+        Ok(Acceptance {
+            config,
+            first,
+            then,
+        })
+    }
+
+    /// Whether the energy terms are good enough to be worth simulating.
+    pub fn prefilter(&self, t: &EnergyTerms) -> bool {
+        t.total.is_finite()
+            && t.max_penetration <= self.config.max_penetration
+            && t.max_contact_distance <= self.config.max_contact_distance
+            && t.spen <= self.config.max_self_penetration
+    }
+
+    /// The tests on each engine in turn, each engine only when the ones before accepted.
+    pub fn judge(&self, object: &ObjectModel, grasp: &[f64]) -> Verdicts {
+        let first = self.first.judge(object, grasp);
+        let mut then = Vec::new();
+        let mut go_on = first.accepted();
+        for tests in &self.then {
+            if !go_on {
+                break;
+            }
+            let judgement = tests.judge(object, grasp);
+            go_on = judgement.accepted();
+            then.push(EngineJudgement {
+                engine: tests.engine,
+                judgement,
+            });
+        }
+        Verdicts {
+            first,
+            then,
+            engines: 1 + self.then.len(),
         }
     }
 }

@@ -226,7 +226,7 @@ pub fn write_dataset(
         command: command.into(),
         seed: config.seed,
         fingerprint: config.fingerprint(),
-        config: *config,
+        config: config.clone(),
         totals,
         objects,
         not_holdable,

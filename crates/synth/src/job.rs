@@ -20,7 +20,7 @@ use sim::{DecompositionCache, ObjectModel};
 
 use crate::accept::{
     dedup, finalize_grasp, near_duplicate, Acceptance, AcceptanceConfig, DedupThresholds,
-    SimVerdict,
+    EngineJudgement, SimVerdict,
 };
 use crate::energy::{EnergyTerms, EnergyWeights, GraspEnergy};
 use crate::error::{Result, SynthError};
@@ -37,7 +37,7 @@ use crate::synth_hand::SynthHand;
 pub const FORMAT_VERSION: u32 = 3;
 
 /// Everything that determines a job's grasps.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct JobConfig {
     pub seed: u64,
     pub optimizer: Optimizer,
@@ -134,7 +134,11 @@ pub struct AttemptRecord {
     /// The perturbed `strict` runs, for attempts that pass `strict` clean.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margin: Option<MarginRecord>,
-    /// Passed every test ([`crate::accept::Judgement::accepted`]).
+    /// The same tests on each further engine of the acceptance, for attempts every engine before
+    /// accepted (the fields above are the first engine's).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub other_engines: Vec<EngineJudgement>,
+    /// Passed every test on every engine ([`crate::accept::Verdicts::accepted`]).
     pub accepted: bool,
     /// The stored grasp, for attempts that pass `strict`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -216,7 +220,7 @@ impl SynthJob {
                 "chunk size and object points must be at least 1".into(),
             ));
         }
-        let acceptance = Acceptance::new(&hand.model, config.acceptance)?;
+        let acceptance = Acceptance::new(&hand.model, config.acceptance.clone())?;
         Ok(SynthJob {
             fingerprint: config.fingerprint(),
             config,
@@ -297,6 +301,7 @@ impl SynthJob {
             isaac: None,
             strict: None,
             margin: None,
+            other_engines: Vec::new(),
             accepted: false,
             grasp: None,
             error: None,
@@ -318,14 +323,16 @@ impl SynthJob {
         }
         record.prefilter = self.acceptance.prefilter(&record.energy);
         if record.prefilter {
-            let judgement = self.acceptance.judge(&obj.model, &grasp);
-            record.accepted = judgement.accepted();
-            if judgement.strict.success {
+            let verdicts = self.acceptance.judge(&obj.model, &grasp);
+            record.accepted = verdicts.accepted();
+            let first = verdicts.first;
+            if first.strict.success {
                 record.grasp = Some(grasp);
             }
-            record.strict = Some(judgement.strict);
-            record.isaac = judgement.isaac;
-            record.margin = judgement.margin;
+            record.strict = Some(first.strict);
+            record.isaac = first.isaac;
+            record.margin = first.margin;
+            record.other_engines = verdicts.then;
         }
         record
     }

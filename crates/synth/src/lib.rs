@@ -18,7 +18,8 @@ pub mod polish;
 pub mod synth_hand;
 
 pub use accept::{
-    dedup, near_duplicate, Acceptance, AcceptanceConfig, DedupThresholds, Judgement, SimVerdict,
+    dedup, near_duplicate, Acceptance, AcceptanceConfig, DedupThresholds, EngineJudgement,
+    Judgement, SimVerdict, Verdicts,
 };
 pub use dataset::{Manifest, ObjectEntry};
 pub use energy::{EnergyTerms, EnergyWeights, GraspEnergy};

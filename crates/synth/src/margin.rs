@@ -11,7 +11,7 @@ use hand::pose::{axis_angle, IDENTITY};
 use hand::{HandModel, Pose};
 use serde::{Deserialize, Serialize};
 use sim::protocol::{Load, ProtocolParams};
-use sim::{Evaluator, ObjectModel, Protocol};
+use sim::{Engine, Evaluator, ObjectModel, Protocol};
 
 use crate::accept::{round, SimVerdict};
 use crate::error::Result;
@@ -69,7 +69,13 @@ pub struct MarginTest {
 }
 
 impl MarginTest {
-    pub fn new(hand: &HandModel, push_steps: usize, config: MarginConfig) -> Result<Self> {
+    /// The perturbed runs on `engine`.
+    pub fn new(
+        hand: &HandModel,
+        push_steps: usize,
+        config: MarginConfig,
+        engine: Engine,
+    ) -> Result<Self> {
         let params = Protocol::Strict.params(push_steps);
         let load = match params.load {
             Load::Acceleration(a) => Load::Acceleration(a * config.load_factor),
@@ -78,7 +84,7 @@ impl MarginTest {
         let heavier = ProtocolParams { load, ..params };
         Ok(MarginTest {
             config,
-            heavier: Evaluator::with_params(heavier, hand.clone())?,
+            heavier: Evaluator::with_params(heavier, hand.clone())?.on(engine)?,
         })
     }
 

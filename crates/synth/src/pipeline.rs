@@ -49,12 +49,14 @@ pub struct DatasetRun {
     pub hand: Option<PathBuf>,
     /// SDF and decomposition cache (default: OUT/.cache, git-ignored).
     pub cache_dir: Option<PathBuf>,
+    /// The engines every physics test of the acceptance runs on (a grasp must pass on each).
+    pub engines: Vec<sim::Engine>,
 }
 
 impl DatasetRun {
     /// A run of `per_object` grasps per object of `split` (meshes under `objects`) into `out`,
     /// with the defaults: seed 0, the annealing optimiser on 1,600 steps, 8 attempts per chunk, one
-    /// thread, the built-in hand, every object.
+    /// thread, the built-in hand, every object, the acceptance on Rapier.
     pub fn new(
         objects: impl Into<PathBuf>,
         split: impl Into<PathBuf>,
@@ -79,6 +81,7 @@ impl DatasetRun {
             skip_missing: false,
             hand: None,
             cache_dir: None,
+            engines: crate::accept::AcceptanceConfig::default().engines,
         }
     }
 }
@@ -253,10 +256,11 @@ pub fn run_synth(args: &DatasetRun, progress: &dyn Progress) -> Result<SynthSumm
         .cache_dir
         .clone()
         .unwrap_or_else(|| args.out.join(".cache"));
-    let config = JobConfig {
+    let mut config = JobConfig {
         chunk_size: args.chunk_size,
         ..JobConfig::new(args.seed, optimizer)
     };
+    config.acceptance.engines = args.engines.clone();
     let hand = load_synth_hand(args.hand.as_deref())?;
     let job = SynthJob::new(config, hand, &args.out, &cache)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -378,6 +382,10 @@ pub fn command_line(a: &DatasetRun) -> String {
     }
     if let Some(h) = &a.hand {
         s += &format!(" --hand {}", h.display());
+    }
+    if a.engines != crate::accept::AcceptanceConfig::default().engines {
+        let names: Vec<&str> = a.engines.iter().map(|e| e.name()).collect();
+        s += &format!(" --engine {}", names.join(","));
     }
     s
 }

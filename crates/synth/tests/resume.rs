@@ -47,12 +47,12 @@ fn resume_after_interruption_equals_uninterrupted_run() {
             .build()
             .unwrap()
     };
-    let a = SynthJob::new(config, hand.clone(), &full, &cache).unwrap();
+    let a = SynthJob::new(config.clone(), hand.clone(), &full, &cache).unwrap();
     let pa = pool(2)
         .install(|| a.run_object(&task, true, |_| {}))
         .unwrap();
     assert!(pa.complete && pa.chunks >= 2);
-    let b = SynthJob::new(config, hand.clone(), &cut, &cache).unwrap();
+    let b = SynthJob::new(config.clone(), hand.clone(), &cut, &cache).unwrap();
     pool(1)
         .install(|| b.run_object(&task, true, |_| {}))
         .unwrap();

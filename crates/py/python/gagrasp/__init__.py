@@ -15,6 +15,7 @@ from gagrasp._errors import GagraspError, InvalidInputError
 from gagrasp._gagrasp import (
     Model,
     __version__,
+    engines,
     evaluate,
     hand_points,
     load_grasps,
@@ -28,6 +29,7 @@ __all__ = [
     "InvalidInputError",
     "Model",
     "__version__",
+    "engines",
     "evaluate",
     "hand_points",
     "load_grasps",

@@ -73,6 +73,10 @@ class Model:
 def sampler_defaults() -> Dict[str, Any]:
     """``Model.sample``'s options with their defaults (those of ``gagrasp sample``)."""
 
+def engines() -> List[str]:
+    """The physics engines ``evaluate`` can use in this build: "rapier", and "mujoco" when the
+    module was built with the ``mujoco`` feature."""
+
 def evaluate(
     grasps: Union[ArrayLike, PathLike],
     mesh: Optional[PathLike] = None,
@@ -83,13 +87,16 @@ def evaluate(
     max_penetration_mm: Optional[float] = None,
     hand: Optional[PathLike] = None,
     cache_dir: Optional[PathLike] = None,
+    engine: Optional[str] = None,
 ) -> Dict[str, Any]:
     """Scores grasps (an ``(n, 33)`` array or a grasp file .json/.npz/.npy/.pt) on the object
     ``mesh`` under ``protocol`` ("isaac" or "strict"): six pushes each. Returns the report
     ``gagrasp eval --json`` writes, as a dict: ``success_rate``, ``clean_success_rate`` (success
     with the hand at most ``max_penetration_mm`` inside), ``diversity_rad``, ``penetration_mm``,
     ``contacts``, ``errors``, ``per_object`` and ``per_grasp``. ``objects`` is a MultiDex objects
-    folder for files that name their objects; the other options are ``gagrasp eval``'s.
+    folder for files that name their objects; ``engine`` is "rapier" (the default) or "mujoco"
+    (a module built with the ``mujoco`` feature; otherwise InvalidInputError); the other options
+    are ``gagrasp eval``'s.
 
     Warns (UserWarning) when some grasps could not be evaluated."""
 
