@@ -65,6 +65,12 @@ impl BaselineTrainer {
         hand: &HandModel,
     ) -> Result<Self> {
         cfg.validate()?;
+        if cfg.clean_loss.is_some() {
+            return Err(BaselineError::config(
+                "training",
+                "the baselines train on the epsilon objective only (no clean-grasp loss)",
+            ));
+        }
         if dataset.normaliser.joints() != arch.joints() || hand.dof() != arch.joints() {
             return Err(BaselineError::config(
                 "training",
@@ -243,6 +249,7 @@ impl BaselineTrainer {
             lr,
             grad_norm: norm,
             seconds: start.elapsed().as_secs_f64(),
+            clean: None,
         };
         self.rows.push(format!(
             "{},{},{},{},{}",

@@ -67,6 +67,11 @@ pub struct TrainArgs {
     lr: Option<f64>,
     #[arg(long, help = new_or_resumed("Updates between checkpoints (0: only at the end)", train_defaults().checkpoint_every))]
     checkpoint_every: Option<usize>,
+    /// Add the loss on the predicted clean grasp with weight LAMBDA: the synthesis energy
+    /// (contact distance, penetration, self-penetration, joint limits) of x0_hat through the
+    /// hand's kinematics, weighted by alpha_bar_t. New runs: off; a resumed run keeps its own.
+    #[arg(long, value_name = "LAMBDA")]
+    clean_loss: Option<f64>,
 }
 
 impl TrainArgs {
@@ -92,6 +97,7 @@ impl TrainArgs {
             grasps_per_object: self.grasps_per_object.unwrap_or(base.grasps_per_object),
             lr: self.lr.unwrap_or(base.lr),
             checkpoint_every: self.checkpoint_every.unwrap_or(base.checkpoint_every),
+            clean_loss: self.clean_loss.or(base.clean_loss),
             ..base
         })
     }

@@ -36,8 +36,11 @@ impl model::progress::TrainObserver for TrainBar {
         self.mean = Some(m);
         if let Some(bar) = &self.bar {
             bar.set_position(r.step as u64);
+            let clean = r.clean.map_or_else(String::new, |c| {
+                format!(" x0 depth {:.1} mm", 1e3 * c.penetration)
+            });
             bar.set_message(format!(
-                "loss {:.4} (avg {m:.4}) lr {:.2e} |g| {:.3} {:.2} s/step",
+                "loss {:.4} (avg {m:.4}) lr {:.2e} |g| {:.3} {:.2} s/step{clean}",
                 r.loss, r.lr, r.grad_norm, r.seconds
             ));
         }

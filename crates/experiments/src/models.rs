@@ -226,22 +226,25 @@ impl ModelStore {
 
     /// How this store trains the GAGrasp model on `fraction` of the data (from scratch; set
     /// `resume` to continue): the main checkpoint's choices (keypoints, surface features, noise
-    /// schedule) at the store's size, seed and update count, checkpointing every
+    /// schedule, clean-grasp loss) at the store's size, seed and update count, checkpointing every
     /// [`RESUME_EVERY`] updates.
     pub fn gagrasp_train_job(&self, fraction: f64) -> TrainJob {
         let main = model::Checkpoint::open(&self.gagrasp_checkpoint)
             .ok()
-            .map(|c| c.meta.model);
+            .map(|c| c.meta);
         TrainJob {
             seed: self.seed,
             fraction,
             meshes: Some(self.meshes.clone()),
             steps: self.steps,
             size: self.gagrasp_size,
-            keypoints: main.as_ref().is_some_and(|m| m.keypoints),
-            surface: main.as_ref().is_some_and(|m| m.surface),
+            keypoints: main.as_ref().is_some_and(|m| m.model.keypoints),
+            surface: main.as_ref().is_some_and(|m| m.model.surface),
+            clean_loss: main
+                .as_ref()
+                .and_then(|m| m.train.clean_loss.map(|c| c.weight)),
             schedule: main.map_or(model::ScheduleKind::Linear, |m| {
-                model::ScheduleKind::of(m.diffusion.betas)
+                model::ScheduleKind::of(m.model.diffusion.betas)
             }),
             checkpoint_every: RESUME_EVERY,
             ..TrainJob::new(

@@ -1,6 +1,7 @@
 //! `ModelConfig`: the network's widths and depths and the diffusion settings, saved as JSON with
 //! every checkpoint.
 
+use crate::clean_loss::CleanLossConfig;
 use crate::ddpm::{Ddpm, ReverseVariance};
 use crate::error::{ModelError, Result};
 use crate::optim::{AdamWConfig, LrSchedule};
@@ -289,6 +290,9 @@ pub struct TrainConfig {
     pub ema_decay: f64,
     /// Updates between checkpoints (0: only at the end).
     pub checkpoint_every: usize,
+    /// The loss on the predicted clean grasp ([`crate::clean_loss`]); `None`: epsilon only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clean_loss: Option<CleanLossConfig>,
 }
 
 impl TrainConfig {
@@ -310,6 +314,7 @@ impl TrainConfig {
             clip: 1.0,
             ema_decay: 0.999,
             checkpoint_every: 500,
+            clean_loss: None,
         }
     }
 
@@ -327,6 +332,9 @@ impl TrainConfig {
                 "training config",
                 format!("lr {} / clip {} out of range", self.lr.peak, self.clip),
             ));
+        }
+        if let Some(c) = &self.clean_loss {
+            c.validate()?;
         }
         if !(0.0..1.0).contains(&self.ema_decay) {
             return Err(ModelError::config(

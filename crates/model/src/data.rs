@@ -337,6 +337,18 @@ pub fn dataset_warnings(dir: &Path) -> Result<Vec<String>> {
     Ok(out)
 }
 
+/// The meshes of dataset `dir`: `meshes` when given, else `dir/meshes`, else the shared MultiDex
+/// objects.
+pub fn meshes_dir(dir: &Path, meshes: Option<&Path>) -> PathBuf {
+    match meshes {
+        Some(m) => m.to_path_buf(),
+        None if dir.join("meshes").is_dir() => dir.join("meshes"),
+        None => geom::shared_data_dir()
+            .map(|d| d.join("multidex").join("objects"))
+            .unwrap_or_else(|| dir.join("meshes")),
+    }
+}
+
 /// Reads a dataset directory and groups its grasps by object (name order), sampling each object's
 /// cloud from `meshes`: by default `dir/meshes`, else the shared MultiDex objects.
 ///
@@ -408,13 +420,7 @@ pub fn load_selection(
             ),
         ));
     }
-    let meshes = match meshes {
-        Some(m) => m.to_path_buf(),
-        None if dir.join("meshes").is_dir() => dir.join("meshes"),
-        None => geom::shared_data_dir()
-            .map(|d| d.join("multidex").join("objects"))
-            .unwrap_or_else(|| dir.join("meshes")),
-    };
+    let meshes = meshes_dir(dir, meshes);
     by_object
         .into_iter()
         .map(|(name, grasps)| {

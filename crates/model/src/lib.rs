@@ -4,6 +4,7 @@
 //! * [`GraspNormaliser`]: grasps and clouds in the normalised centroid frame;
 //! * [`GraspEmbedding`], [`ObjectEncoder`], [`GraspDenoiser`]: the SE(3)-equivariant epsilon
 //!   network (GATr encoder with down-sampling run once per object, cross-attention decoder);
+//! * [`CleanGraspLoss`]: the synthesis energy of the predicted clean grasp, a training loss;
 //! * [`Trainer`]: grouped-by-object batches, AdamW with warm-up + cosine, EMA, gradient clipping,
 //!   metrics CSV, atomic checkpoints and exact resume;
 //! * [`Sampler`]: ancestral or DDIM sampling with physics guidance through the [`Guidance`] trait;
@@ -14,6 +15,7 @@
 //! * [`shipped`]: the shipped checkpoint, found from any folder.
 
 pub mod checkpoint;
+pub mod clean_loss;
 pub mod config;
 pub mod data;
 pub mod ddpm;
@@ -34,6 +36,7 @@ pub mod shipped;
 pub mod trainer;
 
 pub use checkpoint::Checkpoint;
+pub use clean_loss::{CleanGraspLoss, CleanLossConfig};
 pub use config::{DiffusionConfig, ModelConfig, ModelSize, ScheduleKind};
 pub use data::{GraspDataset, ObjectGrasps};
 pub use ddpm::{Ddpm, ReverseStep, ReverseVariance, SamplingMethod};

@@ -180,18 +180,18 @@ impl GraspNormaliser {
 
     /// `x` to `g` in the centroid frame (translation relative to `c`, metres), with `R o` from the
     /// raw columns of `x`.
-    pub fn denormalise_centred(&self, x: &[f32]) -> Vec<f64> {
+    pub fn denormalise_centred<T: Copy + Into<f64>>(&self, x: &[T]) -> Vec<f64> {
         let s = self.length_scale;
-        let r6: Vec<f64> = x[3..9].iter().map(|&v| f64::from(v)).collect();
+        let r6: Vec<f64> = x[3..9].iter().map(|&v| v.into()).collect();
         let shift = self.reference_shift(&r6);
         let mut g = Vec::with_capacity(x.len());
-        g.extend((0..3).map(|a| f64::from(x[a]) * s - shift[a]));
+        g.extend((0..3).map(|a| x[a].into() * s - shift[a]));
         g.extend(r6);
         g.extend(
             x[9..]
                 .iter()
                 .zip(self.joint_lower.iter().zip(&self.joint_upper))
-                .map(|(&v, (lo, hi))| lo + (v as f64 + 1.0) * (hi - lo) / 2.0),
+                .map(|(&v, (lo, hi))| lo + (v.into() + 1.0) * (hi - lo) / 2.0),
         );
         g
     }
@@ -231,13 +231,13 @@ impl GraspNormaliser {
     /// With `t = s x_t - o_1 a - o_2 b - o_3 (a x b)` (centroid frame):
     /// `dL/dx_t = s dL/dt`, `dL/da = dL/da|_g - o_1 dL/dt - o_3 b x dL/dt`,
     /// `dL/db = dL/db|_g - o_2 dL/dt - o_3 dL/dt x a`, joints scaled by `(hi - lo) / 2`.
-    pub fn pullback(&self, x: &[f32], grad: &[f64]) -> Vec<f64> {
+    pub fn pullback<T: Copy + Into<f64>>(&self, x: &[T], grad: &[f64]) -> Vec<f64> {
         let jac = self.jacobian_diagonal();
         let mut out: Vec<f64> = grad.iter().zip(&jac).map(|(g, j)| g * j).collect();
         let o = self.reference_offset;
         let gt = [grad[0], grad[1], grad[2]];
-        let a = [x[3], x[4], x[5]].map(f64::from);
-        let b = [x[6], x[7], x[8]].map(f64::from);
+        let a = [x[3], x[4], x[5]].map(Into::into);
+        let b = [x[6], x[7], x[8]].map(Into::into);
         let (bg, ga) = (geom::vec3::cross(b, gt), geom::vec3::cross(gt, a));
         for i in 0..3 {
             out[3 + i] -= o[0] * gt[i] + o[2] * bg[i];

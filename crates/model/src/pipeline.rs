@@ -2,9 +2,11 @@
 //! in, typed results out (the binary parses the command line and prints).
 
 use crate::checkpoint::{sorted_params, Checkpoint};
+use crate::clean_loss::{CleanGraspLoss, CleanLossConfig};
 use crate::config::{ModelConfig, ModelSize, ScheduleKind};
 use crate::data::{
-    cloud_diagonal, load_selection, object_cloud, DataSelection, GraspDataset, SplitPart,
+    cloud_diagonal, find_mesh, load_selection, meshes_dir, object_cloud, DataSelection,
+    GraspDataset, SplitPart,
 };
 use crate::denoiser::GraspDenoiser;
 use crate::error::{ModelError, Result};
@@ -50,6 +52,9 @@ pub struct TrainJob {
     /// Peak learning rate.
     pub lr: f64,
     pub checkpoint_every: usize,
+    /// The weight `lambda` of the loss on the predicted clean grasp ([`crate::clean_loss`]);
+    /// `None`: the epsilon objective alone.
+    pub clean_loss: Option<f64>,
 }
 
 impl TrainJob {
@@ -76,6 +81,7 @@ impl TrainJob {
             grasps_per_object: train.grasps_per_object,
             lr: train.lr.peak,
             checkpoint_every: train.checkpoint_every,
+            clean_loss: train.clean_loss.map(|c| c.weight),
         }
     }
 
@@ -101,6 +107,7 @@ impl TrainJob {
             grasps_per_object: train.grasps_per_object,
             lr: train.lr.peak,
             checkpoint_every: train.checkpoint_every,
+            clean_loss: train.clean_loss.map(|c| c.weight),
             ..TrainJob::new(data, out)
         })
     }
@@ -155,6 +162,11 @@ impl TrainJob {
                 train.grasps_per_object.to_string(),
             ),
             ("--lr", self.lr.to_string(), train.lr.peak.to_string()),
+            (
+                "--clean-loss",
+                format!("{:?}", self.clean_loss),
+                format!("{:?}", train.clean_loss.map(|c| c.weight)),
+            ),
         ];
         if let Some((flag, a, t)) = settings.into_iter().find(|(_, a, t)| a != t) {
             return Err(differs(flag, a, t));
@@ -265,7 +277,8 @@ pub fn trainer(args: &TrainJob) -> Result<Trainer> {
         args.check_resume(&ckpt)?;
         let raw = load(ckpt.meta.model.cloud_points, args.seed)?;
         let dataset = GraspDataset::new(&raw, ckpt.meta.normaliser.clone())?;
-        Trainer::resume(&ckpt, dataset, hand.clone(), Some(args.steps))
+        let trainer = Trainer::resume(&ckpt, dataset, hand.clone(), Some(args.steps))?;
+        with_clean_loss(trainer, args, &hand)
     } else {
         if Checkpoint::open(&args.out).is_ok() {
             return Err(ModelError::config(
@@ -285,8 +298,26 @@ pub fn trainer(args: &TrainJob) -> Result<Trainer> {
         tc.grasps_per_object = args.grasps_per_object;
         tc.lr.peak = args.lr;
         tc.checkpoint_every = args.checkpoint_every;
-        Trainer::new(&cfg, tc, dataset, hand.clone())
+        tc.clean_loss = args.clean_loss.map(CleanLossConfig::new);
+        with_clean_loss(Trainer::new(&cfg, tc, dataset, hand.clone())?, args, &hand)
     }
+}
+
+/// `trainer` with its clean-grasp loss's object surfaces, when its configuration asks for that
+/// loss: each dataset object's mesh, found as the data loader found it.
+fn with_clean_loss(mut trainer: Trainer, args: &TrainJob, hand: &HandModel) -> Result<Trainer> {
+    let Some(config) = trainer.config().clean_loss else {
+        return Ok(trainer);
+    };
+    let dir = meshes_dir(&args.data, args.meshes.as_deref());
+    let meshes = trainer
+        .dataset()
+        .objects
+        .iter()
+        .map(|o| Ok(geom::load_mesh(find_mesh(&dir, &o.name)?)?))
+        .collect::<Result<Vec<_>>>()?;
+    trainer.set_clean_loss(CleanGraspLoss::new(config, hand, &meshes)?)?;
+    Ok(trainer)
 }
 
 fn trainer_data_size(t: &Trainer) -> (usize, usize) {

@@ -48,4 +48,19 @@ pub struct StepReport {
     pub grad_norm: f64,
     /// Wall time of the update.
     pub seconds: f64,
+    /// The clean-grasp loss's figures, when training with it.
+    pub clean: Option<CleanStepReport>,
+}
+
+/// One update's clean-grasp loss ([`crate::clean_loss`]): means over the grasps it evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CleanStepReport {
+    /// `L_clean`.
+    pub loss: f64,
+    /// Mean energy of the clean estimates.
+    pub energy: f64,
+    /// Mean deepest hand point inside the object at the clean estimates (m).
+    pub penetration: f64,
+    /// Clean estimates left out for a non-finite energy.
+    pub skipped: usize,
 }

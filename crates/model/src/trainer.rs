@@ -5,13 +5,16 @@
 //! and the decoder on that object's grasps, and minimises
 //! `L = mean |eps_theta(sqrt(alpha_bar_t) x_0 + sqrt(1 - alpha_bar_t) eps, O, t) - eps|^2`
 //! with AdamW, warm-up + cosine learning rate, global-norm clipping and EMA weights. The objects
-//! of a batch are forward- and back-propagated side by side ([`crate::sum_gradients`]).
+//! of a batch are forward- and back-propagated side by side ([`crate::sum_gradients`]). With
+//! `clean_loss` in the configuration, the loss on the predicted clean grasp
+//! ([`crate::clean_loss`]) is added; its object surfaces come with [`Trainer::set_clean_loss`].
 //!
 //! Determinism: the parameters come from `seed`; update `k` draws its batch from ChaCha8 seeded
 //! with `seed` on stream `k + 1`, so the batches depend only on `(seed, k)` and a resumed run
 //! replays exactly the updates an uninterrupted run would make.
 
 use crate::checkpoint::{self, sorted_params, Checkpoint, CheckpointMeta, TrainingState};
+use crate::clean_loss::{CleanGraspLoss, CleanLossInput, CleanLossTerms};
 use crate::config::ModelConfig;
 pub use crate::config::TrainConfig;
 use crate::data::GraspDataset;
@@ -21,8 +24,8 @@ use crate::error::{ModelError, Result};
 use crate::normalise::grasp_len;
 use crate::optim::{AdamW, Ema};
 use crate::parallel::sum_gradients;
-pub use crate::progress::StepReport;
 use crate::progress::TrainObserver;
+pub use crate::progress::{CleanStepReport, StepReport};
 use candle_core::{DType, Device, Tensor};
 use gatr::ParamStore;
 use hand::HandModel;
@@ -34,7 +37,8 @@ use std::time::Instant;
 
 /// The metrics CSV's name in the output directory.
 pub const METRICS_FILE: &str = "metrics.csv";
-const METRICS_HEADER: &str = "step,loss,lr,grad_norm,seconds";
+const METRICS_HEADER: &str =
+    "step,loss,lr,grad_norm,seconds,clean_loss,clean_energy,clean_penetration_mm";
 
 /// The random generator of update `k` (ChaCha8 seeded with `cfg.seed`, stream `k + 1`) and the
 /// batch's `min(objects_per_batch, n_objects)` distinct objects, drawn from it by a partial
@@ -84,6 +88,7 @@ pub struct Trainer {
     opt: AdamW,
     ema: Ema,
     hand: Arc<HandModel>,
+    clean: Option<CleanGraspLoss>,
 }
 
 impl Trainer {
@@ -121,7 +126,35 @@ impl Trainer {
             opt,
             ema,
             hand,
+            clean: None,
         })
+    }
+
+    /// Gives the clean-grasp loss its object surfaces (one target per dataset object, in its
+    /// order); the configuration must ask for the loss, with the same settings.
+    pub fn set_clean_loss(&mut self, loss: CleanGraspLoss) -> Result<()> {
+        if self.cfg.clean_loss.as_ref() != Some(loss.config()) {
+            return Err(ModelError::config(
+                "clean-grasp loss",
+                format!(
+                    "the training configuration asks for {:?}, the loss given is {:?}",
+                    self.cfg.clean_loss,
+                    loss.config()
+                ),
+            ));
+        }
+        if loss.objects() != self.dataset.objects.len() {
+            return Err(ModelError::config(
+                "clean-grasp loss",
+                format!(
+                    "{} object surfaces for {} dataset objects",
+                    loss.objects(),
+                    self.dataset.objects.len()
+                ),
+            ));
+        }
+        self.clean = Some(loss);
+        Ok(())
     }
 
     /// Continues the run checkpointed at `ckpt` on `dataset` (normalised with the checkpoint's
@@ -249,13 +282,45 @@ impl Trainer {
     }
 
     /// One object's share of the batch loss, `sum |eps_theta - eps|^2 / count` (and its graph),
-    /// `count` being the batch's number of noise components.
-    fn object_loss(&self, draw: &ObjectDraw, count: usize) -> Result<Tensor> {
+    /// `count` being the batch's number of noise components; with the clean-grasp loss, its
+    /// gradient is added through a term of value 0 and that loss's figures are returned.
+    fn object_loss(
+        &self,
+        draw: &ObjectDraw,
+        count: usize,
+        batch_grasps: usize,
+    ) -> Result<(Tensor, Option<CleanLossTerms>)> {
         let obj = &self.dataset.objects[draw.object];
         let tokens = self.model.encode(&obj.cloud)?;
         let pred = self.model.predict_noise(&tokens, &draw.xt, &draw.t)?;
         let target = Tensor::from_vec(draw.eps.clone(), pred.shape(), &Device::Cpu)?;
-        Ok(((pred - target)?.sqr()?.sum_all()? / count as f64)?)
+        let loss = ((&pred - target)?.sqr()?.sum_all()? / count as f64)?;
+        let Some(clean) = &self.clean else {
+            return Ok((loss, None));
+        };
+        let eps: Vec<f64> = pred
+            .flatten_all()?
+            .to_vec1::<f32>()?
+            .into_iter()
+            .map(f64::from)
+            .collect();
+        let xt: Vec<f64> = draw.xt.iter().map(|&v| f64::from(v)).collect();
+        let terms = clean.terms(
+            &CleanLossInput {
+                object: draw.object,
+                centroid: obj.centroid,
+                xt: &xt,
+                t: &draw.t,
+                eps: &eps,
+                batch_grasps,
+            },
+            &self.dataset.normaliser,
+            &self.ddpm,
+        )?;
+        let c: Vec<f32> = terms.cotangent.iter().map(|&v| v as f32).collect();
+        let c = Tensor::from_vec(c, pred.shape(), &Device::Cpu)?;
+        let surrogate = ((&pred - pred.detach())? * c)?.sum_all()?;
+        Ok(((loss + surrogate)?, Some(terms)))
     }
 
     /// One optimiser update.
@@ -267,9 +332,17 @@ impl Trainer {
         if count == 0 {
             return Err(ModelError::config("training", "empty batch"));
         }
-        let (value, grads, _) = sum_gradients(&batch, self.opt.params(), |d| {
-            Ok::<_, ModelError>((self.object_loss(d, count)?, ()))
+        if self.cfg.clean_loss.is_some() != self.clean.is_some() {
+            return Err(ModelError::config(
+                "clean-grasp loss",
+                "the training configuration asks for it but no object surfaces were given (Trainer::set_clean_loss)",
+            ));
+        }
+        let grasps = batch.iter().map(|d| d.t.len()).sum();
+        let (value, grads, terms) = sum_gradients(&batch, self.opt.params(), |d| {
+            self.object_loss(d, count, grasps)
         })?;
+        let clean = clean_report(&terms);
         if !value.is_finite() {
             return Err(ModelError::NonFinite {
                 what: "training loss".into(),
@@ -297,6 +370,7 @@ impl Trainer {
             lr,
             grad_norm: norm,
             seconds: start.elapsed().as_secs_f64(),
+            clean,
         })
     }
 
@@ -342,13 +416,7 @@ impl Trainer {
         let mut last_dir = None;
         while self.step() < self.cfg.steps {
             let r = self.train_step()?;
-            append_line(
-                &metrics,
-                &format!(
-                    "{},{},{},{},{}",
-                    r.step, r.loss, r.lr, r.grad_norm, r.seconds
-                ),
-            )?;
+            append_line(&metrics, &metrics_row(&r))?;
             observer.step(&r);
             losses.push(r.loss);
             seconds += r.seconds;
@@ -393,6 +461,33 @@ impl Trainer {
         geom::write_atomic(path, text.as_bytes())?;
         Ok(())
     }
+}
+
+/// The clean-grasp loss's figures over an update's objects (`None` without the loss).
+fn clean_report(parts: &[Option<CleanLossTerms>]) -> Option<CleanStepReport> {
+    let parts: Vec<&CleanLossTerms> = parts.iter().flatten().collect();
+    if parts.is_empty() {
+        return None;
+    }
+    let evaluated = parts.iter().map(|p| p.evaluated).sum::<usize>().max(1) as f64;
+    Some(CleanStepReport {
+        loss: parts.iter().map(|p| p.loss).sum(),
+        energy: parts.iter().map(|p| p.energy_sum).sum::<f64>() / evaluated,
+        penetration: parts.iter().map(|p| p.penetration_sum).sum::<f64>() / evaluated,
+        skipped: parts.iter().map(|p| p.skipped).sum(),
+    })
+}
+
+/// A metrics row ([`METRICS_HEADER`]; the clean-grasp columns empty without that loss).
+fn metrics_row(r: &StepReport) -> String {
+    let clean = r.clean.map_or_else(
+        || ",,".to_string(),
+        |c| format!("{},{},{}", c.loss, c.energy, 1e3 * c.penetration),
+    );
+    format!(
+        "{},{},{},{},{},{clean}",
+        r.step, r.loss, r.lr, r.grad_norm, r.seconds
+    )
 }
 
 fn append_line(path: &Path, line: &str) -> Result<()> {

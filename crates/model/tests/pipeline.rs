@@ -111,6 +111,13 @@ fn train_resume_and_sample_through_the_pipeline() {
                 ..resumed.clone()
             },
         ),
+        (
+            "--clean-loss",
+            TrainJob {
+                clean_loss: Some(0.01),
+                ..resumed.clone()
+            },
+        ),
     ] {
         let err = run_train(&changed, &mut Silent).unwrap_err();
         assert!(err.to_string().contains(flag), "{flag}: {err}");
@@ -226,6 +233,54 @@ fn bad_data_directories_are_typed_errors() {
     let err = run_train(&args(&corrupt, &out, 1, false), &mut Silent).unwrap_err();
     assert!(matches!(err, ModelError::Hand(_)), "{err}");
     for d in [out, empty, no_mesh, corrupt] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+/// A run with the clean-grasp loss finds its object's mesh, records the loss in its checkpoint
+/// and reports it, new and resumed.
+#[test]
+fn a_run_with_the_clean_grasp_loss_trains_and_resumes() {
+    let data = tmp("clean-data");
+    write_box_data(&data);
+    let out = tmp("clean-out");
+    let job = |steps: usize, resume: bool| TrainJob {
+        clean_loss: Some(0.01),
+        ..args(&data, &out, steps, resume)
+    };
+    let first = run_train(&job(2, false), &mut Silent).unwrap();
+    assert_eq!(first.summary.last_step, 2);
+    let ckpt = model::Checkpoint::open(&out).unwrap();
+    assert_eq!(ckpt.meta.train.clean_loss.map(|c| c.weight), Some(0.01));
+    assert_eq!(
+        TrainJob::resuming(&data, &out).unwrap().clean_loss,
+        Some(0.01)
+    );
+    let more = run_train(&job(3, true), &mut Silent).unwrap();
+    assert_eq!((more.summary.first_step, more.summary.last_step), (2, 3));
+    let csv = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4, "{csv}");
+    assert!(csv.lines().skip(1).all(|l| !l.ends_with(",,")), "{csv}");
+    // without the meshes the run is refused before it trains
+    let bare = tmp("clean-bare");
+    std::fs::create_dir_all(&bare).unwrap();
+    for f in std::fs::read_dir(&data).unwrap().flatten() {
+        if f.path().is_file() {
+            std::fs::copy(f.path(), bare.join(f.file_name())).unwrap();
+        }
+    }
+    let elsewhere = tmp("clean-elsewhere");
+    let err = run_train(
+        &TrainJob {
+            clean_loss: Some(0.01),
+            meshes: Some(bare.join("no-meshes")),
+            ..args(&bare, &elsewhere, 2, false)
+        },
+        &mut Silent,
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("no-meshes"), "{err}");
+    for d in [data, out, bare, elsewhere] {
         let _ = std::fs::remove_dir_all(d);
     }
 }
