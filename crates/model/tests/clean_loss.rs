@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{hand, normaliser, rng, rotation, tiny_raw};
+use common::{hand, normaliser, rng, rotation, tiny_dataset, tiny_train_config};
 use model::checkpoint::{Checkpoint, MODEL_FILE};
 use model::clean_loss::{CleanGraspLoss, CleanLossConfig, CleanLossInput};
 use model::progress::Silent;
@@ -122,18 +122,14 @@ fn a_hand_inside_the_object_is_penalised_and_one_far_away_is_not_inside() {
 }
 
 fn dataset() -> GraspDataset {
-    let raw = tiny_raw(1, 2, 5, 64);
-    let norm = GraspDataset::fit_normaliser(&raw, hand().limits()).unwrap();
-    GraspDataset::new(&raw, norm).unwrap()
+    tiny_dataset(2, 5)
 }
 
 fn config(steps: usize) -> TrainConfig {
-    let mut c = TrainConfig::new(9, steps);
-    c.objects_per_batch = 2;
-    c.grasps_per_object = 4;
-    c.checkpoint_every = 2;
-    c.clean_loss = Some(CleanLossConfig::new(0.01));
-    c
+    TrainConfig {
+        clean_loss: Some(CleanLossConfig::new(0.01)),
+        ..tiny_train_config(steps)
+    }
 }
 
 fn surfaces() -> CleanGraspLoss {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{hand, tiny_raw};
+use common::{hand, tiny_dataset as dataset, tiny_raw, tiny_train_config as config};
 use hand::GraspSet;
 use model::checkpoint::{Checkpoint, MODEL_FILE};
 use model::pipeline::load_denoiser;
@@ -16,20 +16,6 @@ fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("model-test-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
-}
-
-fn dataset(objects: usize, grasps: usize) -> GraspDataset {
-    let raw = tiny_raw(1, objects, grasps, 64);
-    let norm = GraspDataset::fit_normaliser(&raw, hand().limits()).unwrap();
-    GraspDataset::new(&raw, norm).unwrap()
-}
-
-fn config(steps: usize) -> TrainConfig {
-    let mut c = TrainConfig::new(9, steps);
-    c.objects_per_batch = 2;
-    c.grasps_per_object = 4;
-    c.checkpoint_every = 2;
-    c
 }
 
 #[test]

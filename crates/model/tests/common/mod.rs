@@ -107,3 +107,20 @@ pub fn move_grasp(u: &pga::Versor<f64>, g: &[f64]) -> Vec<f64> {
     out[6..9].copy_from_slice(&u.apply_direction([g[6], g[7], g[8]]));
     out
 }
+
+/// [`tiny_raw`]'s objects (seed 1, 64-point clouds) as a dataset with its fitted normaliser.
+pub fn tiny_dataset(objects: usize, grasps: usize) -> model::GraspDataset {
+    let raw = tiny_raw(1, objects, grasps, 64);
+    let norm = model::GraspDataset::fit_normaliser(&raw, hand().limits()).unwrap();
+    model::GraspDataset::new(&raw, norm).unwrap()
+}
+
+/// A training configuration for tiny runs: seed 9, batches of 2 objects x 4 grasps, a
+/// checkpoint every 2 updates.
+pub fn tiny_train_config(steps: usize) -> model::TrainConfig {
+    let mut c = model::TrainConfig::new(9, steps);
+    c.objects_per_batch = 2;
+    c.grasps_per_object = 4;
+    c.checkpoint_every = 2;
+    c
+}
