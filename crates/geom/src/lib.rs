@@ -32,7 +32,7 @@ pub use knn::{knn, KnnIndex};
 pub use mass::{symmetric_eigen, MassProperties};
 pub use mesh::{Aabb, DegeneratePolicy, Mesh, MeshReport, MeshValidation, Watertightness};
 pub use mesh_io::{load_mesh, load_mesh_with, parse_stl, write_binary_stl};
-pub use mesh_query::{ClosestPoint, MeshQuery, SignedDistance};
+pub use mesh_query::{ClosestPoint, MeshQuery, NearestHint, SignedDistance};
 pub use output_lock::OutputLock;
 pub use point_cloud::{load_point_cloud, single_view_cloud, PointCloud, MIN_CLOUD_POINTS};
 pub use sampling::{sample_surface, SurfaceSamples, DEFAULT_OBJECT_POINTS};

@@ -51,6 +51,10 @@ pub struct SignedDistance {
     pub closest: Vec3,
 }
 
+/// The triangle nearest a sweep's last query ([`MeshQuery::closest_point_hinted`]); empty at first.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NearestHint(Option<u32>);
+
 /// A mesh with a BVH for exact distance and inside/outside queries. Thread-safe for concurrent queries.
 #[derive(Debug, Clone)]
 pub struct MeshQuery {
@@ -87,8 +91,27 @@ impl MeshQuery {
 
     /// The closest point of the surface to `p` (exact).
     pub fn closest_point(&self, p: Vec3) -> ClosestPoint {
+        self.closest_point_hinted(p, &mut NearestHint::default())
+    }
+
+    /// [`Self::closest_point`], its search bounded from the start by the distance to the triangle
+    /// nearest the previous query of `hint`, which it then remembers: a sweep over neighbouring
+    /// points (a grid row) prunes most of the hierarchy. The minimum is the same (exactly: the
+    /// same triangle's distance by the same arithmetic, or an equal one on a tie).
+    pub fn closest_point_hinted(&self, p: Vec3, hint: &mut NearestHint) -> ClosestPoint {
         let mut best_d2 = f64::INFINITY;
         let mut best = (p, 0usize);
+        if let Some(t) = hint
+            .0
+            .map(|t| t as usize)
+            .filter(|&t| t < self.corners.len())
+        {
+            let [a, b, c] = self.corners[t];
+            let q = closest_point_on_triangle(p, a, b, c);
+            let e = sub(p, q);
+            best_d2 = dot(e, e);
+            best = (q, t);
+        }
         let mut stack = Vec::with_capacity(64);
         stack.push((0usize, self.nodes[0].bounds.distance_squared(p)));
         while let Some((i, d2)) = stack.pop() {
@@ -122,6 +145,7 @@ impl MeshQuery {
                 }
             }
         }
+        hint.0 = Some(best.1 as u32);
         ClosestPoint {
             point: best.0,
             distance: best_d2.sqrt(),
@@ -166,7 +190,12 @@ impl MeshQuery {
 
     /// Exact signed distance (negative inside) with its gradient.
     pub fn signed_distance(&self, p: Vec3) -> SignedDistance {
-        let cp = self.closest_point(p);
+        self.signed_distance_hinted(p, &mut NearestHint::default())
+    }
+
+    /// [`Self::signed_distance`] with the closest-point search of [`Self::closest_point_hinted`].
+    pub fn signed_distance_hinted(&self, p: Vec3, hint: &mut NearestHint) -> SignedDistance {
+        let cp = self.closest_point_hinted(p, hint);
         let sign = if self.is_inside(p) { -1.0 } else { 1.0 };
         let gradient = if cp.distance > 1e-12 {
             scale(sub(p, cp.point), sign / cp.distance)

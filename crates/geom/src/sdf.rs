@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::error::{GeomError, Result};
 use crate::mesh::Mesh;
-use crate::mesh_query::MeshQuery;
+use crate::mesh_query::{MeshQuery, NearestHint};
 use crate::vec3::{norm, sub, Vec3};
 
 /// How the grid is laid out around the mesh.
@@ -94,13 +94,14 @@ impl SignedDistanceField {
             .enumerate()
             .for_each(|(row, out)| {
                 let (j, k) = (row % dims[1], row / dims[1]);
+                let mut hint = NearestHint::default();
                 for (i, v) in out.iter_mut().enumerate() {
                     let p = [
                         origin[0] + spacing * i as f64,
                         origin[1] + spacing * j as f64,
                         origin[2] + spacing * k as f64,
                     ];
-                    *v = query.signed_distance(p).distance as f32;
+                    *v = query.signed_distance_hinted(p, &mut hint).distance as f32;
                 }
             });
         Ok(SignedDistanceField {

@@ -269,3 +269,43 @@ fn cache_round_trip_and_corrupt_file_rebuilt() {
     )
     .is_err());
 }
+
+/// The hinted search finds exactly the distance of the unhinted one whatever the hint, and the
+/// grid (built row by row with hints) holds exactly the unhinted signed distances at its nodes.
+#[test]
+fn a_hinted_search_finds_the_same_distance() {
+    let mesh = primitives::capsule_mesh(0.03, 0.08, 24).unwrap();
+    let query = MeshQuery::new(&mesh);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut hint = geom::NearestHint::default();
+    for _ in 0..2000 {
+        let p: Vec3 = [0, 1, 2].map(|_| rng.random_range(-0.12..0.12));
+        let plain = query.closest_point(p);
+        let hinted = query.closest_point_hinted(p, &mut hint);
+        assert_eq!(plain.distance.to_bits(), hinted.distance.to_bits(), "{p:?}");
+        // a hint from a point elsewhere
+        let _ =
+            query.closest_point_hinted([0, 1, 2].map(|_| rng.random_range(-0.2..0.2)), &mut hint);
+    }
+    let options = SdfOptions {
+        resolution: 20,
+        padding: 0.02,
+    };
+    let grid = SignedDistanceField::build(&mesh, &options).unwrap();
+    let [nx, ny, nz] = grid.dims();
+    let (o, h) = (grid.origin(), grid.spacing());
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = [
+                    o[0] + h * i as f64,
+                    o[1] + h * j as f64,
+                    o[2] + h * k as f64,
+                ];
+                let want = query.signed_distance(p).distance as f32;
+                let got = grid.values()[i + nx * (j + ny * k)];
+                assert_eq!(want.to_bits(), got.to_bits(), "node {i} {j} {k}");
+            }
+        }
+    }
+}

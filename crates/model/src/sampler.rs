@@ -219,6 +219,11 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
                 )
                 .into());
             }
+            let eps = if ddpm.schedule().noises_fully() {
+                clipped_noise(ddpm, &x, t, &eps, d)
+            } else {
+                eps
+            };
             let next = timesteps.get(k + 1).copied();
             let mut step = ddpm.reverse_step(opts.method, &x, t, next, &eps);
             if let Some(g) = guide.filter(|_| opts.guidance_last.is_none_or(|last| t < last)) {
@@ -252,6 +257,40 @@ pub fn sample_grasps_with_noise<E: From<ModelError>>(
         }
     }
     Ok(out)
+}
+
+/// Largest norm of a clean estimate's normalised translation: 6 length scales (15.6 cm from the
+/// centroid at the shipped model's scale; the fitted scale gives the training grasps a mean square
+/// of 1 per component).
+pub const X0_TRANSLATION_BOUND: f64 = 6.0;
+
+/// Clips one normalised clean estimate `[t 3, r6 6, q n]` to where grasps live, with operations that
+/// commute with rotations: the translation to norm [`X0_TRANSLATION_BOUND`], each rotation column
+/// to norm 1, each joint to its limits `[-1, 1]` (DDPM's clip of `x0_hat` to the data's range).
+pub fn clip_clean_estimate(x0: &mut [f32]) {
+    let clip_norm = |v: &mut [f32], bound: f64| {
+        let n = v.iter().map(|&c| f64::from(c).powi(2)).sum::<f64>().sqrt();
+        if n > bound {
+            v.iter_mut()
+                .for_each(|c| *c = (f64::from(*c) * bound / n) as f32);
+        }
+    };
+    clip_norm(&mut x0[..3], X0_TRANSLATION_BOUND);
+    clip_norm(&mut x0[3..6], 1.0);
+    clip_norm(&mut x0[6..9], 1.0);
+    x0[9..].iter_mut().for_each(|q| *q = q.clamp(-1.0, 1.0));
+}
+
+/// The noise estimate that corresponds to the clipped clean estimate of `eps` at `x_t`:
+/// `eps' = (x_t - sqrt(abar_t) clip(x0_hat)) / sqrt(1 - abar_t)`.
+fn clipped_noise(ddpm: &Ddpm, xt: &[f32], t: usize, eps: &[f32], d: usize) -> Vec<f32> {
+    let mut x0 = ddpm.predict_x0(xt, t, eps);
+    x0.chunks_exact_mut(d).for_each(clip_clean_estimate);
+    let ab = ddpm.schedule().alpha_bar(t);
+    xt.iter()
+        .zip(&x0)
+        .map(|(&x, &c)| ((f64::from(x) - ab.sqrt() * f64::from(c)) / (1.0 - ab).sqrt()) as f32)
+        .collect()
 }
 
 /// A draw of the noise source has the length asked for.

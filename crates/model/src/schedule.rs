@@ -114,6 +114,14 @@ impl NoiseSchedule {
         self.alpha_bars[t]
     }
 
+    /// True when `x_T` keeps less than 1% of the data (`alpha_bar_{T-1} < 0.01`, the cosine
+    /// schedule): sampling then starts where training ended, and its first steps divide the
+    /// network's error by `sqrt(alpha_bar_t)`, so the sampler clips the clean estimate
+    /// ([`crate::sampler::clip_clean_estimate`]). The linear betas to 0.01 keep 60%.
+    pub fn noises_fully(&self) -> bool {
+        self.alpha_bars.last().is_some_and(|&ab| ab < 0.01)
+    }
+
     /// `alpha_bar_{t-1}`, with `alpha_bar_{-1} = 1`.
     pub fn alpha_bar_prev(&self, t: usize) -> f64 {
         if t == 0 {

@@ -242,3 +242,59 @@ fn deterministic_ddim_with_the_true_noise_walks_the_forward_marginals() {
         }
     }
 }
+
+/// The clean estimate's clip commutes with rotations, keeps grasps inside the data's range
+/// untouched, and applies only to a schedule that noises the data fully.
+#[test]
+fn the_clean_estimate_clip_is_equivariant_and_only_for_full_noise() {
+    use model::sampler::{clip_clean_estimate, X0_TRANSLATION_BOUND};
+    let rot = |m: &[[f64; 3]; 3], v: &[f32]| -> Vec<f32> {
+        (0..3)
+            .map(|i| (0..3).map(|k| m[i][k] * f64::from(v[k])).sum::<f64>() as f32)
+            .collect()
+    };
+    let m = {
+        let (c, s) = (0.6f64, 0.8f64);
+        [
+            [c, -s, 0.0],
+            [s * 0.6, c * 0.6, -0.8],
+            [s * 0.8, c * 0.8, 0.6],
+        ]
+    };
+    let mut x: Vec<f32> = vec![
+        9.0, -4.0, 2.0, 1.5, 0.2, -0.3, 0.1, 0.1, 0.05, 1.7, -0.2, -3.0,
+    ];
+    let mut turned: Vec<f32> = [rot(&m, &x[..3]), rot(&m, &x[3..6]), rot(&m, &x[6..9])].concat();
+    turned.extend_from_slice(&x[9..]);
+    clip_clean_estimate(&mut x);
+    clip_clean_estimate(&mut turned);
+    let want: Vec<f32> = [rot(&m, &x[..3]), rot(&m, &x[3..6]), rot(&m, &x[6..9])].concat();
+    for (a, b) in want.iter().zip(&turned) {
+        assert!((a - b).abs() < 1e-5, "{want:?} vs {turned:?}");
+    }
+    let n = |v: &[f32]| v.iter().map(|c| c * c).sum::<f32>().sqrt();
+    assert!((n(&x[..3]) - X0_TRANSLATION_BOUND as f32).abs() < 1e-4);
+    assert!((n(&x[3..6]) - 1.0).abs() < 1e-5);
+    assert_eq!(
+        &x[6..9],
+        &[0.1, 0.1, 0.05],
+        "a short column is left as it is"
+    );
+    assert_eq!(&x[9..], &[1.0, -0.2, -1.0]);
+    let inside = vec![
+        0.5f32, -1.0, 2.0, 0.6, 0.0, 0.8, 0.0, 1.0, 0.0, 0.3, -0.9, 1.0,
+    ];
+    let mut same = inside.clone();
+    clip_clean_estimate(&mut same);
+    assert_eq!(same, inside);
+    let linear = NoiseSchedule::new(
+        100,
+        BetaSchedule::Linear {
+            start: 1e-4,
+            end: 1e-2,
+        },
+    )
+    .unwrap();
+    let cosine = NoiseSchedule::new(100, BetaSchedule::Cosine { s: 0.008 }).unwrap();
+    assert!(!linear.noises_fully() && cosine.noises_fully());
+}
