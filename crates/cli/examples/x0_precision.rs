@@ -15,7 +15,7 @@ static A: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use anyhow::{bail, Context};
 use clap::Parser;
-use model::clean_loss::{CleanGraspLoss, CleanLossConfig, CleanLossInput};
+use model::clean_loss::{CleanGraspLoss, CleanLossConfig};
 use model::data::{find_mesh, load_selection, DataSelection, SplitPart};
 use model::{Checkpoint, GraspDataset};
 use rand::SeedableRng;
@@ -106,10 +106,26 @@ fn main() -> anyhow::Result<()> {
     println!("t\tnoise (mm)\treference error (mm)\tjoint error (rad)\tx0_hat depth (mm)\tdata depth (mm)");
     let s = norm.length_scale;
     let d = 9 + norm.joints();
+    // the deepest hand point inside the object of each grasp in `x` (flat, normalised), summed (mm)
+    let depth_sum = |object: usize, centroid: [f64; 3], x: &[f32]| -> anyhow::Result<f64> {
+        let mut sum = 0.0;
+        for g in x.chunks(d) {
+            let terms = surfaces.energy_terms(object, &norm.denormalise(g, centroid))?;
+            sum += terms.map_or(0.0, |t| 1e3 * t.max_penetration);
+        }
+        Ok(sum)
+    };
+    let mut data_depth = 0.0;
+    for (k, o) in data.objects.iter().enumerate() {
+        let x0: Vec<f32> = o.grasps.iter().flatten().copied().collect();
+        data_depth += depth_sum(k, o.centroid, &x0)?;
+    }
+    let n = data.len() as f64;
+    let data_depth = data_depth / n;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     for &t in &steps {
         let ab = ddpm.schedule().alpha_bar(t);
-        let (mut reference, mut joints, mut depth, mut data_depth, mut n) = (0.0, 0.0, 0.0, 0.0, 0);
+        let (mut reference, mut joints, mut depth) = (0.0, 0.0, 0.0);
         for (k, o) in data.objects.iter().enumerate() {
             let x0: Vec<f32> = o.grasps.iter().flatten().copied().collect();
             let eps: Vec<f32> = (0..x0.len())
@@ -135,35 +151,14 @@ fn main() -> anyhow::Result<()> {
                     .sum::<f64>()
                     / (d - 9) as f64;
             }
-            let as_f64 = |v: &[f32]| v.iter().map(|&x| f64::from(x)).collect::<Vec<f64>>();
-            let zeros = vec![0.0; x0.len()];
-            let first = vec![0; o.grasps.len()];
-            for (x, out) in [(&x0_hat, &mut depth), (&x0, &mut data_depth)] {
-                let x = as_f64(x);
-                let terms = surfaces.terms(
-                    &CleanLossInput {
-                        object: k,
-                        centroid: o.centroid,
-                        xt: &x,
-                        t: &first,
-                        eps: &zeros,
-                        batch_grasps: 1,
-                    },
-                    &norm,
-                    &ddpm,
-                )?;
-                *out += 1e3 * terms.penetration_sum;
-            }
-            n += o.grasps.len();
+            depth += depth_sum(k, o.centroid, &x0_hat)?;
         }
-        let n = n as f64;
         println!(
-            "{t}\t{:.2}\t{:.2}\t{:.4}\t{:.2}\t{:.2}",
+            "{t}\t{:.2}\t{:.2}\t{:.4}\t{:.2}\t{data_depth:.2}",
             1e3 * s * (1.0 - ab).sqrt(),
             reference / n,
             joints / n,
             depth / n,
-            data_depth / n
         );
     }
     Ok(())

@@ -101,7 +101,8 @@ pub struct CleanGraspLoss {
     config: CleanLossConfig,
     hand: SynthHand,
     targets: Vec<PolishTarget>,
-    contacts: PolishConfig,
+    /// The polish's grid and contact rule, which the loss shares.
+    polish: PolishConfig,
 }
 
 impl CleanGraspLoss {
@@ -118,7 +119,7 @@ impl CleanGraspLoss {
             config,
             hand: SynthHand::new(hand.clone())?,
             targets,
-            contacts: grid,
+            polish: grid,
         })
     }
 
@@ -139,12 +140,7 @@ impl CleanGraspLoss {
         normaliser: &GraspNormaliser,
         ddpm: &Ddpm,
     ) -> Result<CleanLossTerms> {
-        let target = self.targets.get(input.object).ok_or_else(|| {
-            ModelError::config(
-                "clean-grasp loss",
-                format!("object {} of {} targets", input.object, self.targets.len()),
-            )
-        })?;
+        let energy = self.energy(input.object)?;
         let d = normaliser.joints() + 9;
         if input.xt.len() != input.t.len() * d || input.eps.len() != input.xt.len() {
             return Err(ModelError::shape(
@@ -153,12 +149,6 @@ impl CleanGraspLoss {
                 format!("x_t {} and eps {} floats", input.xt.len(), input.eps.len()),
             ));
         }
-        let energy = GraspEnergy {
-            hand: &self.hand,
-            field: &target.field,
-            object_points: &target.surface,
-            weights: self.config.energy,
-        };
         let scale = self.config.weight / input.batch_grasps.max(1) as f64;
         let mut out = CleanLossTerms {
             loss: 0.0,
@@ -181,7 +171,7 @@ impl CleanGraspLoss {
             for (v, c) in g.iter_mut().zip(input.centroid) {
                 *v += c;
             }
-            let Some((terms, grad)) = self.energy_at(&energy, &g) else {
+            let Some((terms, grad)) = self.energy_at(&energy, &g, true) else {
                 out.skipped += 1;
                 continue;
             };
@@ -198,11 +188,43 @@ impl CleanGraspLoss {
         Ok(out)
     }
 
-    /// The energy and its gradient at `g`, `None` when either is not finite.
-    fn energy_at(&self, energy: &GraspEnergy, g: &[f64]) -> Option<(synth::EnergyTerms, Vec<f64>)> {
-        let rule = self.contacts.contact_rule;
-        let contacts = nearest_contacts(energy, g, rule, self.contacts.contacts).ok()?;
-        let (terms, grad) = energy.energy_and_gradient(g, &contacts).ok()?;
+    /// The energy's terms at grasp `g` (object frame) on object `object`, as the loss sees it;
+    /// `None` when they are not finite.
+    pub fn energy_terms(&self, object: usize, g: &[f64]) -> Result<Option<synth::EnergyTerms>> {
+        let energy = self.energy(object)?;
+        Ok(self.energy_at(&energy, g, false).map(|(terms, _)| terms))
+    }
+
+    /// The energy on object `object`.
+    fn energy(&self, object: usize) -> Result<GraspEnergy<'_>> {
+        let target = self.targets.get(object).ok_or_else(|| {
+            ModelError::config(
+                "clean-grasp loss",
+                format!("object {object} of {} targets", self.targets.len()),
+            )
+        })?;
+        Ok(GraspEnergy {
+            hand: &self.hand,
+            field: &target.field,
+            object_points: &target.surface,
+            weights: self.config.energy,
+        })
+    }
+
+    /// The energy (and with `want_grad` its gradient) at `g`, `None` when not finite.
+    fn energy_at(
+        &self,
+        energy: &GraspEnergy,
+        g: &[f64],
+        want_grad: bool,
+    ) -> Option<(synth::EnergyTerms, Vec<f64>)> {
+        let rule = self.polish.contact_rule;
+        let contacts = nearest_contacts(energy, g, rule, self.polish.contacts).ok()?;
+        let (terms, grad) = if want_grad {
+            energy.energy_and_gradient(g, &contacts).ok()?
+        } else {
+            (energy.energy(g, &contacts).ok()?, Vec::new())
+        };
         (terms.total.is_finite() && grad.iter().all(|v| v.is_finite())).then_some((terms, grad))
     }
 }
