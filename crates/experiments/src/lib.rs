@@ -2,6 +2,7 @@
 //! own evaluator and synthesised dataset: [`run`] runs one and writes a Markdown report with PNG
 //! plots; [`setup`] turns an [`ExperimentJob`] (`gagrasp experiment`) into a [`Setup`] and runs it.
 
+pub mod bars;
 pub mod error;
 pub mod ledger;
 pub mod models;

@@ -28,7 +28,7 @@ pub struct Chart {
     pub log_x: bool,
 }
 
-const PALETTE: [Rgb; 6] = [
+pub(crate) const PALETTE: [Rgb; 6] = [
     [31, 119, 180],
     [214, 39, 40],
     [44, 160, 44],
@@ -44,13 +44,13 @@ const LEFT: i64 = 90;
 const MIN_LEGEND: i64 = 270;
 /// Where a legend name starts, from the plotting area's right edge (after its swatch).
 const LEGEND_TEXT: i64 = 42;
-const INK: Rgb = [40, 44, 52];
-const GRID: Rgb = [225, 228, 232];
+pub(crate) const INK: Rgb = [40, 44, 52];
+pub(crate) const GRID: Rgb = [225, 228, 232];
 const TOP: i64 = 72;
 const BOTTOM: i64 = 70;
 
 /// Round tick positions covering `[lo, hi]` (steps of 1, 2 or 5 times a power of ten).
-fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+pub(crate) fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     let span = (hi - lo).max(1e-12);
     let raw = span / 5.0;
     let p = 10f64.powf(raw.log10().floor());
@@ -82,7 +82,8 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
-fn label(v: f64) -> String {
+/// A tick value as short text: trailing zeros dropped, scientific outside [0.01, 1e4).
+pub(crate) fn label(v: f64) -> String {
     let v = if v.abs() < 1e-12 { 0.0 } else { v };
     if v == 0.0 || (v.abs() >= 0.01 && v.abs() < 1e4) {
         let s = format!("{v:.3}");

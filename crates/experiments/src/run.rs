@@ -8,6 +8,7 @@
 //! * `params`: parameter count, time per training update and peak memory of every model;
 //! * `object-size`: per-object success against the bounding-box diagonal, every model.
 
+use crate::bars::{BarChart, Measure};
 use crate::error::{ExperimentError, Result};
 use crate::ledger::{score_key, Ledger};
 use crate::models::{ModelKind, ModelStore};
@@ -153,10 +154,10 @@ fn opt_pct(x: Option<f64>) -> String {
 fn score_row(label: &str, s: &Score) -> Vec<String> {
     vec![
         label.to_string(),
-        pct(s.isaac()),
-        pct(s.strict()),
-        pct(s.isaac_clean()),
         pct(s.strict_clean()),
+        pct(s.isaac_clean()),
+        pct(s.strict()),
+        pct(s.isaac()),
         opt(s.diversity(), 3),
         opt(s.penetration(), 2),
         opt(s.contacts(), 2),
@@ -164,12 +165,43 @@ fn score_row(label: &str, s: &Score) -> Vec<String> {
     ]
 }
 
+/// Writes `OUT/<file>` (and links it from `report`): a bar per row of `scores` for clean `strict`,
+/// clean `isaac` and `strict` success at any depth, so the wedged grasps that only the last counts
+/// stand out.
+fn success_bars(
+    setup: &Setup,
+    report: &mut Report,
+    file: &str,
+    title: &str,
+    scores: &[(String, Score)],
+) -> Result<()> {
+    let measure = |name: &str, rate: fn(&Score) -> f64| Measure {
+        name: name.into(),
+        values: scores.iter().map(|(_, s)| 100.0 * rate(s)).collect(),
+    };
+    BarChart {
+        title: title.into(),
+        value_label: "success (%)".into(),
+        rows: scores.iter().map(|(label, _)| label.clone()).collect(),
+        measures: vec![
+            measure("strict clean", Score::strict_clean),
+            measure("isaac clean", Score::isaac_clean),
+            measure("strict, any depth", Score::strict),
+        ],
+        range: (0.0, 100.0),
+    }
+    .write_png(&setup.out.join(file))?;
+    report.image(file, &format!("{title}: success per row"));
+    Ok(())
+}
+
+/// The score table's columns: clean `strict` success first, the headline (EVAL_PROTOCOL.md).
 const SCORE_HEADER: [&str; 9] = [
     "",
-    "isaac success %",
-    "strict success %",
-    "isaac clean %",
     "strict clean %",
+    "isaac clean %",
+    "strict success %",
+    "isaac success %",
     "diversity (rad)",
     "penetration (mm)",
     "contacts",
@@ -318,6 +350,7 @@ fn data_efficiency(
     ));
     let mut rows = Vec::new();
     let mut pending = Vec::new();
+    let mut clean: Vec<Series> = Vec::new();
     let mut isaac: Vec<Series> = Vec::new();
     let mut strict: Vec<Series> = Vec::new();
     let mut diversity: Vec<Series> = Vec::new();
@@ -326,7 +359,7 @@ fn data_efficiency(
             name: m.name().into(),
             points: Vec::new(),
         };
-        let (mut si, mut ss, mut sd) = (series(), series(), series());
+        let (mut sc, mut si, mut ss, mut sd) = (series(), series(), series(), series());
         for &f in &setup.fractions {
             let label = format!("{} @ {}%", m.name(), 100.0 * f);
             let s = match cached_score(setup, m, f, &setup.scoring) {
@@ -337,6 +370,7 @@ fn data_efficiency(
                 s => s?,
             };
             rows.push(score_row(&label, &s));
+            sc.points.push((100.0 * f, 100.0 * s.strict_clean()));
             si.points.push((100.0 * f, 100.0 * s.isaac()));
             ss.points.push((100.0 * f, 100.0 * s.strict()));
             if let Some(d) = s.diversity() {
@@ -344,6 +378,7 @@ fn data_efficiency(
             }
             scores.push((label, s));
         }
+        clean.push(sc);
         isaac.push(si);
         strict.push(ss);
         diversity.push(sd);
@@ -356,6 +391,13 @@ fn data_efficiency(
         ));
     }
     let charts = [
+        (
+            "clean",
+            "clean strict success",
+            "success (%)",
+            clean,
+            Some((0.0, 100.0)),
+        ),
         (
             "success",
             "isaac success",
@@ -419,7 +461,7 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
         scores.push((format!("{} single view", m.name()), partial));
     }
     report.table(&SCORE_HEADER, &rows);
-    Ok(())
+    success_bars(setup, report, "ood-poses.png", "Object poses", scores)
 }
 
 fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
@@ -481,7 +523,7 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
         }
     }
     report.table(&SCORE_HEADER, &rows);
-    Ok(())
+    success_bars(setup, report, "refinement.png", "Refinement", scores)
 }
 
 fn lambda_sweep(
@@ -492,6 +534,10 @@ fn lambda_sweep(
     models_trained_note(setup, report, 1.0);
     let mut rows = Vec::new();
     let mut series = vec![
+        Series {
+            name: "strict clean %".into(),
+            points: Vec::new(),
+        },
         Series {
             name: "isaac %".into(),
             points: Vec::new(),
@@ -517,10 +563,11 @@ fn lambda_sweep(
             &setup.scoring.guided(lambda),
         )?;
         rows.push(score_row(&format!("lambda={lambda}"), &s));
-        series[0].points.push((lambda, 100.0 * s.isaac()));
-        series[1].points.push((lambda, 100.0 * s.strict()));
+        series[0].points.push((lambda, 100.0 * s.strict_clean()));
+        series[1].points.push((lambda, 100.0 * s.isaac()));
+        series[2].points.push((lambda, 100.0 * s.strict()));
         if let Some(f) = s.fingertip_share() {
-            series[2].points.push((lambda, 100.0 * f));
+            series[3].points.push((lambda, 100.0 * f));
         }
         if let Some(c) = s.contacts() {
             contacts.points.push((lambda, c));
@@ -627,15 +674,17 @@ fn object_size(
             points.extend(
                 s.per_object
                     .iter()
-                    .map(|o| (100.0 * o.diagonal_m, 100.0 * o.isaac)),
+                    .map(|o| (100.0 * o.diagonal_m, 100.0 * o.strict_clean)),
             );
             for o in &s.per_object {
                 rows.push(vec![
                     m.name().to_string(),
                     o.object.clone(),
                     format!("{:.1}", 100.0 * o.diagonal_m),
-                    pct(o.isaac),
+                    pct(o.strict_clean),
+                    pct(o.isaac_clean),
                     pct(o.strict),
+                    pct(o.isaac),
                 ]);
             }
             let diagonals = s.per_object.iter().map(|o| o.diagonal_m);
@@ -645,10 +694,10 @@ fn object_size(
                 m.name().to_string(),
                 format!("{factor}"),
                 format!("{:.1} - {:.1}", 100.0 * dmin, 100.0 * dmax),
-                pct(s.isaac()),
-                pct(s.strict()),
-                pct(s.isaac_clean()),
                 pct(s.strict_clean()),
+                pct(s.isaac_clean()),
+                pct(s.strict()),
+                pct(s.isaac()),
                 opt(s.penetration(), 1),
                 opt(s.diversity(), 3),
             ]);
@@ -669,10 +718,10 @@ fn object_size(
             "model",
             "scale",
             "bbox diagonals (cm)",
-            "isaac %",
-            "strict %",
-            "isaac clean %",
             "strict clean %",
+            "isaac clean %",
+            "strict %",
+            "isaac %",
             "penetration (mm)",
             "diversity (rad)",
         ],
@@ -683,15 +732,17 @@ fn object_size(
             "model",
             "object",
             "bbox diagonal (cm)",
-            "isaac %",
+            "strict clean %",
+            "isaac clean %",
             "strict %",
+            "isaac %",
         ],
         &rows,
     );
     Chart {
         title: "Success against object size".into(),
         x_label: "bounding-box diagonal (cm)".into(),
-        y_label: "isaac success (%)".into(),
+        y_label: "clean strict success (%)".into(),
         series,
         lines: false,
         y_range: Some((0.0, 100.0)),
@@ -700,7 +751,7 @@ fn object_size(
     .write_png(&setup.out.join("object-size.png"))?;
     report.image(
         "object-size.png",
-        "per-object success against bounding-box diagonal",
+        "per-object clean strict success against bounding-box diagonal",
     );
     Ok(())
 }
