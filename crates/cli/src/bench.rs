@@ -1,8 +1,9 @@
 //! `gagrasp bench`: the user-level figures of this build on this machine, as one table of medians —
 //! sampling latency for 64 grasps (ancestral on all 100 steps and the default DDIM sampler, each
-//! without and with physics guidance on the default steps), the physics loss and its gradient for 64 grasps,
-//! evaluator throughput in both variants, training throughput of the checkpoint's model, and the
-//! process's peak resident memory. Runs on the built-in object and the shipped checkpoint, so it
+//! without and with physics guidance on the default steps), the polish (the object's SDF, the
+//! descent, and the `sample` default end to end against drawing only the grasps returned), the
+//! physics loss and its gradient for 64 grasps, evaluator throughput in both variants, training
+//! throughput of the checkpoint's model, and the process's peak resident memory. Runs on the built-in object and the shipped checkpoint, so it
 //! needs no data files.
 
 use anyhow::{bail, Context};
@@ -112,21 +113,68 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         })?;
         rows.push((format!("sample {} grasps, {label}", args.n), t, "s".into()));
     }
-    let defaulted = model::SamplerSettings::default();
-    if let Some(polish) = defaulted.polish() {
-        let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &defaults, &Silent)?;
+    if let Some(polish) = model::SamplerSettings::default().polish()? {
         let t = median_s(args.repeats, || {
-            polish_grasps(&hand, &mesh, &sampled, &polish, args.seed)?;
+            synth::PolishTarget::new(&mesh, &polish)?;
             Ok(())
         })?;
         rows.push((
             format!(
-                "polish {} grasps ({} steps, the sample default; its SDF included)",
-                args.n, polish.steps
+                "polish target of the object (SDF on {} cells, built once per object)",
+                polish.sdf_resolution
             ),
             t,
             "s".into(),
         ));
+        let drawn = SamplerOptions {
+            n: polish.draws(args.n),
+            ..defaults
+        };
+        let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &drawn, &Silent)?;
+        let t = median_s(args.repeats, || {
+            polish_grasps(&hand, &mesh, &sampled, &polish, args.seed, args.n)?;
+            Ok(())
+        })?;
+        rows.push((
+            format!(
+                "polish {} grasps, keep the {} of lowest energy ({} steps, the sample default)",
+                drawn.n, args.n, polish.steps
+            ),
+            t,
+            "s".into(),
+        ));
+        // end to end, the default against drawing only the grasps returned (the baseline)
+        let mut factors = vec![1, polish.oversample];
+        factors.dedup();
+        for oversample in factors {
+            let polish = synth::PolishConfig {
+                oversample,
+                ..polish
+            };
+            let drawn = SamplerOptions {
+                n: polish.draws(args.n),
+                ..defaults
+            };
+            let t = median_s(args.repeats, || {
+                let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &drawn, &Silent)?;
+                polish_grasps(&hand, &mesh, &sampled, &polish, args.seed, args.n)?;
+                Ok(())
+            })?;
+            rows.push((
+                format!(
+                    "{} grasps end to end: draw {}, polish, keep (SDF built once){}",
+                    args.n,
+                    drawn.n,
+                    if oversample == model::SamplerSettings::default().polish_oversample {
+                        ", the sample default"
+                    } else {
+                        ""
+                    }
+                ),
+                t,
+                "s".into(),
+            ));
+        }
     }
 
     let field = diffphys::ObjectField::from_mesh(&mesh, &diffphys::FieldOptions::default())?;

@@ -9,7 +9,7 @@ use hand::io::GraspFile;
 use hand::GraspSet;
 use model::pipeline::{load_denoiser, polish_grasps, sample_for_mesh, write_grasps};
 use model::progress::Silent;
-use model::Checkpoint;
+use model::{Checkpoint, SamplerOptions};
 use serde_json::json;
 use sim::{DecompositionCache, Engine, EvalReport, Evaluator, ObjectModel, Protocol};
 use std::path::{Path, PathBuf};
@@ -78,6 +78,7 @@ fn spinner(message: &str, quiet: bool) -> indicatif::ProgressBar {
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let opts = args.sampling.options()?;
     args.engine.check_available()?;
+    let polish = args.polish.polish()?;
     let parent = match args.out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -115,15 +116,23 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         (true, Some(last)) => format!(", guidance {} on t < {last}", opts.guidance),
         (true, None) => format!(", guidance {}", opts.guidance),
     };
-    let bar = spinner(&format!("sampling {} grasps{guided}", opts.n), quiet);
-    let grasps = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &opts, &Silent)?;
+    let drawn = SamplerOptions {
+        n: polish.as_ref().map_or(opts.n, |p| p.draws(opts.n)),
+        ..opts
+    };
+    let bar = spinner(&format!("sampling {} grasps{guided}", drawn.n), quiet);
+    let grasps = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &drawn, &Silent)?;
     bar.finish_and_clear();
     timer.lap("sample");
-    let polish = args.polish.polish();
     let grasps = match &polish {
         Some(config) => {
-            let bar = spinner(&format!("polishing ({} steps)", config.steps), quiet);
-            let polished = polish_grasps(&hand, &mesh, &grasps, config, opts.seed)?;
+            let kept = if drawn.n > opts.n {
+                format!(", keeping the {} of lowest energy", opts.n)
+            } else {
+                String::new()
+            };
+            let bar = spinner(&format!("polishing ({} steps{kept})", config.steps), quiet);
+            let polished = polish_grasps(&hand, &mesh, &grasps, config, opts.seed, opts.n)?;
             bar.finish_and_clear();
             timer.lap("polish");
             polished

@@ -143,7 +143,7 @@ impl SampleArgs {
             cloud: self.cloud.clone(),
             scale: self.scale,
             options: self.sampling.options()?,
-            polish: self.polish.polish(),
+            polish: self.polish.polish()?,
             out: self.out.clone(),
         })
     }

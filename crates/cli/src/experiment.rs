@@ -80,6 +80,10 @@ pub struct Args {
     /// (0: no such row).
     #[arg(long, default_value_t = defaults().polish_steps)]
     polish_steps: usize,
+    /// Grasps drawn and polished per grasp scored in the polish row, the lowest-energy ones
+    /// scored (`sample --polish-oversample`).
+    #[arg(long, default_value_t = defaults().polish_oversample)]
+    polish_oversample: usize,
     /// Never train: build the report from the score ledger and the models already trained.
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
@@ -114,6 +118,7 @@ impl Args {
             lambda: self.lambda,
             refine_iters: self.refine_iters,
             polish_steps: self.polish_steps,
+            polish_oversample: self.polish_oversample,
             no_train: self.no_train,
             probe: self.probe.clone(),
             sampling: self.sampling.options()?,

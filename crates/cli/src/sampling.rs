@@ -59,16 +59,22 @@ pub struct PolishFlags {
     /// inside it; needs the object's mesh. 0: no polish.
     #[arg(long, value_name = "N", default_value_t = defaults().polish_steps)]
     polish_steps: usize,
+    /// Grasps drawn and polished per grasp returned: the polished grasps of lowest synthesis
+    /// energy are kept, the ones that hold most often, for K times the sampling and polish time.
+    /// 1: every grasp drawn is returned.
+    #[arg(long, value_name = "K", default_value_t = defaults().polish_oversample)]
+    polish_oversample: usize,
 }
 
 impl PolishFlags {
-    /// The polish these flags ask for (`None` for 0 steps).
-    pub fn polish(&self) -> Option<PolishConfig> {
-        SamplerSettings {
+    /// The polish these flags ask for (`None` for 0 steps), checked.
+    pub fn polish(&self) -> anyhow::Result<Option<PolishConfig>> {
+        Ok(SamplerSettings {
             polish_steps: self.polish_steps,
+            polish_oversample: self.polish_oversample,
             ..defaults()
         }
-        .polish()
+        .polish()?)
     }
 }
 

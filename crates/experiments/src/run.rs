@@ -121,6 +121,8 @@ pub struct Setup {
     pub refine_iters: usize,
     /// Polish steps of the refinement experiment's polish row (0: none).
     pub polish_steps: usize,
+    /// Grasps drawn and polished per grasp scored in the polish row.
+    pub polish_oversample: usize,
     pub out: PathBuf,
     pub command: String,
     pub hand: Arc<HandModel>,
@@ -466,7 +468,7 @@ fn ood_poses(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score
 
 fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Score)>) -> Result<()> {
     report.line(&format!(
-        "Three ways to refine the samples, against none: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the denoising steps t < {} (iterative generators only; the paper's L_phys), standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`), and the polish `gagrasp sample` applies by default, {} annealing steps on the synthesis energy (contact distance, penetration, self-penetration, joint limits, force closure on thumb and finger pads) from each unguided sample.",
+        "Three ways to refine the samples, against none: guidance mu_hat = mu - lambda grad L_phys with lambda = {} on the denoising steps t < {} (iterative generators only; the paper's L_phys), standalone `refine` of the unguided samples for {} steps (any generator; L_phys + 0.1 L_pen, the settings of `gagrasp refine`), and the polish `gagrasp sample` applies by default, {} annealing steps on the synthesis energy (contact distance, penetration, self-penetration, joint limits, force closure on thumb and finger pads) from each unguided sample{}.",
         setup.lambda,
         setup
             .scoring
@@ -474,7 +476,15 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
             .guidance_last
             .map_or("T".to_string(), |k| k.to_string()),
         setup.refine_iters,
-        setup.polish_steps
+        setup.polish_steps,
+        if setup.polish_oversample > 1 {
+            format!(
+                ", drawing {} times the grasps scored and keeping those of lowest final energy",
+                setup.polish_oversample
+            )
+        } else {
+            String::new()
+        }
     ));
     models_trained_note(setup, report, 1.0);
     let mut rows = Vec::new();
@@ -509,12 +519,20 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
                 setup.polish_steps,
                 Scoring {
                     polish_steps: setup.polish_steps,
+                    polish_oversample: setup.polish_oversample,
                     ..setup.scoring
                 },
             ),
         ];
         for (stage, steps, scoring) in after.into_iter().filter(|(_, steps, _)| *steps > 0) {
-            runs.push((format!("{} lambda=0 + {stage} {steps}", m.name()), scoring));
+            let kept = match scoring.polish_oversample {
+                k if k > 1 && stage == "polish" => format!(", best 1 of {k}"),
+                _ => String::new(),
+            };
+            runs.push((
+                format!("{} lambda=0 + {stage} {steps}{kept}", m.name()),
+                scoring,
+            ));
         }
         for (label, scoring) in runs {
             let s = cached_score(setup, m, 1.0, &scoring)?;

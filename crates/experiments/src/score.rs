@@ -38,6 +38,9 @@ pub struct Scoring {
     /// Then polish them on the synthesis energy for this many steps (`synth::polish`, the
     /// `gagrasp sample` polish; 0: none).
     pub polish_steps: usize,
+    /// With the polish, draw this many times `sampling.n` grasps and score the `n` of lowest
+    /// final energy (`synth::PolishConfig::oversample`; 1: every grasp drawn).
+    pub polish_oversample: usize,
     /// The physics engine that evaluates the grasps.
     pub engine: Engine,
 }
@@ -54,12 +57,18 @@ struct ScoringKey {
     refine_iters: usize,
     #[serde(skip_serializing_if = "is_zero")]
     polish_steps: usize,
+    #[serde(skip_serializing_if = "is_one")]
+    polish_oversample: usize,
     #[serde(skip_serializing_if = "is_rapier")]
     engine: Engine,
 }
 
 fn is_zero(v: &usize) -> bool {
     *v == 0
+}
+
+fn is_one(v: &usize) -> bool {
+    *v == 1
 }
 
 fn is_rapier(engine: &Engine) -> bool {
@@ -76,6 +85,7 @@ impl Scoring {
             partial_view: false,
             refine_iters: 0,
             polish_steps: 0,
+            polish_oversample: 1,
             engine: Engine::Rapier,
         }
     }
@@ -120,6 +130,11 @@ impl Scoring {
             partial_view: self.partial_view,
             refine_iters: self.refine_iters,
             polish_steps: self.polish_steps,
+            polish_oversample: if self.polish_steps > 0 {
+                self.polish_oversample
+            } else {
+                1
+            },
             engine: self.engine,
         };
         serde_json::to_string(&key).unwrap_or_default()
@@ -310,8 +325,16 @@ pub fn score(
             cloud.iter_mut().for_each(|p| *p = t.apply(*p));
         }
         let start = std::time::Instant::now();
+        let polish = (scoring.polish_steps > 0).then(|| synth::PolishConfig {
+            steps: scoring.polish_steps,
+            oversample: scoring.polish_oversample,
+            ..synth::PolishConfig::default()
+        });
         let opts = SamplerOptions {
             seed,
+            n: polish
+                .as_ref()
+                .map_or(scoring.sampling.n, |p| p.draws(scoring.sampling.n)),
             ..scoring.sampling
         };
         let mut grasps = match generator.iterative() {
@@ -343,12 +366,15 @@ pub fn score(
             grasps = refine_grasps(hand, object, &grasps, scoring.refine_iters)?;
         }
         let start = std::time::Instant::now();
-        if scoring.polish_steps > 0 {
-            let config = synth::PolishConfig {
-                steps: scoring.polish_steps,
-                ..synth::PolishConfig::default()
-            };
-            grasps = model::pipeline::polish_grasps(hand, &object.mesh, &grasps, &config, seed)?;
+        if let Some(config) = &polish {
+            grasps = model::pipeline::polish_grasps(
+                hand,
+                &object.mesh,
+                &grasps,
+                config,
+                seed,
+                scoring.sampling.n,
+            )?;
         }
         let polish_seconds = start.elapsed().as_secs_f64();
         let isaac = isaac_eval.report(isaac_eval.evaluate(&object.model, &grasps, 0));
@@ -426,6 +452,11 @@ mod tests {
             },
             Scoring {
                 polish_steps: 800,
+                ..base
+            },
+            Scoring {
+                polish_steps: 800,
+                polish_oversample: 2,
                 ..base
             },
             Scoring {

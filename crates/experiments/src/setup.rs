@@ -56,6 +56,8 @@ pub struct ExperimentJob {
     pub refine_iters: usize,
     /// Steps of the post-sampling polish (`gagrasp sample`'s) in `refinement` (0: no such row).
     pub polish_steps: usize,
+    /// Grasps drawn and polished per grasp scored in that row, the lowest-energy ones scored.
+    pub polish_oversample: usize,
     /// Never train: build the report from the score ledger and the models already trained.
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
@@ -93,6 +95,7 @@ impl ExperimentJob {
             lambda: 1.0,
             refine_iters: 100,
             polish_steps: synth::PolishConfig::default().steps,
+            polish_oversample: synth::PolishConfig::default().oversample,
             no_train: false,
             probe: None,
             engine: sim::Engine::Rapier,
@@ -145,7 +148,7 @@ fn sampling_flags(o: &SamplerOptions) -> String {
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentJob) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --split {}{}{} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --refine-iters {} --polish-steps {}{}",
+        "gagrasp experiment {} --data {} --models {} --split {}{}{} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --refine-iters {} --polish-steps {} --polish-oversample {}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -159,6 +162,7 @@ fn command_line(a: &ExperimentJob) -> String {
         a.lambda,
         a.refine_iters,
         a.polish_steps,
+        a.polish_oversample,
         if a.scales.trim() == "1" {
             String::new()
         } else {
@@ -194,6 +198,12 @@ pub fn run_experiment(
         ));
     }
     model::pipeline::guidance_loss(args.sampling.guidance_penetration)?;
+    model::SamplerSettings {
+        polish_steps: args.polish_steps,
+        polish_oversample: args.polish_oversample,
+        ..model::SamplerSettings::default()
+    }
+    .polish()?;
     let hand = Arc::new(HandModel::shadowhand()?);
     let store = ModelStore {
         data: args.data.clone(),
@@ -250,6 +260,7 @@ pub fn run_experiment(
         lambda: args.lambda,
         refine_iters: args.refine_iters,
         polish_steps: args.polish_steps,
+        polish_oversample: args.polish_oversample,
         out: args.out.clone(),
         command: command_line(args),
         hand,

@@ -126,6 +126,7 @@ fn a_report_is_rebuilt_from_the_score_ledger_once_its_models_are_gone() {
         lambda: 1.0,
         refine_iters: 0,
         polish_steps: 0,
+        polish_oversample: 1,
         out: out.clone(),
         command: "test".into(),
         hand: Arc::new(hand::HandModel::shadowhand().unwrap()),

@@ -452,8 +452,9 @@ pub struct Sampled {
 /// Samples grasps for `object` (`gagrasp sample` between reading and writing): the model sees
 /// `object.cloud` resampled to the checkpoint's point count, else samples of `object.mesh`'s
 /// surface; guidance (`opts.guidance > 0`) needs the mesh. Each batch is reported to `progress`.
-/// With `polish`, the grasps are then polished on the mesh ([`polish_grasps`]); without a mesh
-/// they are returned unpolished, with a warning saying so.
+/// With `polish`, `polish.oversample` times `opts.n` grasps are drawn, polished on the mesh and
+/// the `opts.n` of lowest energy kept ([`polish_grasps`]); without a mesh `opts.n` are returned
+/// unpolished, with a warning saying so.
 pub fn sample_object(
     model: &GraspDenoiser,
     ckpt: &Checkpoint,
@@ -485,17 +486,26 @@ pub fn sample_object(
         .size_warning(cloud_diagonal(cloud.iter().copied()))
         .into_iter()
         .collect();
+    let drawn = SamplerOptions {
+        n: match (polish, &object.mesh) {
+            (Some(config), Some(_)) => config.draws(opts.n),
+            _ => opts.n,
+        },
+        ..*opts
+    };
     let grasps = sample_for_cloud(
         model,
         ckpt,
         hand,
         &cloud,
         object.mesh.as_ref(),
-        opts,
+        &drawn,
         progress,
     )?;
     let grasps = match (polish, &object.mesh) {
-        (Some(config), Some(mesh)) => polish_grasps(hand, mesh, &grasps, config, opts.seed)?,
+        (Some(config), Some(mesh)) => {
+            polish_grasps(hand, mesh, &grasps, config, opts.seed, opts.n)?
+        }
         (Some(_), None) => {
             warnings.push(
                 "grasps not polished: the polish needs the object's surface (give the mesh as well, or polish steps 0)"
@@ -509,24 +519,28 @@ pub fn sample_object(
 }
 
 /// Polishes sampled grasps on `mesh` with the synthesis energy ([`synth::polish`]): each descends
-/// `config.steps` annealing steps from where the model put it, its contacts the nearest pads.
-/// The object's polish target (its SDF: a second or more to build) is kept for the next call, so
-/// sampling one object again and again builds it once.
+/// `config.steps` annealing steps from where the model put it, its contacts the nearest pads,
+/// and the `keep` of lowest final energy are returned ([`synth::polish_best`]; a sampler draws
+/// [`synth::PolishConfig::draws`] of them for `keep`). The object's polish target (its SDF: a
+/// second or more to build) is kept for the next call, so sampling one object again and again
+/// builds it once.
 pub fn polish_grasps(
     hand: &HandModel,
     mesh: &geom::Mesh,
     grasps: &GraspSet,
     config: &synth::PolishConfig,
     seed: u64,
+    keep: usize,
 ) -> Result<GraspSet> {
     let synth_hand = synth::SynthHand::new(hand.clone())?;
     let target = polish_target(mesh, config)?;
-    Ok(synth::polish_set(
+    Ok(synth::polish_best(
         &synth_hand,
         &target,
         grasps,
         config,
         seed,
+        keep,
     )?)
 }
 

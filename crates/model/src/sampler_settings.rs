@@ -7,6 +7,9 @@ use crate::ddpm::SamplingMethod;
 use crate::error::{ModelError, Result};
 use crate::sampler::{GuidePoint, SamplerOptions};
 
+/// The most grasps drawn per grasp kept: each is sampled and polished, so time grows with it.
+pub const MAX_POLISH_OVERSAMPLE: usize = 16;
+
 /// The sampling settings, one value each.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SamplerSettings {
@@ -32,6 +35,9 @@ pub struct SamplerSettings {
     pub batch: usize,
     /// Steps of the post-sampling polish on the synthesis energy (0: none; [`synth::polish`]).
     pub polish_steps: usize,
+    /// Grasps drawn and polished per grasp kept, the lowest-energy ones kept
+    /// ([`synth::PolishConfig::oversample`]; 1: every grasp).
+    pub polish_oversample: usize,
 }
 
 impl Default for SamplerSettings {
@@ -54,18 +60,29 @@ impl Default for SamplerSettings {
             guide_at: o.guide_at,
             batch: o.batch,
             polish_steps: synth::PolishConfig::default().steps,
+            polish_oversample: synth::PolishConfig::default().oversample,
         }
     }
 }
 
 impl SamplerSettings {
     /// The polish these settings ask for: [`synth::PolishConfig`]'s defaults with `polish_steps`
-    /// steps; `None` for 0.
-    pub fn polish(&self) -> Option<synth::PolishConfig> {
-        (self.polish_steps > 0).then(|| synth::PolishConfig {
+    /// steps and `polish_oversample`; `None` for 0 steps. An error names the flag.
+    pub fn polish(&self) -> Result<Option<synth::PolishConfig>> {
+        if !(1..=MAX_POLISH_OVERSAMPLE).contains(&self.polish_oversample) {
+            return Err(ModelError::config(
+                "--polish-oversample",
+                format!(
+                    "{}: expected 1 to {MAX_POLISH_OVERSAMPLE} grasps drawn per grasp kept",
+                    self.polish_oversample
+                ),
+            ));
+        }
+        Ok((self.polish_steps > 0).then(|| synth::PolishConfig {
             steps: self.polish_steps,
+            oversample: self.polish_oversample,
             ..synth::PolishConfig::default()
-        })
+        }))
     }
 
     /// The options these settings give, each checked; an error names the setting by its flag.
@@ -183,6 +200,35 @@ mod tests {
             match settings.options() {
                 Err(ModelError::Config { what, .. }) => assert_eq!(what, flag),
                 other => panic!("{flag}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_polish_takes_its_steps_and_oversampling_and_refuses_a_bad_factor() {
+        let d = SamplerSettings::default();
+        let polish = SamplerSettings {
+            polish_steps: 300,
+            polish_oversample: 3,
+            ..d
+        }
+        .polish()
+        .unwrap()
+        .unwrap();
+        assert_eq!((polish.steps, polish.oversample), (300, 3));
+        let none = SamplerSettings {
+            polish_steps: 0,
+            ..d
+        };
+        assert_eq!(none.polish().unwrap(), None);
+        for bad in [0, MAX_POLISH_OVERSAMPLE + 1] {
+            let settings = SamplerSettings {
+                polish_oversample: bad,
+                ..d
+            };
+            match settings.polish() {
+                Err(ModelError::Config { what, .. }) => assert_eq!(what, "--polish-oversample"),
+                other => panic!("{bad}: {other:?}"),
             }
         }
     }

@@ -172,6 +172,28 @@ fn train_resume_and_sample_through_the_pipeline() {
     assert_eq!(file.objects, vec!["box"; 3]);
     assert!(s.pt.is_file());
 
+    // oversampling draws 3 x 3 grasps and keeps 3 of them: the polished draws of lowest energy
+    let mut nine = sample_args(1.0);
+    nine.options.n = 9;
+    nine.out = samples.join("nine");
+    let drawn = hand::io::GraspFile::read(&run_sample(&nine, &Silent).unwrap().json).unwrap();
+    let mut best = sample_args(1.0);
+    best.polish = best
+        .polish
+        .map(|p| synth::PolishConfig { oversample: 3, ..p });
+    best.out = samples.join("best");
+    let kept = hand::io::GraspFile::read(&run_sample(&best, &Silent).unwrap().json).unwrap();
+    assert_eq!(kept.grasps.len(), 3);
+    let positions: Vec<Option<usize>> = kept
+        .grasps
+        .iter()
+        .map(|g| drawn.grasps.iter().position(|d| d == g))
+        .collect();
+    assert!(
+        positions.iter().all(Option::is_some) && positions.windows(2).all(|w| w[0] < w[1]),
+        "kept grasps are draws, in order: {positions:?}"
+    );
+
     // an output that cannot be written is refused before sampling, creating nothing
     let blocker = tmp("blocker");
     std::fs::write(&blocker, b"a file").unwrap();

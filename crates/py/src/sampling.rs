@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// Every option's name, in the order `gagrasp sample --help` lists the flags.
-pub const NAMES: [&str; 11] = [
+pub const NAMES: [&str; 12] = [
     "n",
     "seed",
     "guidance",
@@ -19,6 +19,7 @@ pub const NAMES: [&str; 11] = [
     "guide_at",
     "batch",
     "polish_steps",
+    "polish_oversample",
 ];
 
 /// The settings of a call: the defaults with each option given replacing its own.
@@ -37,6 +38,7 @@ pub fn settings(options: &Options<'_>) -> PyResult<SamplerSettings> {
             "guide_at" => s.guide_at = choice(name, v, &GuidePoint::ALL, GuidePoint::name)?,
             "batch" => s.batch = count(name, v)?,
             "polish_steps" => s.polish_steps = unsigned(name, v)? as usize,
+            "polish_oversample" => s.polish_oversample = count(name, v)?,
             // the other options given (the object's: cloud, scale) are the caller's
             _ => {}
         }
@@ -59,5 +61,6 @@ pub fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     out.set_item("guide_at", d.guide_at.name())?;
     out.set_item("batch", d.batch)?;
     out.set_item("polish_steps", d.polish_steps)?;
+    out.set_item("polish_oversample", d.polish_oversample)?;
     Ok(out)
 }

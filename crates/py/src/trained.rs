@@ -151,7 +151,9 @@ impl Model {
             let options: SamplerOptions = settings
                 .options()
                 .map_err(|e| Failure::from(e).into_py(py))?;
-            let polish = settings.polish();
+            let polish = settings
+                .polish()
+                .map_err(|e| Failure::from(e).into_py(py))?;
             let scale = match given.get("scale") {
                 Some(v) => real("scale", v)?,
                 None => DEFAULT_SCALE,

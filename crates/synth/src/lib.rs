@@ -29,5 +29,5 @@ pub use init::{InitConfig, Initializer};
 pub use job::{JobConfig, ObjectTask, SynthJob};
 pub use margin::{MarginConfig, MarginRecord};
 pub use optim::{AdamOptimizer, Annealer, Optimizer};
-pub use polish::{polish, polish_set, PolishConfig, PolishTarget};
+pub use polish::{polish, polish_best, polish_set, PolishConfig, PolishTarget};
 pub use synth_hand::{ContactRule, SynthHand};

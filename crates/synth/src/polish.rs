@@ -10,6 +10,11 @@
 //!
 //! Measured on the shipped model's 64 apple grasps (`gagrasp sample` defaults otherwise): clean
 //! `strict` success 0.0% -> 60.9%, mean penetration 15.5 mm -> 0.54 mm (docs/results/precision.md).
+//!
+//! Ranking ([`polish_best`]): the final energy predicts which polished grasps hold (the area
+//! under the ROC curve of `E` against clean `strict` success is 0.72-0.78 on most test objects),
+//! so a sampler that draws `oversample` times the grasps asked for and keeps the polished ones
+//! of lowest energy returns more that hold, for `oversample` times the sampling and polish time.
 
 use geom::vec3::Vec3;
 use geom::{Mesh, SdfOptions, SignedDistanceField};
@@ -46,6 +51,10 @@ pub struct PolishConfig {
     pub sdf_padding: f64,
     /// Object surface samples for the hand-primitive penetration term.
     pub object_points: usize,
+    /// Candidates per grasp kept: the sampler draws this many times the grasps asked for, the
+    /// polish descends them all and keeps those of lowest final energy ([`polish_best`]); 1
+    /// keeps every grasp.
+    pub oversample: usize,
 }
 
 impl Default for PolishConfig {
@@ -62,7 +71,15 @@ impl Default for PolishConfig {
             sdf_resolution: DEFAULT_SDF_RESOLUTION,
             sdf_padding: DEFAULT_SDF_PADDING,
             object_points: DEFAULT_OBJECT_POINTS,
+            oversample: 1,
         }
+    }
+}
+
+impl PolishConfig {
+    /// How many grasps to draw for `n` kept: `n` times [`PolishConfig::oversample`].
+    pub fn draws(&self, n: usize) -> usize {
+        n.saturating_mul(self.oversample.max(1))
     }
 }
 
@@ -101,6 +118,19 @@ pub fn polish_set(
     config: &PolishConfig,
     seed: u64,
 ) -> Result<GraspSet> {
+    polish_best(hand, target, grasps, config, seed, grasps.len())
+}
+
+/// [`polish_set`], keeping the `keep` polished grasps of lowest final energy (every grasp when
+/// `keep >= grasps.len()`), in their order in `grasps`; ties go to the earlier grasp.
+pub fn polish_best(
+    hand: &SynthHand,
+    target: &PolishTarget,
+    grasps: &GraspSet,
+    config: &PolishConfig,
+    seed: u64,
+    keep: usize,
+) -> Result<GraspSet> {
     let energy = GraspEnergy {
         hand,
         field: &target.field,
@@ -108,16 +138,24 @@ pub fn polish_set(
         weights: EnergyWeights::default(),
     };
     let rows: Vec<&[f64]> = grasps.iter().collect();
-    let polished: Vec<Vec<f64>> = rows
+    let polished: Vec<OptResult> = rows
         .par_iter()
         .enumerate()
         .map(|(i, g)| {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             rng.set_stream(i as u64);
-            polish(&energy, g, config, &mut rng).map(|r| finalize_grasp(&hand.model, &r.grasp))
+            polish(&energy, g, config, &mut rng)
         })
         .collect::<Result<_>>()?;
-    Ok(GraspSet::from_rows(grasps.dof(), &polished)?)
+    let mut order: Vec<usize> = (0..polished.len()).collect();
+    order.sort_by(|&a, &b| polished[a].terms.total.total_cmp(&polished[b].terms.total));
+    order.truncate(keep);
+    order.sort_unstable();
+    let kept: Vec<Vec<f64>> = order
+        .into_iter()
+        .map(|i| finalize_grasp(&hand.model, &polished[i].grasp))
+        .collect();
+    Ok(GraspSet::from_rows(grasps.dof(), &kept)?)
 }
 
 /// For each slot, the allowed candidate nearest the object's surface at `grasp` (distinct).

@@ -1,7 +1,8 @@
 //! The polish brings grasps sunk into an object back to its surface: grasps started 0-2 cm inside
 //! the lemon (the initialiser with a negative gap, the way the model's samples sink in) end with
 //! their deepest hand point at most 2.5 mm inside, most of them; the palm moves out by a few
-//! centimetres (measured 0.8-5.9 cm, median 2.1 cm), less than the lemon's size.
+//! centimetres (measured 0.8-5.9 cm, median 2.1 cm), less than the lemon's size. Ranking keeps
+//! the polished grasps of lowest final energy.
 
 use geom::{load_mesh, shared_data_dir};
 use hand::GraspSet;
@@ -9,15 +10,20 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use synth::pipeline::load_synth_hand;
 use synth::{
-    polish_set, EnergyWeights, GraspEnergy, InitConfig, Initializer, PolishConfig, PolishTarget,
+    polish, polish_best, polish_set, EnergyWeights, GraspEnergy, InitConfig, Initializer,
+    PolishConfig, PolishTarget, SynthHand,
 };
 
-#[test]
-fn polish_lifts_sunk_grasps_to_the_surface() {
-    let Some(data) = shared_data_dir() else {
-        println!("skipped: no shared data");
-        return;
-    };
+/// Twelve grasps sunk 0-2 cm into the lemon and a 300-step polish.
+struct Lemon {
+    hand: SynthHand,
+    config: PolishConfig,
+    target: PolishTarget,
+    sunk: GraspSet,
+}
+
+fn lemon() -> Option<Lemon> {
+    let data = shared_data_dir()?;
     let hand = load_synth_hand(None).unwrap();
     let mesh = load_mesh(data.join("multidex/objects/ycb/lemon/lemon.stl")).unwrap();
     let config = PolishConfig {
@@ -25,12 +31,6 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
         ..PolishConfig::default()
     };
     let target = PolishTarget::new(&mesh, &config).unwrap();
-    let energy = GraspEnergy {
-        hand: &hand,
-        field: &target.field,
-        object_points: &target.surface,
-        weights: EnergyWeights::default(),
-    };
     let init = Initializer::new(
         &hand,
         mesh.vertices(),
@@ -44,6 +44,32 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let starts: Vec<Vec<f64>> = (0..12).map(|_| init.sample(&mut rng).grasp).collect();
     let sunk = GraspSet::from_rows(hand.model.dof(), &starts).unwrap();
+    Some(Lemon {
+        hand,
+        config,
+        target,
+        sunk,
+    })
+}
+
+#[test]
+fn polish_lifts_sunk_grasps_to_the_surface() {
+    let Some(Lemon {
+        hand,
+        config,
+        target,
+        sunk,
+    }) = lemon()
+    else {
+        println!("skipped: no shared data");
+        return;
+    };
+    let energy = GraspEnergy {
+        hand: &hand,
+        field: &target.field,
+        object_points: &target.surface,
+        weights: EnergyWeights::default(),
+    };
     let polished = polish_set(&hand, &target, &sunk, &config, 0).unwrap();
     let depth = |g: &[f64]| energy.energy(g, &[0]).unwrap().max_penetration;
     let before: Vec<f64> = sunk.iter().map(depth).collect();
@@ -76,4 +102,57 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
     );
     let again = polish_set(&hand, &target, &sunk, &config, 0).unwrap();
     assert_eq!(again.as_flat(), polished.as_flat(), "not deterministic");
+}
+
+#[test]
+fn the_best_polished_grasps_are_those_of_lowest_final_energy_in_their_order() {
+    let Some(Lemon {
+        hand,
+        config,
+        target,
+        sunk,
+    }) = lemon()
+    else {
+        println!("skipped: no shared data");
+        return;
+    };
+    let energy = GraspEnergy {
+        hand: &hand,
+        field: &target.field,
+        object_points: &target.surface,
+        weights: EnergyWeights::default(),
+    };
+    let seed = 7;
+    let finals: Vec<f64> = sunk
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(i as u64);
+            polish(&energy, g, &config, &mut rng).unwrap().terms.total
+        })
+        .collect();
+    let mut lowest: Vec<usize> = (0..finals.len()).collect();
+    lowest.sort_by(|&a, &b| finals[a].total_cmp(&finals[b]));
+    lowest.truncate(5);
+    lowest.sort_unstable();
+    let all = polish_set(&hand, &target, &sunk, &config, seed).unwrap();
+    let best = polish_best(&hand, &target, &sunk, &config, seed, 5).unwrap();
+    assert_eq!(best.len(), 5);
+    for (row, &i) in best.iter().zip(&lowest) {
+        assert_eq!(Some(row), all.get(i), "kept grasp {i}");
+    }
+    let mean = |idx: &[usize]| idx.iter().map(|&i| finals[i]).sum::<f64>() / idx.len() as f64;
+    let every: Vec<usize> = (0..finals.len()).collect();
+    assert!(mean(&lowest) < mean(&every), "{finals:?}");
+    let more = polish_best(&hand, &target, &sunk, &config, seed, 99).unwrap();
+    assert_eq!(more.as_flat(), all.as_flat(), "keep >= n keeps every grasp");
+    assert_eq!(
+        PolishConfig {
+            oversample: 3,
+            ..config
+        }
+        .draws(64),
+        192
+    );
 }

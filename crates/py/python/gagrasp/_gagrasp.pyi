@@ -40,6 +40,7 @@ class Model:
         guide_at: Optional[str] = None,
         batch: Optional[int] = None,
         polish_steps: Optional[int] = None,
+        polish_oversample: Optional[int] = None,
     ) -> npt.NDArray[np.float64]:
         """Samples ``n`` grasps for an object: an ``(n, 33)`` float64 array in the object's frame.
 
@@ -53,7 +54,9 @@ class Model:
         lambda) on the steps ``t < guidance_last`` (20), each step clipped to ``guidance_clip``
         (0.016), ``guidance_penetration`` 0, ``guide_at`` "mean" or "x0", ``batch`` 64,
         ``polish_steps`` 800 (the grasps then descend the synthesis energy on the mesh's surface
-        for that many steps; 0: no polish; skipped, with a warning, for a point cloud alone).
+        for that many steps; 0: no polish; skipped, with a warning, for a point cloud alone),
+        ``polish_oversample`` (grasps drawn and polished per grasp returned, the lowest-energy
+        ones returned; 1: all).
         The same seed gives the same grasps as ``gagrasp sample --seed``.
 
         Warns (UserWarning) when the object is outside the training objects' sizes."""
