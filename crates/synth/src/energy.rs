@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SynthError};
 use crate::field::TrilinearField;
+use crate::object_points::ObjectPoints;
 use crate::synth_hand::{SynthHand, KEYPOINT_CLEARANCE};
 
 /// Term weights (DexGraspNet's defaults: 100, 100, 10, 1 for dis, pen, spen, joints).
@@ -70,7 +71,7 @@ pub struct GraspEnergy<'a> {
     pub hand: &'a SynthHand,
     pub field: &'a TrilinearField,
     /// Object surface points for the hand-primitive penetration term.
-    pub object_points: &'a [Vec3],
+    pub object_points: &'a ObjectPoints,
     pub weights: EnergyWeights,
 }
 
@@ -166,11 +167,14 @@ impl<'a> GraspEnergy<'a> {
             }
         }
 
+        let samples = self.object_points.points();
+        let mut near = Vec::new();
         for prim in &self.hand.primitives {
             let frame = poses[prim.link].compose(&prim.origin);
             let inv = frame.inverse();
             let bound = prim.primitive.bound();
-            for &o in self.object_points {
+            self.object_points.near(frame.translation, bound, &mut near);
+            for o in near.iter().map(|&i| samples[i as usize]) {
                 if norm(sub(o, frame.translation)) >= bound {
                     continue;
                 }

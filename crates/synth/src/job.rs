@@ -30,6 +30,7 @@ use crate::field::{
 };
 use crate::init::{InitConfig, Initializer};
 use crate::margin::MarginRecord;
+use crate::object_points::ObjectPoints;
 use crate::optim::Optimizer;
 use crate::synth_hand::SynthHand;
 
@@ -165,7 +166,7 @@ pub struct ChunkRecord {
 pub struct PreparedObject {
     pub field: TrilinearField,
     pub vertices: Vec<Vec3>,
-    pub surface: Vec<Vec3>,
+    pub surface: ObjectPoints,
     pub model: ObjectModel,
 }
 
@@ -263,11 +264,11 @@ impl SynthJob {
         Ok(PreparedObject {
             field: TrilinearField::from_grid(&grid),
             vertices: mesh.vertices().to_vec(),
-            surface: surface_samples(
+            surface: ObjectPoints::new(surface_samples(
                 &mesh,
                 self.config.object_points,
                 fnv1a(task.name.as_bytes()),
-            ),
+            )),
             model,
         })
     }

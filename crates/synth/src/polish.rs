@@ -12,11 +12,11 @@
 //! `strict` success 0.0% -> 60.9%, mean penetration 15.5 mm -> 0.54 mm (docs/results/precision.md).
 //!
 //! Ranking ([`polish_best`]): the final energy predicts which polished grasps hold (the area
-//! under the ROC curve of `E` against clean `strict` success is 0.72-0.78 on most test objects),
+//! under the ROC curve of `E` against clean `strict` success is 0.71-0.81 on nine of the ten
+//! test objects, 0.53 on the potted meat can; docs/results/precision.md),
 //! so a sampler that draws `oversample` times the grasps asked for and keeps the polished ones
 //! of lowest energy returns more that hold, for `oversample` times the sampling and polish time.
 
-use geom::vec3::Vec3;
 use geom::{Mesh, SdfOptions, SignedDistanceField};
 use hand::GraspSet;
 use rand::{Rng, SeedableRng};
@@ -32,6 +32,7 @@ use crate::field::{
     DEFAULT_SDF_RESOLUTION,
 };
 use crate::init::InitialGrasp;
+use crate::object_points::ObjectPoints;
 use crate::optim::{Annealer, OptResult};
 use crate::synth_hand::{ContactRule, SynthHand};
 
@@ -86,7 +87,7 @@ impl PolishConfig {
 /// The object a polish descends against: its SDF and surface samples.
 pub struct PolishTarget {
     pub field: TrilinearField,
-    pub surface: Vec<Vec3>,
+    pub surface: ObjectPoints,
 }
 
 impl PolishTarget {
@@ -100,7 +101,7 @@ impl PolishTarget {
                 padding: config.sdf_padding,
             },
         )?;
-        let surface = surface_samples(mesh, config.object_points, 0);
+        let surface = ObjectPoints::new(surface_samples(mesh, config.object_points, 0));
         Ok(PolishTarget {
             field: TrilinearField::from_grid(&grid),
             surface,

@@ -24,11 +24,13 @@ fn gradient_matches_finite_differences() {
     )
     .unwrap();
     let field = TrilinearField::from_grid(&grid);
-    let surface: Vec<Vec3> = sample_surface(&mesh, 256, 1)
-        .points_f32()
-        .into_iter()
-        .map(from_f32)
-        .collect();
+    let surface = synth::ObjectPoints::new(
+        sample_surface(&mesh, 256, 1)
+            .points_f32()
+            .into_iter()
+            .map(from_f32)
+            .collect(),
+    );
     let mut checked_pen = false;
     let w0 = EnergyWeights {
         fc: 0.0,
