@@ -50,9 +50,11 @@ pub struct SamplerOptions {
 }
 
 impl Default for SamplerOptions {
-    /// 64 grasps, seed 0, DDIM on 8 quadratically spaced steps with eta 1 (about 12 times faster
-    /// than the ancestral sampler on all T = 100 steps, and at least as good with the shipped
-    /// model), unguided; with a guidance weight, guidance on the steps t < 20 with the paper's
+    /// 64 grasps, seed 0, DDIM on 4 quadratically spaced steps with eta 1 (about 25 times faster
+    /// than the ancestral sampler on all T = 100 steps; with the polish that `gagrasp sample`
+    /// applies by default, as good as 8 steps: clean `strict` success 46.9% against 44.4% with
+    /// the shipped model, 53.1% against 51.6% with the strict-set one, docs/results/precision.md;
+    /// unpolished, 8 steps hold a little more often), unguided; with a guidance weight, guidance on the steps t < 20 with the paper's
     /// `L_phys`, each step clipped to 0.016 normalised units. The raw gradient of `L_phys` reaches
     /// 1e3 and more where fingers sink into the object, so the clip, not lambda, sets the step:
     /// 0.016 moves the root at most 0.42 mm per guided step at the shipped model's length scale
@@ -67,7 +69,7 @@ impl Default for SamplerOptions {
             guidance_clip: Some(0.016),
             guidance_penetration: 0.0,
             batch: 64,
-            method: SamplingMethod::Ddim { steps: 8, eta: 1.0 },
+            method: SamplingMethod::Ddim { steps: 4, eta: 1.0 },
             guide_at: GuidePoint::Mean,
         }
     }

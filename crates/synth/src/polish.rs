@@ -60,7 +60,9 @@ pub struct PolishConfig {
 
 impl Default for PolishConfig {
     /// 800 steps from a step of 2 mm (2 mrad) at temperature 3: the best of the settings measured
-    /// on the shipped model's apple grasps (docs/results/precision.md).
+    /// on the shipped model's apple grasps; two grasps drawn per grasp kept: clean `strict`
+    /// success on the ten test objects 33.9% -> 51.6% (three: 54.8%) for twice the time
+    /// (docs/results/precision.md).
     fn default() -> Self {
         PolishConfig {
             steps: 800,
@@ -72,7 +74,7 @@ impl Default for PolishConfig {
             sdf_resolution: DEFAULT_SDF_RESOLUTION,
             sdf_padding: DEFAULT_SDF_PADDING,
             object_points: DEFAULT_OBJECT_POINTS,
-            oversample: 1,
+            oversample: 2,
         }
     }
 }

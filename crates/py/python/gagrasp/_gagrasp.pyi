@@ -49,13 +49,13 @@ class Model:
         array) is shown to the model instead of the mesh's samples; ``scale`` multiplies the
         object's coordinates (0.001 for millimetres; default 1). Every other option is
         ``gagrasp sample``'s flag of the same name, with the same default (``sampler_defaults()``;
-        None keeps it): ``n`` 64, ``seed`` 0, DDIM on ``ddim`` 8 steps with ``eta`` 1 (``ddim``
+        None keeps it): ``n`` 64, ``seed`` 0, DDIM on ``ddim`` 4 steps with ``eta`` 1 (``ddim``
         0: the ancestral sampler on all 100 steps), ``guidance`` 0 (the physics guidance weight
         lambda) on the steps ``t < guidance_last`` (20), each step clipped to ``guidance_clip``
         (0.016), ``guidance_penetration`` 0, ``guide_at`` "mean" or "x0", ``batch`` 64,
         ``polish_steps`` 800 (the grasps then descend the synthesis energy on the mesh's surface
         for that many steps; 0: no polish; skipped, with a warning, for a point cloud alone),
-        ``polish_oversample`` (grasps drawn and polished per grasp returned, the lowest-energy
+        ``polish_oversample`` 2 (grasps drawn and polished per grasp returned, the lowest-energy
         ones returned; 1: all).
         The same seed gives the same grasps as ``gagrasp sample --seed``.
 
