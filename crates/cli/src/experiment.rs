@@ -84,6 +84,10 @@ pub struct Args {
     /// scored (`sample --polish-oversample`).
     #[arg(long, default_value_t = defaults().polish_oversample)]
     polish_oversample: usize,
+    /// Score the generators' raw samples instead of polished and ranked ones (`sample
+    /// --polish-steps 0`) in every experiment but `refinement`, which scores each stage.
+    #[arg(long)]
+    raw: bool,
     /// Never train: build the report from the score ledger and the models already trained.
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
@@ -119,6 +123,7 @@ impl Args {
             refine_iters: self.refine_iters,
             polish_steps: self.polish_steps,
             polish_oversample: self.polish_oversample,
+            raw: self.raw,
             no_train: self.no_train,
             probe: self.probe.clone(),
             sampling: self.sampling.options()?,

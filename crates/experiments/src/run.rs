@@ -307,6 +307,17 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
             sim::protocol::MAX_PENETRATION_MM
         ));
     }
+    if !matches!(experiment, Experiment::Params | Experiment::Refinement) {
+        let s = &setup.scoring;
+        report.line(&if s.polish_steps > 0 {
+            format!(
+                "Every generator's samples are scored as `gagrasp sample` returns them: drawn {} per grasp scored, polished for {} steps on the synthesis energy (on the whole mesh, also in the single-view rows), the lowest-energy ones kept.",
+                s.polish_oversample, s.polish_steps
+            )
+        } else {
+            "Every generator's raw samples are scored, unpolished.".to_string()
+        });
+    }
     let mut scores: Vec<(String, Score)> = Vec::new();
     match experiment {
         Experiment::DataEfficiency => data_efficiency(setup, &mut report, &mut scores)?,
@@ -493,11 +504,12 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
             setup
                 .store
                 .generator(m, 1.0, &setup.hand, (setup.hooks.training)().as_mut())?;
-        let mut runs = vec![(format!("{} lambda=0", m.name()), setup.scoring)];
+        let raw = setup.scoring.raw();
+        let mut runs = vec![(format!("{} lambda=0", m.name()), raw)];
         if generator.iterative().is_some() {
             runs.push((
                 format!("{} lambda={}", m.name(), setup.lambda),
-                setup.scoring.guided(setup.lambda),
+                raw.guided(setup.lambda),
             ));
         } else {
             report.line(&format!(
@@ -511,7 +523,7 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
                 setup.refine_iters,
                 Scoring {
                     refine_iters: setup.refine_iters,
-                    ..setup.scoring
+                    ..raw
                 },
             ),
             (
@@ -520,7 +532,7 @@ fn refinement(setup: &Setup, report: &mut Report, scores: &mut Vec<(String, Scor
                 Scoring {
                     polish_steps: setup.polish_steps,
                     polish_oversample: setup.polish_oversample,
-                    ..setup.scoring
+                    ..raw
                 },
             ),
         ];

@@ -90,6 +90,16 @@ impl Scoring {
         }
     }
 
+    /// This scoring on the generator's raw samples: no refinement, no polish.
+    pub fn raw(&self) -> Self {
+        Scoring {
+            refine_iters: 0,
+            polish_steps: 0,
+            polish_oversample: 1,
+            ..*self
+        }
+    }
+
     /// The guidance weight.
     pub fn lambda(&self) -> f64 {
         self.sampling.guidance
@@ -415,6 +425,23 @@ pub fn score(
 mod tests {
     use super::*;
     use model::{GuidePoint, SamplingMethod};
+
+    #[test]
+    fn the_raw_scoring_drops_the_refinement_and_the_polish_only() {
+        let base = Scoring {
+            random_pose: Some(4),
+            engine: Engine::Mujoco,
+            ..Scoring::new(SamplerOptions::default())
+        };
+        let staged = Scoring {
+            refine_iters: 100,
+            polish_steps: 800,
+            polish_oversample: 2,
+            ..base
+        };
+        assert_eq!(staged.raw(), base);
+        assert_eq!(staged.raw().key(), base.key());
+    }
 
     #[test]
     fn every_setting_that_changes_the_grasps_changes_the_key() {

@@ -58,6 +58,10 @@ pub struct ExperimentJob {
     pub polish_steps: usize,
     /// Grasps drawn and polished per grasp scored in that row, the lowest-energy ones scored.
     pub polish_oversample: usize,
+    /// Score the generators' raw samples in every experiment but `refinement` (which has a row
+    /// for each stage) instead of the grasps `gagrasp sample` returns (polished and ranked with
+    /// `polish_steps` and `polish_oversample`).
+    pub raw: bool,
     /// Never train: build the report from the score ledger and the models already trained.
     /// `data-efficiency` lists the models it lacks as pending; the other experiments stop with an
     /// error naming the first one.
@@ -96,6 +100,7 @@ impl ExperimentJob {
             refine_iters: 100,
             polish_steps: synth::PolishConfig::default().steps,
             polish_oversample: synth::PolishConfig::default().oversample,
+            raw: false,
             no_train: false,
             probe: None,
             engine: sim::Engine::Rapier,
@@ -148,7 +153,7 @@ fn sampling_flags(o: &SamplerOptions) -> String {
 /// The command line that reproduces `a`.
 fn command_line(a: &ExperimentJob) -> String {
     format!(
-        "gagrasp experiment {} --data {} --models {} --split {}{}{} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --refine-iters {} --polish-steps {} --polish-oversample {}{}",
+        "gagrasp experiment {} --data {} --models {} --split {}{}{} --steps {} --size {} --fractions {} --lambdas {} --lambda {} --refine-iters {} --polish-steps {} --polish-oversample {}{}{}",
         a.experiment.name(),
         a.data.display(),
         a.models,
@@ -163,6 +168,7 @@ fn command_line(a: &ExperimentJob) -> String {
         a.refine_iters,
         a.polish_steps,
         a.polish_oversample,
+        if a.raw { " --raw" } else { "" },
         if a.scales.trim() == "1" {
             String::new()
         } else {
@@ -248,6 +254,8 @@ pub fn run_experiment(
         objects,
         scoring: Scoring {
             engine: args.engine,
+            polish_steps: if args.raw { 0 } else { args.polish_steps },
+            polish_oversample: if args.raw { 1 } else { args.polish_oversample },
             ..Scoring::new(args.sampling)
         },
         fractions,
