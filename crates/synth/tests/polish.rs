@@ -22,6 +22,17 @@ struct Lemon {
     sunk: GraspSet,
 }
 
+impl Lemon {
+    fn energy(&self) -> GraspEnergy<'_> {
+        GraspEnergy {
+            hand: &self.hand,
+            field: &self.target.field,
+            object_points: &self.target.surface,
+            weights: EnergyWeights::default(),
+        }
+    }
+}
+
 fn lemon() -> Option<Lemon> {
     let data = shared_data_dir()?;
     let hand = load_synth_hand(None).unwrap();
@@ -54,22 +65,18 @@ fn lemon() -> Option<Lemon> {
 
 #[test]
 fn polish_lifts_sunk_grasps_to_the_surface() {
-    let Some(Lemon {
+    let Some(lemon) = lemon() else {
+        println!("skipped: no shared data");
+        return;
+    };
+    let energy = lemon.energy();
+    let Lemon {
         hand,
         config,
         target,
         sunk,
-    }) = lemon()
-    else {
-        println!("skipped: no shared data");
-        return;
-    };
-    let energy = GraspEnergy {
-        hand: &hand,
-        field: &target.field,
-        object_points: &target.surface,
-        weights: EnergyWeights::default(),
-    };
+    } = &lemon;
+    let (hand, config, target, sunk) = (hand, *config, target, sunk);
     let polished = polish_set(&hand, &target, &sunk, &config, 0).unwrap();
     let depth = |g: &[f64]| energy.energy(g, &[0]).unwrap().max_penetration;
     let before: Vec<f64> = sunk.iter().map(depth).collect();
@@ -106,22 +113,18 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
 
 #[test]
 fn the_best_polished_grasps_are_those_of_lowest_final_energy_in_their_order() {
-    let Some(Lemon {
+    let Some(lemon) = lemon() else {
+        println!("skipped: no shared data");
+        return;
+    };
+    let energy = lemon.energy();
+    let Lemon {
         hand,
         config,
         target,
         sunk,
-    }) = lemon()
-    else {
-        println!("skipped: no shared data");
-        return;
-    };
-    let energy = GraspEnergy {
-        hand: &hand,
-        field: &target.field,
-        object_points: &target.surface,
-        weights: EnergyWeights::default(),
-    };
+    } = &lemon;
+    let (hand, config, target, sunk) = (hand, *config, target, sunk);
     let seed = 7;
     let finals: Vec<f64> = sunk
         .iter()
