@@ -76,8 +76,7 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
         target,
         sunk,
     } = &lemon;
-    let (hand, config, target, sunk) = (hand, *config, target, sunk);
-    let polished = polish_set(&hand, &target, &sunk, &config, 0).unwrap();
+    let polished = polish_set(hand, target, sunk, config, 0).unwrap();
     let depth = |g: &[f64]| energy.energy(g, &[0]).unwrap().max_penetration;
     let before: Vec<f64> = sunk.iter().map(depth).collect();
     let after: Vec<f64> = polished.iter().map(depth).collect();
@@ -107,7 +106,7 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
         sorted[sorted.len() / 2] < 0.03 && sorted[sorted.len() - 1] < 0.08,
         "{moved:?}"
     );
-    let again = polish_set(&hand, &target, &sunk, &config, 0).unwrap();
+    let again = polish_set(hand, target, sunk, config, 0).unwrap();
     assert_eq!(again.as_flat(), polished.as_flat(), "not deterministic");
 }
 
@@ -124,7 +123,6 @@ fn the_best_polished_grasps_are_those_of_lowest_final_energy_in_their_order() {
         target,
         sunk,
     } = &lemon;
-    let (hand, config, target, sunk) = (hand, *config, target, sunk);
     let seed = 7;
     let finals: Vec<f64> = sunk
         .iter()
@@ -132,15 +130,15 @@ fn the_best_polished_grasps_are_those_of_lowest_final_energy_in_their_order() {
         .map(|(i, g)| {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             rng.set_stream(i as u64);
-            polish(&energy, g, &config, &mut rng).unwrap().terms.total
+            polish(&energy, g, config, &mut rng).unwrap().terms.total
         })
         .collect();
     let mut lowest: Vec<usize> = (0..finals.len()).collect();
     lowest.sort_by(|&a, &b| finals[a].total_cmp(&finals[b]));
     lowest.truncate(5);
     lowest.sort_unstable();
-    let all = polish_set(&hand, &target, &sunk, &config, seed).unwrap();
-    let best = polish_best(&hand, &target, &sunk, &config, seed, 5).unwrap();
+    let all = polish_set(hand, target, sunk, config, seed).unwrap();
+    let best = polish_best(hand, target, sunk, config, seed, 5).unwrap();
     assert_eq!(best.len(), 5);
     for (row, &i) in best.iter().zip(&lowest) {
         assert_eq!(Some(row), all.get(i), "kept grasp {i}");
@@ -148,12 +146,12 @@ fn the_best_polished_grasps_are_those_of_lowest_final_energy_in_their_order() {
     let mean = |idx: &[usize]| idx.iter().map(|&i| finals[i]).sum::<f64>() / idx.len() as f64;
     let every: Vec<usize> = (0..finals.len()).collect();
     assert!(mean(&lowest) < mean(&every), "{finals:?}");
-    let more = polish_best(&hand, &target, &sunk, &config, seed, 99).unwrap();
+    let more = polish_best(hand, target, sunk, config, seed, 99).unwrap();
     assert_eq!(more.as_flat(), all.as_flat(), "keep >= n keeps every grasp");
     assert_eq!(
         PolishConfig {
             oversample: 3,
-            ..config
+            ..*config
         }
         .draws(64),
         192
