@@ -343,15 +343,18 @@ fn guidance_steps(
         .iter()
         .zip(at.chunks_exact(d))
         .map(|(g, x)| {
-            g.iter().all(|v| v.is_finite()).then(|| {
-                let g32: Vec<f64> = g.iter().map(|&v| f64::from(v as f32)).collect();
-                let pulled = norm.pullback(x, &g32);
-                let mut step: Vec<f64> = pulled.iter().map(|p| opts.guidance * p).collect();
-                if let Some(clip) = opts.guidance_clip {
-                    clip_step(&mut step, clip);
-                }
-                step
-            })
+            // a gradient beyond f32's range, or a step beyond f64's, is as unusable as a
+            // non-finite gradient: that grasp goes unguided this step
+            let g32: Vec<f64> = g.iter().map(|&v| f64::from(v as f32)).collect();
+            if !g32.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            let pulled = norm.pullback(x, &g32);
+            let mut step: Vec<f64> = pulled.iter().map(|p| opts.guidance * p).collect();
+            if let Some(clip) = opts.guidance_clip {
+                clip_step(&mut step, clip);
+            }
+            step.iter().all(|v| v.is_finite()).then_some(step)
         })
         .collect())
 }
@@ -362,7 +365,13 @@ fn guidance_steps(
 /// would depend on the object's orientation and break the sampler's equivariance.
 fn clip_step(step: &mut [f64], clip: f64) {
     for v in step[..9].chunks_exact_mut(3) {
-        let n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        let mut n = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        if n.is_infinite() {
+            // the squares overflowed: the norm scaled by the largest component, so that a
+            // finite vector of any size clips to a finite one
+            let m = v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            n = m * v.iter().map(|a| (a / m).powi(2)).sum::<f64>().sqrt();
+        }
         if n > clip {
             v.iter_mut().for_each(|a| *a *= clip / n);
         }
@@ -463,5 +472,27 @@ impl<'a> Sampler<'a> {
         }
         progress.finish();
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_of_any_finite_size_clips_to_a_finite_one_of_the_clip_norm() {
+        let mut step = vec![
+            1e200, -1e200, 0.0, 3.0, 4.0, 0.0, 0.0, 0.0, 0.0, 1e300, -0.001,
+        ];
+        clip_step(&mut step, 0.5);
+        assert!(step.iter().all(|v| v.is_finite()), "{step:?}");
+        let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        assert!((norm(&step[..3]) - 0.5).abs() < 1e-12, "{step:?}");
+        assert!((step[0] + step[1]).abs() < 1e-12);
+        assert!(
+            (norm(&step[3..6]) - 0.5).abs() < 1e-12
+                && (step[4] / step[3] - 4.0 / 3.0).abs() < 1e-12
+        );
+        assert_eq!(&step[6..], &[0.0, 0.0, 0.0, 0.5, -0.001]);
     }
 }
