@@ -10,11 +10,8 @@ use anyhow::{bail, Context};
 use geom::load_mesh;
 use hand::io::{read_grasp_file, write_grasp_file};
 use hand::{GraspSet, HandModel};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use std::path::Path;
-use synth::{polish, EnergyWeights, GraspEnergy, PolishConfig, PolishTarget, SynthHand};
+use synth::{polish_all, PolishConfig, PolishTarget, SynthHand};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -33,22 +30,8 @@ fn main() -> anyhow::Result<()> {
     let file = read_grasp_file(Path::new(&args[0]), &model)?;
     let mesh = load_mesh(&args[1])?;
     let target = PolishTarget::new(&mesh, &config)?;
-    let energy = GraspEnergy {
-        hand: &hand,
-        field: &target.field,
-        object_points: &target.surface,
-        weights: EnergyWeights::default(),
-    };
-    let polished = file
-        .grasps
-        .par_iter()
-        .enumerate()
-        .map(|(i, g)| {
-            let mut rng = ChaCha8Rng::seed_from_u64(0);
-            rng.set_stream(i as u64);
-            polish(&energy, g, &config, &mut rng)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let grasps = GraspSet::from_rows(model.dof(), &file.grasps)?;
+    let polished = polish_all(&hand, &target, &grasps, &config, 0)?;
     let rows: Vec<Vec<f64>> = polished
         .iter()
         .map(|r| synth::accept::finalize_grasp(&model, &r.grasp))

@@ -3,13 +3,13 @@
 //! without and with physics guidance on the default steps), the polish (the object's SDF, the
 //! descent, and the `sample` default end to end against drawing only the grasps returned), the
 //! physics loss and its gradient for 64 grasps, evaluator throughput in both variants, training
-//! throughput of the checkpoint's model, and the process's peak resident memory. Runs on the built-in object and the shipped checkpoint, so it
-//! needs no data files.
+//! throughput of the checkpoint's model, and the process's peak resident memory. Runs on the
+//! built-in object and the shipped checkpoint, so it needs no data files.
 
 use anyhow::{bail, Context};
 use hand::{GraspSet, HandModel};
 use model::data::{object_cloud, RawObject};
-use model::pipeline::{load_denoiser, polish_grasps, sample_for_mesh};
+use model::pipeline::{drawn_options, load_denoiser, polish_grasps, sample_for_mesh};
 use model::progress::Silent;
 use model::{Checkpoint, GraspDataset, SamplerOptions, SamplingMethod, TrainConfig, Trainer};
 use serde_json::json;
@@ -126,10 +126,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
             t,
             "s".into(),
         ));
-        let drawn = SamplerOptions {
-            n: polish.draws(args.n),
-            ..defaults
-        };
+        let drawn = drawn_options(&defaults, Some(&polish));
         let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &drawn, &Silent)?;
         let t = median_s(args.repeats, || {
             polish_grasps(&hand, &mesh, &sampled, &polish, args.seed, args.n)?;
@@ -151,10 +148,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
                 oversample,
                 ..polish
             };
-            let drawn = SamplerOptions {
-                n: polish.draws(args.n),
-                ..defaults
-            };
+            let drawn = drawn_options(&defaults, Some(&polish));
             let t = median_s(args.repeats, || {
                 let sampled = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &drawn, &Silent)?;
                 polish_grasps(&hand, &mesh, &sampled, &polish, args.seed, args.n)?;

@@ -7,9 +7,9 @@ use crate::sampling::{PolishFlags, SamplingFlags};
 use anyhow::{bail, Context};
 use hand::io::GraspFile;
 use hand::GraspSet;
-use model::pipeline::{load_denoiser, polish_grasps, sample_for_mesh, write_grasps};
+use model::pipeline::{drawn_options, load_denoiser, polish_grasps, sample_for_mesh, write_grasps};
 use model::progress::Silent;
-use model::{Checkpoint, SamplerOptions};
+use model::Checkpoint;
 use serde_json::json;
 use sim::{DecompositionCache, Engine, EvalReport, Evaluator, ObjectModel, Protocol};
 use std::path::{Path, PathBuf};
@@ -116,10 +116,7 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
         (true, Some(last)) => format!(", guidance {} on t < {last}", opts.guidance),
         (true, None) => format!(", guidance {}", opts.guidance),
     };
-    let drawn = SamplerOptions {
-        n: polish.as_ref().map_or(opts.n, |p| p.draws(opts.n)),
-        ..opts
-    };
+    let drawn = drawn_options(&opts, polish.as_ref());
     let bar = spinner(&format!("sampling {} grasps{guided}", drawn.n), quiet);
     let grasps = sample_for_mesh(&net, &ckpt, &hand, (&mesh, &name), &drawn, &Silent)?;
     bar.finish_and_clear();

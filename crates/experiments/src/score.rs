@@ -340,13 +340,13 @@ pub fn score(
             oversample: scoring.polish_oversample,
             ..synth::PolishConfig::default()
         });
-        let opts = SamplerOptions {
-            seed,
-            n: polish
-                .as_ref()
-                .map_or(scoring.sampling.n, |p| p.draws(scoring.sampling.n)),
-            ..scoring.sampling
-        };
+        let opts = model::pipeline::drawn_options(
+            &SamplerOptions {
+                seed,
+                ..scoring.sampling
+            },
+            polish.as_ref(),
+        );
         let mut grasps = match generator.iterative() {
             Some(iterative) if lambda > 0.0 => {
                 let field = object_field(object)?;

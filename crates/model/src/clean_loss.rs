@@ -203,12 +203,7 @@ impl CleanGraspLoss {
                 format!("object {object} of {} targets", self.targets.len()),
             )
         })?;
-        Ok(GraspEnergy {
-            hand: &self.hand,
-            field: &target.field,
-            object_points: &target.surface,
-            weights: self.config.energy,
-        })
+        Ok(target.energy(&self.hand, self.config.energy))
     }
 
     /// The energy (and with `want_grad` its gradient) at `g`, `None` when not finite.

@@ -486,12 +486,16 @@ pub fn sample_object(
         .size_warning(cloud_diagonal(cloud.iter().copied()))
         .into_iter()
         .collect();
-    let drawn = SamplerOptions {
-        n: match (polish, &object.mesh) {
-            (Some(config), Some(_)) => config.draws(opts.n),
-            _ => opts.n,
-        },
-        ..*opts
+    let polish = match (polish, &object.mesh) {
+        (Some(config), Some(mesh)) => Some((config, mesh)),
+        (Some(_), None) => {
+            warnings.push(
+                "grasps not polished: the polish needs the object's surface (give the mesh as well, or polish steps 0)"
+                    .into(),
+            );
+            None
+        }
+        (None, _) => None,
     };
     let grasps = sample_for_cloud(
         model,
@@ -499,23 +503,26 @@ pub fn sample_object(
         hand,
         &cloud,
         object.mesh.as_ref(),
-        &drawn,
+        &drawn_options(opts, polish.map(|(config, _)| config)),
         progress,
     )?;
-    let grasps = match (polish, &object.mesh) {
-        (Some(config), Some(mesh)) => {
-            polish_grasps(hand, mesh, &grasps, config, opts.seed, opts.n)?
-        }
-        (Some(_), None) => {
-            warnings.push(
-                "grasps not polished: the polish needs the object's surface (give the mesh as well, or polish steps 0)"
-                    .into(),
-            );
-            grasps
-        }
-        (None, _) => grasps,
+    let grasps = match polish {
+        Some((config, mesh)) => polish_grasps(hand, mesh, &grasps, config, opts.seed, opts.n)?,
+        None => grasps,
     };
     Ok(Sampled { grasps, warnings })
+}
+
+/// The options that draw the grasps `polish` chooses `opts.n` from: `opts` with
+/// [`synth::PolishConfig::draws`] grasps (`opts.n` without a polish).
+pub fn drawn_options(
+    opts: &SamplerOptions,
+    polish: Option<&synth::PolishConfig>,
+) -> SamplerOptions {
+    SamplerOptions {
+        n: polish.map_or(opts.n, |p| p.draws(opts.n)),
+        ..*opts
+    }
 }
 
 /// Polishes sampled grasps on `mesh` with the synthesis energy ([`synth::polish`]): each descends

@@ -54,9 +54,10 @@ impl Default for SamplerOptions {
     /// than the ancestral sampler on all T = 100 steps; with the polish that `gagrasp sample`
     /// applies by default, as good as 8 steps: clean `strict` success 46.9% against 44.4% with
     /// the shipped model, 53.1% against 51.6% with the strict-set one, docs/results/precision.md;
-    /// unpolished, 8 steps hold a little more often), unguided; with a guidance weight, guidance on the steps t < 20 with the paper's
-    /// `L_phys`, each step clipped to 0.016 normalised units. The raw gradient of `L_phys` reaches
-    /// 1e3 and more where fingers sink into the object, so the clip, not lambda, sets the step:
+    /// unpolished, 8 steps hold a little more often), unguided; with a guidance weight, guidance
+    /// on the steps t < 20 with the paper's `L_phys`, each step clipped to 0.016 normalised
+    /// units. The raw gradient of `L_phys` reaches 1e3 and more where fingers sink into the
+    /// object, so the clip, not lambda, sets the step:
     /// 0.016 moves the root at most 0.42 mm per guided step at the shipped model's length scale
     /// (0.026 m), each normalised joint by about 0.01 rad. The measurements behind both choices
     /// are in docs/results/README.md, "Sampling".

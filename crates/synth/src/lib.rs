@@ -31,5 +31,5 @@ pub use job::{JobConfig, ObjectTask, SynthJob};
 pub use margin::{MarginConfig, MarginRecord};
 pub use object_points::ObjectPoints;
 pub use optim::{AdamOptimizer, Annealer, Optimizer};
-pub use polish::{polish, polish_best, polish_set, PolishConfig, PolishTarget};
+pub use polish::{polish, polish_all, polish_best, polish_set, PolishConfig, PolishTarget};
 pub use synth_hand::{ContactRule, SynthHand};

@@ -96,24 +96,16 @@ impl ObjectPoints {
                 (last as usize).min(self.dims[a] - 1),
             );
         }
-        let mut marked = vec![0u64; self.points.len().div_ceil(64)];
         for z in range[2].0..=range[2].1 {
             for y in range[1].0..=range[1].1 {
-                for x in range[0].0..=range[0].1 {
-                    let c = self.flat([x, y, z]);
-                    for &i in &self.members[self.start[c] as usize..self.start[c + 1] as usize] {
-                        marked[i as usize / 64] |= 1 << (i % 64);
-                    }
-                }
+                let row = self.flat([range[0].0, y, z])..=self.flat([range[0].1, y, z]);
+                // the cells of one row are consecutive, so are their members
+                let members = self.start[*row.start()] as usize..self.start[row.end() + 1] as usize;
+                out.extend_from_slice(&self.members[members]);
             }
         }
-        for (w, &word) in marked.iter().enumerate() {
-            let mut bits = word;
-            while bits != 0 {
-                out.push((w * 64) as u32 + bits.trailing_zeros());
-                bits &= bits - 1;
-            }
-        }
+        // each sample lies in one cell: sorting restores the samples' order, without duplicates
+        out.sort_unstable();
     }
 
     fn index(&self, axis: usize, v: f64) -> usize {

@@ -109,11 +109,20 @@ impl PolishTarget {
             surface,
         })
     }
+
+    /// The synthesis energy of `hand` on this object with term weights `weights`.
+    pub fn energy<'a>(&'a self, hand: &'a SynthHand, weights: EnergyWeights) -> GraspEnergy<'a> {
+        GraspEnergy {
+            hand,
+            field: &self.field,
+            object_points: &self.surface,
+            weights,
+        }
+    }
 }
 
-/// Polishes every grasp of `grasps` in parallel (grasp `i` draws from ChaCha8 stream `i` of
-/// `seed`, so the result does not depend on the thread count) and returns them in the stored
-/// form ([`finalize_grasp`]).
+/// Polishes every grasp of `grasps` ([`polish_all`]) and returns them in the stored form
+/// ([`finalize_grasp`]).
 pub fn polish_set(
     hand: &SynthHand,
     target: &PolishTarget,
@@ -134,22 +143,7 @@ pub fn polish_best(
     seed: u64,
     keep: usize,
 ) -> Result<GraspSet> {
-    let energy = GraspEnergy {
-        hand,
-        field: &target.field,
-        object_points: &target.surface,
-        weights: EnergyWeights::default(),
-    };
-    let rows: Vec<&[f64]> = grasps.iter().collect();
-    let polished: Vec<OptResult> = rows
-        .par_iter()
-        .enumerate()
-        .map(|(i, g)| {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            rng.set_stream(i as u64);
-            polish(&energy, g, config, &mut rng)
-        })
-        .collect::<Result<_>>()?;
+    let polished = polish_all(hand, target, grasps, config, seed)?;
     let mut order: Vec<usize> = (0..polished.len()).collect();
     order.sort_by(|&a, &b| polished[a].terms.total.total_cmp(&polished[b].terms.total));
     order.truncate(keep);
@@ -159,6 +153,28 @@ pub fn polish_best(
         .map(|i| finalize_grasp(&hand.model, &polished[i].grasp))
         .collect();
     Ok(GraspSet::from_rows(grasps.dof(), &kept)?)
+}
+
+/// Every grasp of `grasps` polished in parallel, with its final contacts and energy terms, in
+/// the raw form the descent leaves (grasp `i` draws from ChaCha8 stream `i` of `seed`, so the
+/// result does not depend on the thread count).
+pub fn polish_all(
+    hand: &SynthHand,
+    target: &PolishTarget,
+    grasps: &GraspSet,
+    config: &PolishConfig,
+    seed: u64,
+) -> Result<Vec<OptResult>> {
+    let energy = target.energy(hand, EnergyWeights::default());
+    let rows: Vec<&[f64]> = grasps.iter().collect();
+    rows.par_iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(i as u64);
+            polish(&energy, g, config, &mut rng)
+        })
+        .collect()
 }
 
 /// For each slot, the allowed candidate nearest the object's surface at `grasp` (distinct).

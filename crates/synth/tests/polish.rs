@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use synth::pipeline::load_synth_hand;
 use synth::{
-    polish, polish_best, polish_set, EnergyWeights, GraspEnergy, InitConfig, Initializer,
+    polish, polish_all, polish_best, polish_set, EnergyWeights, InitConfig, Initializer,
     PolishConfig, PolishTarget, SynthHand,
 };
 
@@ -20,17 +20,6 @@ struct Lemon {
     config: PolishConfig,
     target: PolishTarget,
     sunk: GraspSet,
-}
-
-impl Lemon {
-    fn energy(&self) -> GraspEnergy<'_> {
-        GraspEnergy {
-            hand: &self.hand,
-            field: &self.target.field,
-            object_points: &self.target.surface,
-            weights: EnergyWeights::default(),
-        }
-    }
 }
 
 fn lemon() -> Option<Lemon> {
@@ -69,13 +58,13 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
         println!("skipped: no shared data");
         return;
     };
-    let energy = lemon.energy();
     let Lemon {
         hand,
         config,
         target,
         sunk,
     } = &lemon;
+    let energy = target.energy(hand, EnergyWeights::default());
     let polished = polish_set(hand, target, sunk, config, 0).unwrap();
     let depth = |g: &[f64]| energy.energy(g, &[0]).unwrap().max_penetration;
     let before: Vec<f64> = sunk.iter().map(depth).collect();
@@ -116,7 +105,6 @@ fn the_best_polished_grasps_are_those_of_lowest_final_energy_in_their_order() {
         println!("skipped: no shared data");
         return;
     };
-    let energy = lemon.energy();
     let Lemon {
         hand,
         config,
@@ -124,15 +112,20 @@ fn the_best_polished_grasps_are_those_of_lowest_final_energy_in_their_order() {
         sunk,
     } = &lemon;
     let seed = 7;
-    let finals: Vec<f64> = sunk
+    let finals: Vec<f64> = polish_all(hand, target, sunk, config, seed)
+        .unwrap()
         .iter()
-        .enumerate()
-        .map(|(i, g)| {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            rng.set_stream(i as u64);
-            polish(&energy, g, config, &mut rng).unwrap().terms.total
-        })
+        .map(|r| r.terms.total)
         .collect();
+    let energy = target.energy(hand, EnergyWeights::default());
+    let first = sunk.get(0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(0);
+    let alone = polish(&energy, first, config, &mut rng).unwrap();
+    assert_eq!(
+        alone.terms.total, finals[0],
+        "grasp 0 polishes the same alone"
+    );
     let mut lowest: Vec<usize> = (0..finals.len()).collect();
     lowest.sort_by(|&a, &b| finals[a].total_cmp(&finals[b]));
     lowest.truncate(5);
