@@ -16,7 +16,7 @@ use crate::report::{EvalReport, GraspReport};
 use crate::rig::HandRig;
 use crate::scene::Scene;
 use crate::squeeze::squeeze_targets;
-use crate::trial::{push_test, settle, PushOutcome, Pushes};
+use crate::trial::{push_test, settle, PushOutcome, Pushes, SettleMotion};
 
 use hand::JOINT_LIMIT_TOLERANCE;
 /// Smallest accepted norm of each 6D rotation column.
@@ -33,6 +33,7 @@ pub struct Evaluator {
 /// Everything measured for one valid grasp.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraspOutcome {
+    pub settle: SettleMotion,
     pub push: PushOutcome,
     pub penetration_mm: f64,
     pub contacts: usize,
@@ -131,7 +132,7 @@ impl Evaluator {
     /// Runs the whole test on one validated grasp (in the object's input frame).
     pub fn run(&self, object: &ObjectModel, grasp: &[f64]) -> Result<GraspOutcome> {
         let (grasp, contact, targets) = self.squeezed(object, grasp)?;
-        let push = match self.engine {
+        let (settle, push) = match self.engine {
             Engine::Rapier => self.trial(
                 object,
                 Scene::with_hand(
@@ -152,6 +153,7 @@ impl Evaluator {
             Engine::Mujoco => return Err(Engine::Mujoco.unavailable()),
         };
         Ok(GraspOutcome {
+            settle,
             push,
             penetration_mm: contact.penetration_mm(),
             contacts: contact.links_within(CONTACT_DISTANCE),
@@ -205,9 +207,10 @@ impl Evaluator {
     }
 
     /// Settles `scene` and runs its pushes.
-    fn trial(&self, object: &ObjectModel, mut scene: impl Physics) -> PushOutcome {
-        settle(&self.params, &mut scene);
-        push_test(&self.params, object, &mut scene, Pushes::UntilFailure)
+    fn trial(&self, object: &ObjectModel, mut scene: impl Physics) -> (SettleMotion, PushOutcome) {
+        let settled = settle(&self.params, &mut scene);
+        let push = push_test(&self.params, object, &mut scene, Pushes::UntilFailure);
+        (settled, push)
     }
 
     /// [`Evaluator::run`], with a panic inside the physics engine or a simulation that diverged
@@ -255,6 +258,7 @@ impl Evaluator {
                 displacement_m: o.push.displacement_m,
                 rotation_deg: o.push.rotation_deg,
                 pushes_run: o.push.pushes_run,
+                settle: Some(o.settle),
                 penetration_mm: o.penetration_mm,
                 contacts: o.contacts,
                 joints: g[9..].to_vec(),

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::metrics::{diversity, mean};
 use crate::physics::Engine;
 use crate::protocol::{Protocol, ProtocolParams};
+use crate::trial::SettleMotion;
 
 /// The outcome for one grasp. A grasp that could not be evaluated has `error` set and counts as a failure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -27,6 +28,10 @@ pub struct GraspReport {
     pub rotation_deg: [f64; 6],
     /// Directions run (6 unless one failed early; 0 for a grasp that could not be evaluated).
     pub pushes_run: usize,
+    /// How far the object moved in the hand while the fingers closed, before the loads (`None`
+    /// for a grasp that could not be evaluated).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub settle: Option<SettleMotion>,
     /// Deepest hand surface point inside the object, mm.
     pub penetration_mm: f64,
     /// Links within 5 mm of the object.
@@ -49,6 +54,7 @@ impl GraspReport {
             displacement_m: [f64::NAN; 6],
             rotation_deg: [f64::NAN; 6],
             pushes_run: 0,
+            settle: None,
             penetration_mm: f64::NAN,
             contacts: 0,
             joints: Vec::new(),

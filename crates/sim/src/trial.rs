@@ -7,6 +7,8 @@
 //! report) and [`PushOutcome::pushes_run`] says how many ran. The directions that do run are the same
 //! steps from the same state as without the stop, so every verdict is unchanged.
 
+use serde::{Deserialize, Serialize};
+
 use crate::object::ObjectModel;
 use crate::physics::{ObjectStep, Physics};
 use crate::protocol::{Load, ProtocolParams, DIRECTIONS};
@@ -58,14 +60,33 @@ pub fn settle_step(params: &ProtocolParams) -> ObjectStep {
     }
 }
 
-/// Settles `scene` for the variant's settle steps ([`settle_step`] each).
-pub fn settle(params: &ProtocolParams, scene: &mut impl Physics) {
+/// How far the object moved while the fingers closed on it, before any load: the squeeze drives
+/// every finger with a surface point near the object up to half a radian further in, so the grasp
+/// the loads test is the settled one, and a large motion here says the written grasp was not where
+/// the object ends up held.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SettleMotion {
+    /// Displacement of the object's centre of mass over the settle (m).
+    pub displacement_m: f64,
+    /// Rotation of the object over the settle (degrees).
+    pub rotation_deg: f64,
+}
+
+/// Settles `scene` for the variant's settle steps ([`settle_step`] each) and says how far the
+/// object moved.
+pub fn settle<S: Physics>(params: &ProtocolParams, scene: &mut S) -> SettleMotion {
+    let start = scene.object_pose();
     let rest = settle_step(params);
     for _ in 0..params.settle_steps {
         scene.step(rest);
     }
     if params.reset_each_direction {
         scene.stop_object();
+    }
+    let (displacement_m, rotation_deg) = S::motion(&start, &scene.object_pose());
+    SettleMotion {
+        displacement_m,
+        rotation_deg,
     }
 }
 

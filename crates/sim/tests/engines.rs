@@ -72,9 +72,13 @@ fn grasps_30_cm_away_hold_nothing_on_every_engine() {
                 .on(engine)
                 .unwrap();
             let rows = ev.evaluate(&object, &far, 0);
+            // untouched, the object stays where it is while the fingers close
             assert!(
-                rows.iter()
-                    .all(|r| r.error.is_none() && !r.success && r.contacts == 0),
+                rows.iter().all(|r| r.error.is_none()
+                    && !r.success
+                    && r.contacts == 0
+                    && r.settle
+                        .is_some_and(|m| m.displacement_m < 1e-9 && m.rotation_deg < 1e-6)),
                 "{engine} {}: {rows:?}",
                 protocol.name()
             );

@@ -86,7 +86,7 @@ fn evaluate(ev: &Evaluator, mesh: &geom::Mesh, grasps: &[Vec<f64>], by: &Pose) -
 }
 
 #[test]
-fn verdicts_displacements_and_penetration_ignore_the_scene_frame() {
+fn verdicts_displacements_settle_motion_and_penetration_ignore_the_scene_frame() {
     let Some(data) = geom::shared_data_dir() else {
         eprintln!("skipped: ../shared/data not found");
         return;
@@ -141,6 +141,14 @@ fn verdicts_displacements_and_penetration_ignore_the_scene_frame() {
                     "{label}: {} vs {} mm",
                     a.penetration_mm,
                     b.penetration_mm
+                );
+                let (x, y) = (a.settle.unwrap(), b.settle.unwrap());
+                assert!(
+                    (x.displacement_m - y.displacement_m).abs()
+                        < 1e-6 + ROUNDING * x.displacement_m
+                        && (x.rotation_deg - y.rotation_deg).abs()
+                            < 1e-3 + ROUNDING * x.rotation_deg,
+                    "{label}: settle {y:?}, {x:?} unmoved"
                 );
                 // the push along moved direction k is the push along R^T d_k before the motion
                 for (k, d) in DIRECTIONS.iter().enumerate() {

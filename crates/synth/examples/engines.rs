@@ -4,25 +4,31 @@
 //! that mesh: what `gagrasp sample` writes), each under `isaac` and `strict`, on Rapier and on
 //! MuJoCo.
 //!
-//! `cargo run --release -p sim --features mujoco --example engines -- [N] [--given-only] [GRASPS=MESH ...]`
+//! `cargo run --release -p synth --features mujoco --example engines -- [N] [--given-only] [GRASPS=MESH ...]`
 //!
 //! `--given-only` leaves out GenDexGrasp's and the training grasps. A row is named after the
 //! grasp file's stem and the mesh's (`sampled (camera)` for `DIR/grasps.json=.../camera.stl`).
 //!
 //! A grasp *holds with margin* on an engine when it succeeds there with every displacement at
 //! most half the limit (1 cm) and, under `strict`, every rotation at most half its limit (7.5
-//! degrees): a verdict far from the edge, which a second engine should repeat.
-
-mod common;
+//! degrees): a verdict far from the edge, which a second engine should repeat. Under `strict` a
+//! grasp holds *robustly* on an engine when it also passes there the four perturbed `strict` runs
+//! the synthesis accepts by ([`synth::margin`]: root shifted 1 mm, turned 1 degree, joints closed
+//! 0.01 rad, load raised by a fifth): a verdict that does not hang on the exact pose. The settle
+//! columns give the median motion of the object while the fingers close, before any load
+//! ([`sim::trial::SettleMotion`]).
 
 use std::collections::BTreeMap;
 use std::time::Instant;
 
 use hand::HandModel;
+use rayon::prelude::*;
 use sim::grasp_input::read_grasps;
 use sim::object::{DecompositionCache, ObjectModel};
 use sim::protocol::{Protocol, ProtocolParams};
+use sim::trial::SettleMotion;
 use sim::{Engine, Evaluator, GraspReport};
+use synth::margin::{MarginConfig, MarginTest};
 
 /// Objects of the training set taken (in the file's order).
 const TRAINING_OBJECTS: usize = 8;
@@ -43,10 +49,29 @@ fn holds_with_margin(params: &ProtocolParams, r: &GraspReport) -> bool {
             .is_none_or(|limit| r.rotation_deg.iter().all(|&a| a <= limit / 2.0))
 }
 
+/// The median settle displacement (mm) and rotation (degrees) of `motions`.
+fn median_motion(motions: &[SettleMotion]) -> String {
+    let median = |f: fn(&SettleMotion) -> f64| {
+        let mut v: Vec<f64> = motions.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    format!(
+        "{:.1} mm, {:.0} deg",
+        1e3 * median(|m| m.displacement_m),
+        median(|m| m.rotation_deg)
+    )
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let Some((data, n)) = common::data_and_count(16)? else {
+    let Some(data) = geom::shared_data_dir() else {
+        println!("skipped: ../shared/data not found");
         return Ok(());
     };
+    let n: usize = std::env::args()
+        .nth(1)
+        .map_or(Ok(16), |s| s.parse())
+        .map_err(|e| format!("N: {e}"))?;
     let hand = HandModel::shadowhand()?;
     let objects_dir = data.join("multidex/objects");
     let mut sets = Vec::new();
@@ -120,9 +145,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let cache = DecompositionCache::in_memory();
     println!(
-        "| set | protocol | n | rapier holds | mujoco holds | agree | rapier holds with margin: mujoco agrees | mujoco holds with margin: rapier agrees | rapier s | mujoco s |"
+        "| set | protocol | n | rapier holds | mujoco holds | agree | rapier holds with margin: mujoco agrees | mujoco holds with margin: rapier agrees | rapier holds robustly: mujoco agrees | mujoco holds robustly: rapier agrees | rapier settle motion (median) | mujoco settle motion (median) | rapier s | mujoco s |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let margin_tests = Engine::ALL
+        .into_iter()
+        .map(|engine| {
+            MarginTest::new(
+                &hand,
+                sim::protocol::PUSH_STEPS,
+                MarginConfig::default(),
+                engine,
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     for set in &sets {
         let objects: Vec<(ObjectModel, &Vec<Vec<f64>>)> = set
             .groups
@@ -130,28 +166,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|(name, mesh, g)| ObjectModel::load(name.clone(), mesh, &cache).map(|o| (o, g)))
             .collect::<Result<_, _>>()?;
         for protocol in Protocol::ALL {
-            let mut rows: Vec<[Vec<GraspReport>; 2]> = Vec::new();
-            let mut seconds = [0.0; 2];
             let params = protocol.params(sim::protocol::PUSH_STEPS);
+            let evaluators = Engine::ALL
+                .into_iter()
+                .map(|engine| Evaluator::with_params(params, hand.clone())?.on(engine))
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut seconds = [0.0; 2];
+            let (mut total, mut held, mut agree) = (0, [0, 0], 0);
+            let (mut margin, mut margin_agree) = ([0, 0], [0, 0]);
+            let (mut robust, mut robust_agree) = ([0, 0], [0, 0]);
+            let mut settle_motion: [Vec<SettleMotion>; 2] = [Vec::new(), Vec::new()];
             for (object, grasps) in &objects {
                 let mut pair: [Vec<GraspReport>; 2] = [Vec::new(), Vec::new()];
-                for (e, engine) in Engine::ALL.into_iter().enumerate() {
-                    let ev = Evaluator::with_params(params, hand.clone())?.on(engine)?;
+                for (e, ev) in evaluators.iter().enumerate() {
                     let start = Instant::now();
                     pair[e] = ev.evaluate(object, grasps.iter(), 0);
                     seconds[e] += start.elapsed().as_secs_f64();
                 }
-                rows.push(pair);
-            }
-            let (mut total, mut held, mut agree) = (0, [0, 0], 0);
-            let (mut margin, mut margin_agree) = ([0, 0], [0, 0]);
-            for [r, m] in &rows {
+                let [r, m] = &pair;
                 for (a, b) in r.iter().zip(m) {
                     if a.error.is_some() || b.error.is_some() {
                         eprintln!("error: {:?} / {:?}", a.error, b.error);
                         continue;
                     }
                     total += 1;
+                    settle_motion[0].extend(a.settle);
+                    settle_motion[1].extend(b.settle);
                     held[0] += a.success as usize;
                     held[1] += b.success as usize;
                     agree += (a.success == b.success) as usize;
@@ -160,6 +200,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             margin[e] += 1;
                             margin_agree[e] += y.success as usize;
                         }
+                    }
+                }
+                if protocol == Protocol::Strict {
+                    for (e, (own, other)) in [(r, m), (m, r)].into_iter().enumerate() {
+                        let candidates: Vec<usize> = (0..grasps.len())
+                            .filter(|&k| {
+                                own[k].error.is_none()
+                                    && other[k].error.is_none()
+                                    && holds_with_margin(&params, &own[k])
+                            })
+                            .collect();
+                        let robust_ones: Vec<usize> = candidates
+                            .par_iter()
+                            .filter(|&&k| {
+                                margin_tests[e].run(&evaluators[e], object, &grasps[k]).held
+                            })
+                            .copied()
+                            .collect();
+                        robust[e] += robust_ones.len();
+                        robust_agree[e] +=
+                            robust_ones.iter().filter(|&&k| other[k].success).count();
                     }
                 }
             }
@@ -171,7 +232,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             };
             println!(
-                "| {} | {} | {total} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+                "| {} | {} | {total} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
                 set.name,
                 protocol.name(),
                 pct(held[0], total),
@@ -179,6 +240,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 pct(agree, total),
                 pct(margin_agree[0], margin[0]),
                 pct(margin_agree[1], margin[1]),
+                pct(robust_agree[0], robust[0]),
+                pct(robust_agree[1], robust[1]),
+                median_motion(&settle_motion[0]),
+                median_motion(&settle_motion[1]),
                 seconds[0],
                 seconds[1]
             );
