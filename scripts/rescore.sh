@@ -5,7 +5,7 @@
 #
 #   scripts/rescore.sh [DATA] [CHECKPOINT] [STEP ...]
 #
-# DATA defaults to data/synth-strict, CHECKPOINT to checkpoints/gagrasp; the steps (default: all,
+# DATA defaults to data/synth, CHECKPOINT to checkpoints/gagrasp; the steps (default: all,
 # in this order) are refinement, ood-poses, lambda-sweep, object-size, data-efficiency, params.
 # Resumable: each score lands in the ledger docs/results/scores as it is computed and each
 # baseline the experiments train is kept (and resumed) in runs/experiments, so running the script
@@ -13,7 +13,7 @@
 # machine. Set GAGRASP to the binary (default: target/release/gagrasp).
 set -euo pipefail
 
-data=${1:-data/synth-strict}
+data=${1:-data/synth}
 checkpoint=${2:-checkpoints/gagrasp}
 shift $(( $# < 2 ? $# : 2 ))
 steps=("$@")

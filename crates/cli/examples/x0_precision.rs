@@ -8,7 +8,7 @@
 //! estimate's error exceeds the noise left is where a sample's imprecision is fixed.
 //!
 //! `cargo run --release -p gagrasp --example x0_precision -- --checkpoint checkpoints/gagrasp
-//! --data data/synth-strict`
+//! --data data/synth`
 
 #[global_allocator]
 static A: mimalloc::MiMalloc = mimalloc::MiMalloc;
@@ -29,7 +29,7 @@ struct Args {
     #[arg(long)]
     checkpoint: PathBuf,
     /// The dataset directory.
-    #[arg(long, default_value = "data/synth-strict")]
+    #[arg(long, default_value = "data/synth")]
     data: PathBuf,
     /// The MultiDex object meshes.
     #[arg(long, default_value = "../shared/data/multidex/objects")]
