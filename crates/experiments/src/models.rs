@@ -72,6 +72,12 @@ fn baseline_training_left(dir: &Path) -> TrainingLeft {
     }
 }
 
+/// The file of a run folder that names the data the run trains on (the fingerprints of the
+/// dataset's `manifest.json` and `grasps.json`, as in [`ModelStore::identity`]). The folder's name
+/// says the recipe but not the data, so a runs folder reused with another dataset would otherwise
+/// hand back models trained on the first.
+pub const TRAINED_ON: &str = "trained_on.txt";
+
 /// Where the training data and trained models are.
 #[derive(Debug, Clone)]
 pub struct ModelStore {
@@ -150,6 +156,7 @@ impl ModelStore {
             ModelKind::Gagrasp => {
                 let dir = self.run_dir(kind, fraction);
                 let left = training_left(&dir);
+                self.claim_run(&dir, left)?;
                 if left != TrainingLeft::Nothing {
                     let job = TrainJob {
                         resume: left == TrainingLeft::Resume,
@@ -171,6 +178,7 @@ impl ModelStore {
             ModelKind::Baseline(preset) => {
                 let dir = self.run_dir(kind, fraction);
                 let left = baseline_training_left(&dir);
+                self.claim_run(&dir, left)?;
                 if left == TrainingLeft::Nothing {
                     let names: Vec<String> =
                         hand.joint_names().iter().map(|s| s.to_string()).collect();
@@ -308,11 +316,7 @@ impl ModelStore {
             })?;
             return Ok(ModelIdentity::File(fingerprint(&file)?));
         }
-        let data = format!(
-            "data {} {}",
-            fingerprint(&self.data.join("manifest.json"))?,
-            fingerprint(&self.data.join("grasps.json"))?
-        );
+        let data = self.data_identity()?;
         let name = match kind {
             ModelKind::TrainingGrasps => {
                 format!("{}-f{fraction}-seed{}", kind.name(), self.seed)
@@ -342,6 +346,57 @@ impl ModelStore {
         Ok(ModelIdentity::Recipe(format!(
             "{name} rev{TRAINING_REVISION}{settings} {data}"
         )))
+    }
+
+    /// The data a model of this store trains on: the fingerprints of the dataset's manifest and
+    /// grasps.
+    fn data_identity(&self) -> Result<String> {
+        Ok(format!(
+            "data {} {}",
+            fingerprint(&self.data.join("manifest.json"))?,
+            fingerprint(&self.data.join("grasps.json"))?
+        ))
+    }
+
+    /// What [`ModelStore::generator`] checks and records before it loads, resumes or starts the
+    /// training of `kind` at `fraction` (nothing for the store's GAGrasp checkpoint and the
+    /// control): for a caller that trains such a run itself.
+    pub fn claim(&self, kind: ModelKind, fraction: f64) -> Result<()> {
+        match kind {
+            ModelKind::Gagrasp if fraction >= 1.0 => Ok(()),
+            ModelKind::TrainingGrasps => Ok(()),
+            _ => self.claim_run(
+                &self.run_dir(kind, fraction),
+                self.training_left(kind, fraction),
+            ),
+        }
+    }
+
+    /// Checks that the run in `dir` was trained on this store's data ([`TRAINED_ON`]) before it is
+    /// loaded or resumed, and records the data for a run that starts from scratch.
+    fn claim_run(&self, dir: &Path, left: TrainingLeft) -> Result<()> {
+        let data = self.data_identity()?;
+        let stamp = dir.join(TRAINED_ON);
+        let reuse = |why: String| {
+            ExperimentError::Input(format!(
+                "{}: {why}, not on {} ({data}); remove it or give another --runs",
+                dir.display(),
+                self.data.display()
+            ))
+        };
+        match std::fs::read_to_string(&stamp) {
+            Ok(s) if s.trim() == data => Ok(()),
+            Ok(s) => Err(reuse(format!("trained on other data ({})", s.trim()))),
+            Err(_) if left == TrainingLeft::FromScratch => {
+                std::fs::create_dir_all(dir).map_err(|e| {
+                    ExperimentError::Input(format!("{}: cannot create: {e}", dir.display()))
+                })?;
+                Ok(geom::write_atomic(&stamp, format!("{data}\n").as_bytes())?)
+            }
+            Err(_) => Err(reuse(format!(
+                "a model without {TRAINED_ON}, so of unknown data"
+            ))),
+        }
     }
 
     /// Whether building the generator of `kind` at `fraction` trains it (from scratch or from an
@@ -383,5 +438,59 @@ pub fn describe(path: &Path) -> String {
         shown.display().to_string()
     } else {
         format!("{} (not on this machine)", shown.display())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn store(root: &Path, grasps: &str) -> ModelStore {
+        let data = root.join(format!("data-{grasps}"));
+        std::fs::create_dir_all(&data).unwrap();
+        std::fs::write(data.join("manifest.json"), "{}").unwrap();
+        std::fs::write(data.join("grasps.json"), grasps).unwrap();
+        ModelStore {
+            data,
+            meshes: root.join("meshes"),
+            runs: root.join("runs"),
+            gagrasp_checkpoint: root.join("checkpoint"),
+            seed: 0,
+            steps: 4,
+            gagrasp_size: ModelSize::Tiny,
+        }
+    }
+
+    #[test]
+    fn a_run_trained_on_one_dataset_is_not_reused_for_another() {
+        let root = std::env::temp_dir().join(format!("gagrasp-claim-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let (a, b) = (store(&root, "A"), store(&root, "B"));
+        let dir = a.runs.join("ffhnet-f1-s4-seed0");
+        a.claim_run(&dir, TrainingLeft::FromScratch).unwrap();
+        // the same data resumes or loads it
+        a.claim_run(&dir, TrainingLeft::Resume).unwrap();
+        a.claim_run(&dir, TrainingLeft::Nothing).unwrap();
+        // other data refuses it, whatever is left to train, and names both
+        for left in [
+            TrainingLeft::Nothing,
+            TrainingLeft::Resume,
+            TrainingLeft::FromScratch,
+        ] {
+            let e = b.claim_run(&dir, left).unwrap_err().to_string();
+            assert!(
+                e.contains("trained on other data") && e.contains("data-B"),
+                "{e}"
+            );
+        }
+        // a trained run that does not say its data is refused too
+        let unknown = a.runs.join("scenediffuser-small-f1-s4-seed0");
+        std::fs::create_dir_all(&unknown).unwrap();
+        let e = a
+            .claim_run(&unknown, TrainingLeft::Nothing)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(TRAINED_ON), "{e}");
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }

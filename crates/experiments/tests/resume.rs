@@ -52,6 +52,7 @@ fn an_interrupted_experiment_model_resumes_to_the_uninterrupted_weights() {
         .unwrap();
 
     // the first two updates, then a "kill": a checkpoint short of its last update
+    halves.claim(ModelKind::Gagrasp, fraction).unwrap();
     let mut t = model::pipeline::trainer(&halves.gagrasp_train_job(fraction)).unwrap();
     t.train_step().unwrap();
     t.train_step().unwrap();
@@ -83,6 +84,7 @@ fn an_interrupted_baseline_resumes_to_the_uninterrupted_weights() {
     whole.generator(kind, fraction, &hand, &mut Silent).unwrap();
     assert!(!whole.is_unfinished(kind, fraction));
 
+    halves.claim(kind, fraction).unwrap();
     let mut t = halves.baseline_trainer(preset, fraction, &hand).unwrap();
     t.train_step().unwrap();
     t.train_step().unwrap();
