@@ -184,7 +184,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     seconds[e] += start.elapsed().as_secs_f64();
                 }
                 let [r, m] = &pair;
-                for (a, b) in r.iter().zip(m) {
+                // per engine, the grasps holding with margin there, for the perturbed runs
+                let mut candidates: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+                for (k, (a, b)) in r.iter().zip(m).enumerate() {
                     if a.error.is_some() || b.error.is_some() {
                         eprintln!("error: {:?} / {:?}", a.error, b.error);
                         continue;
@@ -199,19 +201,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         if holds_with_margin(&params, x) {
                             margin[e] += 1;
                             margin_agree[e] += y.success as usize;
+                            candidates[e].push(k);
                         }
                     }
                 }
                 if protocol == Protocol::Strict {
-                    for (e, (own, other)) in [(r, m), (m, r)].into_iter().enumerate() {
-                        let candidates: Vec<usize> = (0..grasps.len())
-                            .filter(|&k| {
-                                own[k].error.is_none()
-                                    && other[k].error.is_none()
-                                    && holds_with_margin(&params, &own[k])
-                            })
-                            .collect();
-                        let robust_ones: Vec<usize> = candidates
+                    for (e, other) in [m, r].into_iter().enumerate() {
+                        let robust_ones: Vec<usize> = candidates[e]
                             .par_iter()
                             .filter(|&&k| {
                                 margin_tests[e].run(&evaluators[e], object, &grasps[k]).held

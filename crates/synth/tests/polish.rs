@@ -63,12 +63,7 @@ fn lemon() -> Option<Lemon> {
 #[test]
 fn polish_lifts_sunk_grasps_to_the_surface() {
     with_lemon(|lemon| {
-        let Lemon {
-            hand,
-            config,
-            target,
-            sunk,
-        } = lemon;
+        let (hand, config, target, sunk) = (&lemon.hand, &lemon.config, &lemon.target, &lemon.sunk);
         let energy = target.energy(hand, EnergyWeights::default());
         let polished = polish_set(hand, target, sunk, config, 0).unwrap();
         let depth = |g: &[f64]| energy.energy(g, &[0]).unwrap().max_penetration;
@@ -108,12 +103,7 @@ fn polish_lifts_sunk_grasps_to_the_surface() {
 #[test]
 fn the_best_polished_grasps_are_those_of_lowest_final_energy_in_their_order() {
     with_lemon(|lemon| {
-        let Lemon {
-            hand,
-            config,
-            target,
-            sunk,
-        } = lemon;
+        let (hand, config, target, sunk) = (&lemon.hand, &lemon.config, &lemon.target, &lemon.sunk);
         let seed = 7;
         let finals: Vec<f64> = polish_all(hand, target, sunk, config, seed)
             .unwrap()
