@@ -266,42 +266,42 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
     })?;
     let mut report = Report::new(experiment.name(), &setup.command);
     let guides = matches!(experiment, Experiment::Refinement | Experiment::LambdaSweep);
-    report.line(&format!(
-        "Objects: {} ({}); {} grasps per object; seed {}; {}{}.",
-        setup.objects.len(),
-        setup
-            .objects
-            .iter()
-            .map(|o| o.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", "),
-        setup.scoring.sampling.n,
-        setup.scoring.sampling.seed,
-        match setup.scoring.sampling.method {
-            model::SamplingMethod::Ancestral => "ancestral sampling (100 steps)".to_string(),
-            model::SamplingMethod::Ddim { steps, eta } => {
-                format!("DDIM sampling on {steps} steps, eta {eta}")
-            }
-        },
-        if guides {
-            let s = &setup.scoring.sampling;
-            format!(
-                "; guidance on the steps t < {}, clip {} ({}){}",
-                s.guidance_last.map_or("T".to_string(), |k| k.to_string()),
-                s.guidance_clip
-                    .map_or("none".to_string(), |c| c.to_string()),
-                s.guide_at.name(),
-                if s.guidance_penetration > 0.0 {
-                    format!(", penetration term weight {}", s.guidance_penetration)
-                } else {
-                    String::new()
-                }
-            )
-        } else {
-            String::new()
-        }
-    ));
     if experiment != Experiment::Params {
+        report.line(&format!(
+            "Objects: {} ({}); {} grasps per object; seed {}; {}{}.",
+            setup.objects.len(),
+            setup
+                .objects
+                .iter()
+                .map(|o| o.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            setup.scoring.sampling.n,
+            setup.scoring.sampling.seed,
+            match setup.scoring.sampling.method {
+                model::SamplingMethod::Ancestral => "ancestral sampling (100 steps)".to_string(),
+                model::SamplingMethod::Ddim { steps, eta } => {
+                    format!("DDIM sampling on {steps} steps, eta {eta}")
+                }
+            },
+            if guides {
+                let s = &setup.scoring.sampling;
+                format!(
+                    "; guidance on the steps t < {}, clip {} ({}){}",
+                    s.guidance_last.map_or("T".to_string(), |k| k.to_string()),
+                    s.guidance_clip
+                        .map_or("none".to_string(), |c| c.to_string()),
+                    s.guide_at.name(),
+                    if s.guidance_penetration > 0.0 {
+                        format!(", penetration term weight {}", s.guidance_penetration)
+                    } else {
+                        String::new()
+                    }
+                )
+            } else {
+                String::new()
+            }
+        ));
         report.line(&format!(
             "A hand sunk deep into an object can hold it wedged, so the `clean` columns count only the grasps that pass with the hand at most {} mm inside the object (the headline is `strict clean`).",
             sim::protocol::MAX_PENETRATION_MM
