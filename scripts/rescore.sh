@@ -10,7 +10,9 @@
 # Resumable: each score lands in the ledger docs/results/scores as it is computed and each
 # baseline the experiments train is kept (and resumed) in runs/experiments, so running the script
 # again skips what is done. Commit docs/results after each step: the ledger is what survives a
-# machine. Set GAGRASP to the binary (default: target/release/gagrasp).
+# machine. Set GAGRASP to the binary (default: target/release/gagrasp) and FRACTIONS to the
+# training-set fractions of data-efficiency (default: 0.05,0.1,0.25,0.5,1; each fraction below 1
+# trains two models, about 15 min each on 2 cores, so a subset first gives the curve's shape).
 set -euo pipefail
 
 data=${1:-data/synth}
@@ -21,6 +23,7 @@ if [[ ${#steps[@]} -eq 0 ]]; then
     steps=(refinement ood-poses lambda-sweep object-size data-efficiency params)
 fi
 gagrasp=${GAGRASP:-target/release/gagrasp}
+fractions=${FRACTIONS:-0.05,0.1,0.25,0.5,1}
 
 # the comparison of the paper: GAGrasp, the SceneDiffuser-like baseline of equal size and of
 # GAGrasp's default size, FFHNet-like, and the object-agnostic control
@@ -39,7 +42,8 @@ for step in "${steps[@]}"; do
         object-size)
             "$gagrasp" experiment object-size "${common[@]}" --models "$models" --scales 0.25,0.5,1,2 ;;
         data-efficiency)
-            "$gagrasp" experiment data-efficiency "${common[@]}" --models gagrasp,scenediffuser-small ;;
+            "$gagrasp" experiment data-efficiency "${common[@]}" --models gagrasp,scenediffuser-small \
+                --fractions "$fractions" ;;
         params)
             "$gagrasp" experiment params "${common[@]}" --models "$models" ;;
         *)
