@@ -635,6 +635,7 @@ fn lambda_sweep(
 
 fn params(setup: &Setup, report: &mut Report) -> Result<()> {
     let mut rows = Vec::new();
+    let mut probes = Vec::new();
     for &m in setup
         .models
         .iter()
@@ -648,6 +649,7 @@ fn params(setup: &Setup, report: &mut Report) -> Result<()> {
             format!("{:.0}", probe.grasps_per_second),
             format!("{:.0}", probe.peak_rss_mib),
         ]);
+        probes.push((m.name(), probe));
     }
     report.line("Each model measured in a fresh process (`gagrasp experiment params` re-runs itself per model): a few training updates on the training split, batches of 4 objects x 16 grasps.");
     report.table(
@@ -659,6 +661,41 @@ fn params(setup: &Setup, report: &mut Report) -> Result<()> {
             "peak RSS (MiB)",
         ],
         &rows,
+    );
+    params_bars(setup, report, &probes)
+}
+
+/// Writes `OUT/params.png` (and links it from `report`): each model's parameters, time per update
+/// and peak memory as multiples of the first model's, so that one axis carries all three.
+fn params_bars(setup: &Setup, report: &mut Report, probes: &[(&str, Probe)]) -> Result<()> {
+    let Some((first, base)) = probes.first() else {
+        return Ok(());
+    };
+    let measure = |name: &str, value: fn(&Probe) -> f64| Measure {
+        name: name.into(),
+        values: probes.iter().map(|(_, p)| value(p) / value(base)).collect(),
+    };
+    let measures = vec![
+        measure("parameters", |p| p.parameters as f64),
+        measure("s / update", |p| p.seconds_per_update),
+        measure("peak RSS", |p| p.peak_rss_mib),
+    ];
+    let largest = measures
+        .iter()
+        .flat_map(|m| m.values.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max);
+    BarChart {
+        title: "Model size, training time and memory".into(),
+        value_label: format!("multiple of {first}"),
+        rows: probes.iter().map(|(name, _)| name.to_string()).collect(),
+        measures,
+        range: (0.0, 1.1 * largest),
+    }
+    .write_png(&setup.out.join("params.png"))?;
+    report.image(
+        "params.png",
+        "size, time per update and peak memory per model",
     );
     Ok(())
 }
