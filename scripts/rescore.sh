@@ -11,7 +11,7 @@
 # baseline the experiments train is kept (and resumed) in runs/experiments, so running the script
 # again skips what is done. Commit docs/results after each step: the ledger is what survives a
 # machine. Set GAGRASP to the binary (default: target/release/gagrasp) and FRACTIONS to the
-# training-set fractions of data-efficiency (default: 0.05,0.1,0.25,0.5,1; each fraction below 1
+# training-set fractions of data-efficiency (default: the experiment's own; each fraction below 1
 # trains two models, about 15 min each on 2 cores, so a subset first gives the curve's shape).
 set -euo pipefail
 
@@ -23,7 +23,10 @@ if [[ ${#steps[@]} -eq 0 ]]; then
     steps=(refinement ood-poses lambda-sweep object-size data-efficiency params)
 fi
 gagrasp=${GAGRASP:-target/release/gagrasp}
-fractions=${FRACTIONS:-0.05,0.1,0.25,0.5,1}
+fractions=()
+if [[ -n ${FRACTIONS:-} ]]; then
+    fractions=(--fractions "$FRACTIONS")
+fi
 
 # the comparison of the paper: GAGrasp, the SceneDiffuser-like baseline of equal size and of
 # GAGrasp's default size, FFHNet-like, and the object-agnostic control
@@ -43,7 +46,7 @@ for step in "${steps[@]}"; do
             "$gagrasp" experiment object-size "${common[@]}" --models "$models" --scales 0.25,0.5,1,2 ;;
         data-efficiency)
             "$gagrasp" experiment data-efficiency "${common[@]}" --models gagrasp,scenediffuser-small \
-                --fractions "$fractions" ;;
+                "${fractions[@]}" ;;
         params)
             "$gagrasp" experiment params "${common[@]}" --models "$models" ;;
         *)

@@ -265,8 +265,8 @@ pub fn run(experiment: Experiment, setup: &Setup) -> Result<PathBuf> {
         ExperimentError::Input(format!("cannot create {}: {e}", setup.out.display()))
     })?;
     let mut report = Report::new(experiment.name(), &setup.command);
-    let guides = matches!(experiment, Experiment::Refinement | Experiment::LambdaSweep);
     if experiment != Experiment::Params {
+        let guides = matches!(experiment, Experiment::Refinement | Experiment::LambdaSweep);
         report.line(&format!(
             "Objects: {} ({}); {} grasps per object; seed {}; {}{}.",
             setup.objects.len(),
@@ -634,23 +634,24 @@ fn lambda_sweep(
 }
 
 fn params(setup: &Setup, report: &mut Report) -> Result<()> {
-    let mut rows = Vec::new();
-    let mut probes = Vec::new();
-    for &m in setup
+    let probes = setup
         .models
         .iter()
         .filter(|&&m| m != ModelKind::TrainingGrasps)
-    {
-        let probe = (setup.hooks.probe)(m, &setup.store)?;
-        rows.push(vec![
-            m.name().to_string(),
-            format!("{:.3}", probe.parameters as f64 / 1e6),
-            format!("{:.3}", probe.seconds_per_update),
-            format!("{:.0}", probe.grasps_per_second),
-            format!("{:.0}", probe.peak_rss_mib),
-        ]);
-        probes.push((m.name(), probe));
-    }
+        .map(|&m| Ok((m.name(), (setup.hooks.probe)(m, &setup.store)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let rows: Vec<Vec<String>> = probes
+        .iter()
+        .map(|(name, probe)| {
+            vec![
+                name.to_string(),
+                format!("{:.3}", probe.parameters as f64 / 1e6),
+                format!("{:.3}", probe.seconds_per_update),
+                format!("{:.0}", probe.grasps_per_second),
+                format!("{:.0}", probe.peak_rss_mib),
+            ]
+        })
+        .collect();
     report.line("Each model measured in a fresh process (`gagrasp experiment params` re-runs itself per model): a few training updates on the training split, batches of 4 objects x 16 grasps.");
     report.table(
         &[
