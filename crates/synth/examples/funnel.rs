@@ -4,8 +4,8 @@
 //! optimised grasp (its force-closure residual, whether the thumb touches).
 //!
 //! `cargo run --release -p synth --example funnel -- <objects dir> <N> <dataset+name>...`, with the
-//! optimiser's steps, the force-closure and hold weights and the contact count from `FUNNEL_STEPS`,
-//! `FUNNEL_FC`, `FUNNEL_HOLD`, `FUNNEL_CONTACTS` and the contact rule from `FUNNEL_RULE`
+//! optimiser's steps, the force-closure weight and the contact count from `FUNNEL_STEPS`, `FUNNEL_FC`
+//! `FUNNEL_CONTACTS` and the contact rule from `FUNNEL_RULE`
 //! (`anywhere` or `thumb_opposed`; defaults: the job's).
 
 use std::path::PathBuf;
@@ -38,7 +38,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Optimizer::parse("anneal", knob("FUNNEL_STEPS", 800.0)? as usize).ok_or("optimizer")?;
     let mut config = JobConfig::new(1, optimizer);
     config.weights.fc = knob("FUNNEL_FC", config.weights.fc)?;
-    config.weights.hold = knob("FUNNEL_HOLD", config.weights.hold)?;
     config.init.contacts = knob("FUNNEL_CONTACTS", config.init.contacts as f64)? as usize;
     if let Ok(rule) = std::env::var("FUNNEL_RULE") {
         config.init.contact_rule = serde_json::from_str(&format!("\"{rule}\""))?;
@@ -55,7 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .iter()
         .map(|l| l.name.clone())
         .collect();
-    println!("object\tattempt\topt_s\tisaac_s\tstrict_s\tmargin_s\tfc\thold\tthumb_mm\tfingers\tpre\tisaac\tstrict\tclean\theld");
+    println!("object\tattempt\topt_s\tisaac_s\tstrict_s\tmargin_s\tfc\tthumb_mm\tfingers\tpre\tisaac\tstrict\tclean\theld");
     for name in &args[2..] {
         let task = ObjectTask {
             name: name.clone(),
@@ -69,7 +68,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             field: &prepared.field,
             object_points: &prepared.surface,
             weights: config.weights,
-            hold: prepared.hold.as_ref(),
         };
         let init = Initializer::new(&hand, &prepared.vertices, config.init)?;
         for a in 0..n {
@@ -110,9 +108,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             println!(
-                "{name}\t{a}\t{opt_s:.3}\t{ti:.3}\t{ts:.3}\t{tm:.3}\t{:.3}\t{:.3}\t{:.1}\t{fingers}\t{}\t{}\t{}\t{}\t{}",
+                "{name}\t{a}\t{opt_s:.3}\t{ti:.3}\t{ts:.3}\t{tm:.3}\t{:.3}\t{:.1}\t{fingers}\t{}\t{}\t{}\t{}\t{}",
                 terms.fc,
-                terms.hold,
                 per_finger[0] * 1000.0,
                 pre as u8,
                 vi as u8,

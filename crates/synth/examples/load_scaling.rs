@@ -62,7 +62,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             field: &prepared.field,
             object_points: &prepared.surface,
             weights: config.weights,
-            hold: prepared.hold.as_ref(),
         };
         let init = Initializer::new(&hand, &prepared.vertices, config.init)?;
         let mut held = vec![0usize; factors.len()];

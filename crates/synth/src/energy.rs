@@ -13,9 +13,6 @@
 //!   (DexGraspNet's term is the latter; the former keeps fingers from sinking in where primitives are small).
 //! * Self-penetration, `E_spen = Σ_{i,j on different fingers} max(δ - ‖p_i - p_j‖, 0)` over keypoints.
 //! * Joint limits, `E_joints = Σ_q max(q - q_hi, 0) + max(q_lo - q, 0)`.
-//! * Holding (this project's, off unless weighted): `E_hold` of [`crate::hold`], whether the
-//!   contacts can hold the object's weight in all six directions with friction-cone forces under
-//!   each contact's actuator force limit.
 //!
 //! The gradient with respect to the grasp `[t, r6, q]` collects `∂E/∂x` for every involved link point
 //! (contacts through `n_i`'s Jacobian `∂n/∂x = (I - n nᵀ)∇²d/|∇d|` as well) and maps them with the
@@ -28,7 +25,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SynthError};
 use crate::field::TrilinearField;
-use crate::hold::{hold_quality, HoldContact, HoldTarget};
 use crate::object_points::ObjectPoints;
 use crate::synth_hand::{SynthHand, KEYPOINT_CLEARANCE};
 
@@ -40,14 +36,6 @@ pub struct EnergyWeights {
     pub pen: f64,
     pub spen: f64,
     pub joints: f64,
-    /// Weight of `E_hold`; 0 (the default) leaves the term out, and out of the configuration's
-    /// JSON, so the fingerprints of runs made without it are unchanged.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub hold: f64,
-}
-
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
 }
 
 impl Default for EnergyWeights {
@@ -58,7 +46,6 @@ impl Default for EnergyWeights {
             pen: 100.0,
             spen: 10.0,
             joints: 1.0,
-            hold: 0.0,
         }
     }
 }
@@ -71,9 +58,6 @@ pub struct EnergyTerms {
     pub pen: f64,
     pub spen: f64,
     pub joints: f64,
-    /// `E_hold` (0 when the term is off, and then not written).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub hold: f64,
     pub total: f64,
     /// Deepest hand surface point inside the object (m, 0 when none).
     pub max_penetration: f64,
@@ -89,8 +73,6 @@ pub struct GraspEnergy<'a> {
     /// Object surface points for the hand-primitive penetration term.
     pub object_points: &'a ObjectPoints,
     pub weights: EnergyWeights,
-    /// The load of `E_hold`; needed when its weight is not 0.
-    pub hold: Option<&'a HoldTarget>,
 }
 
 impl<'a> GraspEnergy<'a> {
@@ -168,33 +150,6 @@ impl<'a> GraspEnergy<'a> {
                 grads.push(add(scale(fc, w.fc), scale(dis, w.dis)));
             }
         }
-        if w.hold != 0.0 {
-            let target = self.hold.ok_or_else(|| {
-                SynthError::InvalidArgument("the hold term is weighted but has no load".into())
-            })?;
-            let held: Vec<HoldContact> = contacts
-                .iter()
-                .zip(&xs)
-                .zip(&normals)
-                .map(|((&c, (_, x, _, _)), (n, _))| HoldContact {
-                    x: *x,
-                    normal: *n,
-                    max_force: self.hand.candidate_force_limits[c],
-                    driven: self.hand.candidate_driven[c],
-                })
-                .collect();
-            let q = hold_quality(target, &held);
-            t.hold = q.value;
-            if want_grad {
-                for (k, ((lp, _, _, _), (_, jn))) in xs.iter().zip(&normals).enumerate() {
-                    let gn = q.d_normal[k];
-                    let through_n =
-                        [0, 1, 2].map(|b| (0..3).map(|a| jn[a][b] * gn[a]).sum::<f64>());
-                    pts.push(*lp);
-                    grads.push(scale(add(q.d_position[k], through_n), w.hold));
-                }
-            }
-        }
 
         for lp in &self.hand.penetration_points {
             let x = poses[lp.link].apply(lp.local);
@@ -270,12 +225,8 @@ impl<'a> GraspEnergy<'a> {
                 joint_grad[k] = -w.joints;
             }
         }
-        t.total = w.fc * t.fc
-            + w.dis * t.dis
-            + w.pen * t.pen
-            + w.spen * t.spen
-            + w.joints * t.joints
-            + w.hold * t.hold;
+        t.total =
+            w.fc * t.fc + w.dis * t.dis + w.pen * t.pen + w.spen * t.spen + w.joints * t.joints;
         if !want_grad {
             return Ok((t, Vec::new()));
         }

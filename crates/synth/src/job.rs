@@ -28,7 +28,6 @@ use crate::field::{
     surface_samples, TrilinearField, DEFAULT_OBJECT_POINTS, DEFAULT_SDF_PADDING,
     DEFAULT_SDF_RESOLUTION,
 };
-use crate::hold::HoldTarget;
 use crate::init::{InitConfig, Initializer};
 use crate::margin::MarginRecord;
 use crate::object_points::ObjectPoints;
@@ -166,8 +165,6 @@ pub struct ChunkRecord {
 /// An object prepared for synthesis.
 pub struct PreparedObject {
     pub field: TrilinearField,
-    /// The `strict` load for the energy's hold term.
-    pub hold: Option<HoldTarget>,
     pub vertices: Vec<Vec3>,
     pub surface: ObjectPoints,
     pub model: ObjectModel,
@@ -266,7 +263,6 @@ impl SynthJob {
             .map_err(|e| fault(e.to_string()))?;
         Ok(PreparedObject {
             field: TrilinearField::from_grid(&grid),
-            hold: HoldTarget::of_mesh(&mesh),
             vertices: mesh.vertices().to_vec(),
             surface: ObjectPoints::new(surface_samples(
                 &mesh,
@@ -283,7 +279,6 @@ impl SynthJob {
             field: &obj.field,
             object_points: &obj.surface,
             weights: self.config.weights,
-            hold: obj.hold.as_ref(),
         }
     }
 
@@ -500,7 +495,6 @@ fn round_terms(t: EnergyTerms) -> EnergyTerms {
         pen: r(t.pen),
         spen: r(t.spen),
         joints: r(t.joints),
-        hold: r(t.hold),
         total: r(t.total),
         max_penetration: r(t.max_penetration),
         max_contact_distance: r(t.max_contact_distance),

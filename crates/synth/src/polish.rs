@@ -31,7 +31,6 @@ use crate::field::{
     surface_samples, TrilinearField, DEFAULT_OBJECT_POINTS, DEFAULT_SDF_PADDING,
     DEFAULT_SDF_RESOLUTION,
 };
-use crate::hold::HoldTarget;
 use crate::init::InitialGrasp;
 use crate::object_points::ObjectPoints;
 use crate::optim::{Annealer, OptResult};
@@ -91,8 +90,6 @@ impl PolishConfig {
 pub struct PolishTarget {
     pub field: TrilinearField,
     pub surface: ObjectPoints,
-    /// The `strict` load, for an energy whose hold term is weighted.
-    pub hold: Option<HoldTarget>,
 }
 
 impl PolishTarget {
@@ -110,7 +107,6 @@ impl PolishTarget {
         Ok(PolishTarget {
             field: TrilinearField::from_grid(&grid),
             surface,
-            hold: HoldTarget::of_mesh(mesh),
         })
     }
 
@@ -121,7 +117,6 @@ impl PolishTarget {
             field: &self.field,
             object_points: &self.surface,
             weights,
-            hold: self.hold.as_ref(),
         }
     }
 }

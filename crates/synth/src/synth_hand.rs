@@ -19,8 +19,8 @@
 //!   MFJ3 flexes, made orthogonal to the palm's long axis `z`; the palm centre is the mean of the palm
 //!   surface points that face that way.
 
-use geom::vec3::{add, cross, dot, norm, normalize, scale, sub, Vec3};
-use hand::{HandModel, KinematicTree, LinkPoint, Pose, Shape};
+use geom::vec3::{add, dot, norm, normalize, scale, sub, Vec3};
+use hand::{HandModel, LinkPoint, Pose, Shape};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -153,12 +153,6 @@ pub struct SynthHand {
     pub candidates: Vec<LinkPoint>,
     /// Outward unit normal of each candidate, in its link frame.
     pub candidate_normals: Vec<Vec3>,
-    /// Largest force (N) each candidate can press with in the canonical posture under the real
-    /// hand's actuator limits ([`force_limit`]).
-    pub candidate_force_limits: Vec<f64>,
-    /// Whether a finger drive presses each candidate (every phalanx; not the palm, which the
-    /// wrist holds in place).
-    pub candidate_driven: Vec<bool>,
     pub penetration_points: Vec<LinkPoint>,
     pub keypoints: Vec<LinkPoint>,
     /// Finger of each keypoint (keypoints of one finger are never paired).
@@ -274,18 +268,8 @@ impl SynthHand {
                 model.name()
             )));
         }
-        let candidate_force_limits = candidates
-            .iter()
-            .map(|lp| force_limit(tree, &poses, lp))
-            .collect();
-        let candidate_driven = candidates
-            .iter()
-            .map(|lp| names[lp.link] != "palm")
-            .collect();
         Ok(SynthHand {
             candidate_normals,
-            candidate_force_limits,
-            candidate_driven,
             anywhere: (0..candidates.len()).collect(),
             thumb_pads,
             opposing_pads,
@@ -363,29 +347,6 @@ fn palm_frame(model: &HandModel) -> Result<PalmFrame> {
         axis,
         center,
     })
-}
-
-/// The largest force a hand point can exert in any direction without a joint between it and the
-/// root exceeding the real hand's torque limit ([`sim::protocol::real_hand_torque`]): a force `f`
-/// at `x` loads joint `j` (axis `a_j` through `p_j`) with `τ_j = (a_j × (x - p_j))·f`, so
-/// `F = min_j τ_max,j / ‖a_j × (x - p_j)‖` over the revolute joints above the point's link (a point
-/// on a joint's axis does not load it).
-fn force_limit(tree: &KinematicTree, poses: &[Pose], point: &LinkPoint) -> f64 {
-    let x = poses[point.link].apply(point.local);
-    let mut limit = f64::INFINITY;
-    let mut link = point.link;
-    while let Some(j) = tree.links()[link].parent_joint {
-        let joint = &tree.joints()[j];
-        if joint.dof.is_some() {
-            let frame = &poses[joint.child];
-            let lever = norm(cross(frame.rotate(joint.axis), sub(x, frame.translation)));
-            if lever > 1e-9 {
-                limit = limit.min(sim::protocol::real_hand_torque(&joint.name) / lever);
-            }
-        }
-        link = joint.parent;
-    }
-    limit
 }
 
 /// DexGraspNet-like pre-grasp: fingers' flexion joints at 15 % of their range, the little finger's

@@ -1,5 +1,4 @@
 //! Energy gradient against central finite differences (f64), on a real MultiDex object's SDF.
-//! The hold term runs its inner solves to convergence here, where the envelope gradient is exact.
 
 use geom::vec3::{from_f32, Vec3};
 use geom::{load_mesh, sample_surface, shared_data_dir, SdfOptions, SignedDistanceField};
@@ -39,12 +38,6 @@ fn gradient_matches_finite_differences() {
         pen: 0.0,
         spen: 0.0,
         joints: 0.0,
-        hold: 0.0,
-    };
-    // Converged inner solves, so that the envelope gradient is the value's derivative.
-    let hold = synth::HoldTarget {
-        iterations: 20_000,
-        ..synth::HoldTarget::of_mesh(&mesh).unwrap()
     };
     for (name, weights) in [
         ("fc", EnergyWeights { fc: 1.0, ..w0 }),
@@ -52,22 +45,13 @@ fn gradient_matches_finite_differences() {
         ("pen", EnergyWeights { pen: 1.0, ..w0 }),
         ("spen", EnergyWeights { spen: 1.0, ..w0 }),
         ("joints", EnergyWeights { joints: 1.0, ..w0 }),
-        ("hold", EnergyWeights { hold: 1.0, ..w0 }),
         ("all", EnergyWeights::default()),
-        (
-            "all with hold",
-            EnergyWeights {
-                hold: 3.0,
-                ..EnergyWeights::default()
-            },
-        ),
     ] {
         let energy = GraspEnergy {
             hand: &hand,
             field: &field,
             object_points: &surface,
             weights,
-            hold: Some(&hold),
         };
         let init = Initializer::new(
             &hand,
