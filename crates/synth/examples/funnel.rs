@@ -4,8 +4,9 @@
 //! optimised grasp (its force-closure residual, whether the thumb touches).
 //!
 //! `cargo run --release -p synth --example funnel -- <objects dir> <N> <dataset+name>...`, with the
-//! optimiser's steps, the force-closure weight and the contact count from `FUNNEL_STEPS`, `FUNNEL_FC`
-//! `FUNNEL_CONTACTS` and the contact rule from `FUNNEL_RULE`
+//! optimiser's steps, the force-closure weight, the contact count and the initial palm gap range
+//! (m) from `FUNNEL_STEPS`, `FUNNEL_FC`, `FUNNEL_CONTACTS`, `FUNNEL_GAP_MIN`, `FUNNEL_GAP_MAX` and the
+//! contact rule from `FUNNEL_RULE`
 //! (`anywhere` or `thumb_opposed`; defaults: the job's).
 
 use std::path::PathBuf;
@@ -39,6 +40,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut config = JobConfig::new(1, optimizer);
     config.weights.fc = knob("FUNNEL_FC", config.weights.fc)?;
     config.init.contacts = knob("FUNNEL_CONTACTS", config.init.contacts as f64)? as usize;
+    config.init.gap_min = knob("FUNNEL_GAP_MIN", config.init.gap_min)?;
+    config.init.gap_max = knob("FUNNEL_GAP_MAX", config.init.gap_max)?;
     if let Ok(rule) = std::env::var("FUNNEL_RULE") {
         config.init.contact_rule = serde_json::from_str(&format!("\"{rule}\""))?;
     }
