@@ -7,7 +7,8 @@
 //! optimiser's steps, the force-closure weight, the contact count and the initial palm gap range
 //! (m) from `FUNNEL_STEPS`, `FUNNEL_FC`, `FUNNEL_CONTACTS`, `FUNNEL_GAP_MIN`, `FUNNEL_GAP_MAX` and the
 //! contact rule from `FUNNEL_RULE`
-//! (`anywhere` or `thumb_opposed`; defaults: the job's).
+//! (`anywhere` or `thumb_opposed`; defaults: the job's). `FUNNEL_LOADS` (comma-separated factors)
+//! adds a column per factor: clean `strict` with the load scaled by it, for every pre-filtered grasp.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -15,6 +16,7 @@ use std::time::Instant;
 use hand::HandModel;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use sim::protocol::{Load, ProtocolParams};
 use synth::accept::finalize_grasp;
 use synth::job::ObjectTask;
 use synth::margin::MarginTest;
@@ -50,6 +52,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let isaac = sim::Evaluator::new(sim::Protocol::Isaac, 60, model.clone())?;
     let strict = sim::Evaluator::new(sim::Protocol::Strict, 60, model.clone())?;
     let margin = MarginTest::new(&model, 60, config.acceptance.margin, sim::Engine::Rapier)?;
+    let factors: Vec<f64> = match std::env::var("FUNNEL_LOADS") {
+        Ok(v) => v.split(',').map(str::parse).collect::<Result<_, _>>()?,
+        Err(_) => Vec::new(),
+    };
+    let scaled = factors
+        .iter()
+        .map(|&f| {
+            let params = sim::Protocol::Strict.params(60);
+            let load = match params.load {
+                Load::Acceleration(a) => Load::Acceleration(a * f),
+                Load::ForcePerVolume(v) => Load::ForcePerVolume(v * f),
+            };
+            sim::Evaluator::with_params(ProtocolParams { load, ..params }, model.clone())
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let acceptance = synth::Acceptance::new(&model, config.acceptance)?;
     let names: Vec<String> = model
         .tree()
@@ -57,7 +74,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .iter()
         .map(|l| l.name.clone())
         .collect();
-    println!("object\tattempt\topt_s\tisaac_s\tstrict_s\tmargin_s\tfc\tthumb_mm\tfingers\tpre\tisaac\tstrict\tclean\theld");
+    let load_columns: String = factors.iter().map(|f| format!("\tclean_x{f}")).collect();
+    println!("object\tattempt\topt_s\tisaac_s\tstrict_s\tmargin_s\tfc\tthumb_mm\tfingers\tpre\tisaac\tstrict\tclean\theld{load_columns}");
     for name in &args[2..] {
         let task = ObjectTask {
             name: name.clone(),
@@ -110,8 +128,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     tm = t.elapsed().as_secs_f64();
                 }
             }
+            let loads: String = scaled
+                .iter()
+                .map(|e| {
+                    let clean = pre && {
+                        let r = e.evaluate_one(&prepared.model, 0, &grasp);
+                        r.success && r.clean
+                    };
+                    format!("\t{}", clean as u8)
+                })
+                .collect();
             println!(
-                "{name}\t{a}\t{opt_s:.3}\t{ti:.3}\t{ts:.3}\t{tm:.3}\t{:.3}\t{:.1}\t{fingers}\t{}\t{}\t{}\t{}\t{}",
+                "{name}\t{a}\t{opt_s:.3}\t{ti:.3}\t{ts:.3}\t{tm:.3}\t{:.3}\t{:.1}\t{fingers}\t{}\t{}\t{}\t{}\t{}{loads}",
                 terms.fc,
                 per_finger[0] * 1000.0,
                 pre as u8,
