@@ -5,8 +5,9 @@
 //!
 //! `cargo run --release -p synth --example funnel -- <objects dir> <N> <dataset+name>...`, with the
 //! optimiser's steps, the force-closure weight, the contact count and the initial palm gap range
-//! (m) from `FUNNEL_STEPS`, `FUNNEL_FC`, `FUNNEL_CONTACTS`, `FUNNEL_GAP_MIN`, `FUNNEL_GAP_MAX` and the
-//! contact rule from `FUNNEL_RULE`
+//! (m) from `FUNNEL_STEPS`, `FUNNEL_FC`, `FUNNEL_CONTACTS`, `FUNNEL_GAP_MIN`, `FUNNEL_GAP_MAX`, the
+//! wrap weight for every object from `FUNNEL_WRAP` (default: the job's, by mass) and the contact rule
+//! from `FUNNEL_RULE`
 //! (`anywhere` or `thumb_opposed`; defaults: the job's). `FUNNEL_LOADS` (comma-separated factors)
 //! adds a column per factor: clean `strict` with the load scaled by it, for every pre-filtered grasp.
 
@@ -41,6 +42,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Optimizer::parse("anneal", knob("FUNNEL_STEPS", 800.0)? as usize).ok_or("optimizer")?;
     let mut config = JobConfig::new(1, optimizer);
     config.weights.fc = knob("FUNNEL_FC", config.weights.fc)?;
+    if std::env::var("FUNNEL_WRAP").is_ok() {
+        config.heavy = None;
+        config.weights.wrap = knob("FUNNEL_WRAP", 0.0)?;
+    }
     config.init.contacts = knob("FUNNEL_CONTACTS", config.init.contacts as f64)? as usize;
     config.init.gap_min = knob("FUNNEL_GAP_MIN", config.init.gap_min)?;
     config.init.gap_max = knob("FUNNEL_GAP_MAX", config.init.gap_max)?;
@@ -88,7 +93,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             hand: &hand,
             field: &prepared.field,
             object_points: &prepared.surface,
-            weights: config.weights,
+            weights: prepared.weights,
         };
         let init = Initializer::new(&hand, &prepared.vertices, config.init)?;
         for a in 0..n {

@@ -13,6 +13,9 @@
 //!   (DexGraspNet's term is the latter; the former keeps fingers from sinking in where primitives are small).
 //! * Self-penetration, `E_spen = Σ_{i,j on different fingers} max(δ - ‖p_i - p_j‖, 0)` over keypoints.
 //! * Joint limits, `E_joints = Σ_q max(q - q_hi, 0) + max(q_lo - q, 0)`.
+//! * Wrap (this project's, off unless weighted): `E_wrap = Σ_L min(max(min_{p ∈ pads(L)} d(p), 0), r)`
+//!   over the links with pads, `r` = [`WRAP_REACH`]: every link whose pads come within `r` of the
+//!   object is drawn onto its surface, so that the hand closes round it rather than on four points.
 //!
 //! The gradient with respect to the grasp `[t, r6, q]` collects `∂E/∂x` for every involved link point
 //! (contacts through `n_i`'s Jacobian `∂n/∂x = (I - n nᵀ)∇²d/|∇d|` as well) and maps them with the
@@ -36,7 +39,18 @@ pub struct EnergyWeights {
     pub pen: f64,
     pub spen: f64,
     pub joints: f64,
+    /// Weight of `E_wrap`; 0 (the default) leaves the term out, and out of the configuration's
+    /// JSON, so the fingerprints of runs made without it are unchanged.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub wrap: f64,
 }
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// How far (m) a link's nearest pad may be from the surface for `E_wrap` to pull it in.
+pub const WRAP_REACH: f64 = 0.02;
 
 impl Default for EnergyWeights {
     fn default() -> Self {
@@ -46,6 +60,7 @@ impl Default for EnergyWeights {
             pen: 100.0,
             spen: 10.0,
             joints: 1.0,
+            wrap: 0.0,
         }
     }
 }
@@ -58,6 +73,9 @@ pub struct EnergyTerms {
     pub pen: f64,
     pub spen: f64,
     pub joints: f64,
+    /// `E_wrap` (0 when the term is off, and then not written).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub wrap: f64,
     pub total: f64,
     /// Deepest hand surface point inside the object (m, 0 when none).
     pub max_penetration: f64,
@@ -151,6 +169,30 @@ impl<'a> GraspEnergy<'a> {
             }
         }
 
+        if w.wrap != 0.0 {
+            for pads in &self.hand.link_pads {
+                let nearest = pads
+                    .iter()
+                    .map(|&c| {
+                        let lp = self.hand.candidates[c];
+                        let s = self.field.sample(poses[lp.link].apply(lp.local));
+                        (lp, s)
+                    })
+                    .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance));
+                if let Some((lp, s)) = nearest {
+                    if s.distance > 0.0 && s.distance < WRAP_REACH {
+                        t.wrap += s.distance;
+                        if want_grad {
+                            pts.push(lp);
+                            grads.push(scale(s.gradient, w.wrap));
+                        }
+                    } else if s.distance >= WRAP_REACH {
+                        t.wrap += WRAP_REACH;
+                    }
+                }
+            }
+        }
+
         for lp in &self.hand.penetration_points {
             let x = poses[lp.link].apply(lp.local);
             if !self.field.may_be_inside(x) {
@@ -225,8 +267,12 @@ impl<'a> GraspEnergy<'a> {
                 joint_grad[k] = -w.joints;
             }
         }
-        t.total =
-            w.fc * t.fc + w.dis * t.dis + w.pen * t.pen + w.spen * t.spen + w.joints * t.joints;
+        t.total = w.fc * t.fc
+            + w.dis * t.dis
+            + w.pen * t.pen
+            + w.spen * t.spen
+            + w.joints * t.joints
+            + w.wrap * t.wrap;
         if !want_grad {
             return Ok((t, Vec::new()));
         }

@@ -59,6 +59,31 @@ pub struct JobConfig {
     /// stops there and is listed as not holdable by this hand.
     pub give_up_attempts: usize,
     pub give_up_yield: f64,
+    /// The energy of heavy objects; `None` gives every object the same energy. Resolved per
+    /// object ([`JobConfig::for_mass`]) before anything is fingerprinted, so an object below the
+    /// mass keeps the chunks of a run made without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heavy: Option<HeavyObjects>,
+}
+
+/// Heavy objects are synthesised with the wrap term ([`crate::energy`]): at `strict`'s density
+/// the fingers' saturated drives answer their weight only when the hand closes round them (the
+/// synthesis README, "Why the heavy objects fail").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HeavyObjects {
+    /// Objects of this mass (kg, at `strict`'s density) and more are heavy.
+    pub from_mass_kg: f64,
+    /// The weight of `E_wrap` for them.
+    pub wrap: f64,
+}
+
+impl Default for HeavyObjects {
+    fn default() -> Self {
+        HeavyObjects {
+            from_mass_kg: 0.8,
+            wrap: 10.0,
+        }
+    }
 }
 
 impl JobConfig {
@@ -78,7 +103,20 @@ impl JobConfig {
             max_attempts_per_grasp: 40,
             give_up_attempts: 4000,
             give_up_yield: 0.02,
+            heavy: Some(HeavyObjects::default()),
         }
+    }
+
+    /// The configuration an object of `mass_kg` is synthesised with: `heavy` resolved into the
+    /// energy weights and removed. This is what its chunks are fingerprinted with.
+    pub fn for_mass(&self, mass_kg: f64) -> JobConfig {
+        let mut config = self.clone();
+        if let Some(heavy) = config.heavy.take() {
+            if mass_kg >= heavy.from_mass_kg {
+                config.weights.wrap = heavy.wrap;
+            }
+        }
+        config
     }
 
     /// A stable fingerprint of the configuration (FNV-1a of its JSON), stored in every chunk.
@@ -86,6 +124,13 @@ impl JobConfig {
         let text = serde_json::to_string(self).unwrap_or_default();
         format!("{:016x}", fnv1a(text.as_bytes()))
     }
+}
+
+/// A mesh's mass at `strict`'s density (kg; 0 for a mesh that bounds no volume).
+fn strict_mass(mesh: &geom::Mesh) -> f64 {
+    geom::MassProperties::of(mesh).map_or(0.0, |m| {
+        m.volume * sim::Protocol::Strict.params(0).object_density
+    })
 }
 
 /// FNV-1a, 64 bit.
@@ -164,6 +209,11 @@ pub struct ChunkRecord {
 
 /// An object prepared for synthesis.
 pub struct PreparedObject {
+    /// The object's mass at `strict`'s density (kg), and the energy weights and fingerprint of
+    /// its configuration ([`JobConfig::for_mass`]).
+    pub mass_kg: f64,
+    pub weights: EnergyWeights,
+    pub fingerprint: String,
     pub field: TrilinearField,
     pub vertices: Vec<Vec3>,
     pub surface: ObjectPoints,
@@ -210,7 +260,6 @@ pub struct SynthJob {
     pub out: PathBuf,
     pub cache_dir: PathBuf,
     acceptance: Acceptance,
-    fingerprint: String,
 }
 
 impl SynthJob {
@@ -223,7 +272,6 @@ impl SynthJob {
         }
         let acceptance = Acceptance::new(&hand.model, config.acceptance.clone())?;
         Ok(SynthJob {
-            fingerprint: config.fingerprint(),
             config,
             hand,
             out: out.to_path_buf(),
@@ -251,6 +299,8 @@ impl SynthJob {
             return Err(fault("mesh file does not exist".into()));
         }
         let mesh = load_mesh(&task.mesh).map_err(|e| fault(e.to_string()))?;
+        let mass_kg = strict_mass(&mesh);
+        let config = self.config.for_mass(mass_kg);
         let options = SdfOptions {
             resolution: self.config.sdf_resolution,
             padding: self.config.sdf_padding,
@@ -262,6 +312,9 @@ impl SynthJob {
         let model = ObjectModel::new(task.name.clone(), mesh.clone(), &decomposition)
             .map_err(|e| fault(e.to_string()))?;
         Ok(PreparedObject {
+            mass_kg,
+            weights: config.weights,
+            fingerprint: config.fingerprint(),
             field: TrilinearField::from_grid(&grid),
             vertices: mesh.vertices().to_vec(),
             surface: ObjectPoints::new(surface_samples(
@@ -278,7 +331,7 @@ impl SynthJob {
             hand: &self.hand,
             field: &obj.field,
             object_points: &obj.surface,
-            weights: self.config.weights,
+            weights: obj.weights,
         }
     }
 
@@ -355,7 +408,7 @@ impl SynthJob {
             version: FORMAT_VERSION,
             object: object.to_string(),
             chunk,
-            fingerprint: self.fingerprint.clone(),
+            fingerprint: obj.fingerprint.clone(),
             optimizer: self.config.optimizer.name().into(),
             attempts,
             cpu_seconds,
@@ -363,8 +416,25 @@ impl SynthJob {
         }
     }
 
-    /// Reads a chunk file if present, checking it belongs to this job.
-    pub fn read_chunk(&self, object: &str, chunk: usize) -> Result<Option<ChunkRecord>> {
+    /// The fingerprint of the configuration `task`'s object is synthesised with
+    /// ([`JobConfig::for_mass`]; reads the mesh).
+    pub fn object_fingerprint(&self, task: &ObjectTask) -> Result<String> {
+        let mesh = load_mesh(&task.mesh).map_err(|e| SynthError::Object {
+            object: task.name.clone(),
+            path: task.mesh.clone(),
+            message: e.to_string(),
+        })?;
+        Ok(self.config.for_mass(strict_mass(&mesh)).fingerprint())
+    }
+
+    /// Reads a chunk file if present, checking it belongs to this job (`fingerprint`: the
+    /// object's, [`SynthJob::object_fingerprint`]).
+    pub fn read_chunk(
+        &self,
+        object: &str,
+        chunk: usize,
+        fingerprint: &str,
+    ) -> Result<Option<ChunkRecord>> {
         let path = self.chunk_path(object, chunk);
         if !path.exists() {
             return Ok(None);
@@ -374,12 +444,12 @@ impl SynthJob {
             path: path.clone(),
             message: e.to_string(),
         })?;
-        if rec.fingerprint != self.fingerprint || rec.object != object || rec.chunk != chunk {
+        if rec.fingerprint != fingerprint || rec.object != object || rec.chunk != chunk {
             return Err(SynthError::Chunk {
                 path,
                 message: format!(
                     "belongs to {} chunk {} of configuration {}, not this job's {}; use another --out",
-                    rec.object, rec.chunk, rec.fingerprint, self.fingerprint
+                    rec.object, rec.chunk, rec.fingerprint, fingerprint
                 ),
             });
         }
@@ -419,8 +489,13 @@ impl SynthJob {
         let max_attempts = self.config.max_attempts_per_grasp * task.target;
         let mut prepared: Option<PreparedObject> = None;
         let mut unique = GraspSet::new(self.hand.model.dof());
+        let fingerprint = if p.complete {
+            String::new()
+        } else {
+            self.object_fingerprint(task)?
+        };
         while !p.complete {
-            let rec = match self.read_chunk(&task.name, p.chunks)? {
+            let rec = match self.read_chunk(&task.name, p.chunks, &fingerprint)? {
                 Some(r) => r,
                 None if compute => {
                     if prepared.is_none() {
@@ -495,6 +570,7 @@ fn round_terms(t: EnergyTerms) -> EnergyTerms {
         pen: r(t.pen),
         spen: r(t.spen),
         joints: r(t.joints),
+        wrap: r(t.wrap),
         total: r(t.total),
         max_penetration: r(t.max_penetration),
         max_contact_distance: r(t.max_contact_distance),

@@ -161,6 +161,8 @@ pub struct SynthHand {
     pub palm: PalmFrame,
     /// The joint posture initialisation jitters around.
     pub canonical: Vec<f64>,
+    /// The pads (candidates facing the grasp centre) of each link that has any, grouped by link.
+    pub link_pads: Vec<Vec<usize>>,
     /// Every candidate index, the thumb's pads and the other pads (see [`ContactRule`]).
     anywhere: Vec<usize>,
     thumb_pads: Vec<usize>,
@@ -268,7 +270,22 @@ impl SynthHand {
                 model.name()
             )));
         }
+        let mut link_pads: Vec<Vec<usize>> = Vec::new();
+        let mut pad_links: Vec<usize> = Vec::new();
+        let mut pads: Vec<usize> = thumb_pads.iter().chain(&opposing_pads).copied().collect();
+        pads.sort_unstable();
+        for c in pads {
+            let link = candidates[c].link;
+            match pad_links.iter().position(|&l| l == link) {
+                Some(k) => link_pads[k].push(c),
+                None => {
+                    pad_links.push(link);
+                    link_pads.push(vec![c]);
+                }
+            }
+        }
         Ok(SynthHand {
+            link_pads,
             candidate_normals,
             anywhere: (0..candidates.len()).collect(),
             thumb_pads,

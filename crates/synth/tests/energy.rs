@@ -32,12 +32,14 @@ fn gradient_matches_finite_differences() {
             .collect(),
     );
     let mut checked_pen = false;
+    let mut checked_wrap = false;
     let w0 = EnergyWeights {
         fc: 0.0,
         dis: 0.0,
         pen: 0.0,
         spen: 0.0,
         joints: 0.0,
+        wrap: 0.0,
     };
     for (name, weights) in [
         ("fc", EnergyWeights { fc: 1.0, ..w0 }),
@@ -45,7 +47,15 @@ fn gradient_matches_finite_differences() {
         ("pen", EnergyWeights { pen: 1.0, ..w0 }),
         ("spen", EnergyWeights { spen: 1.0, ..w0 }),
         ("joints", EnergyWeights { joints: 1.0, ..w0 }),
+        ("wrap", EnergyWeights { wrap: 1.0, ..w0 }),
         ("all", EnergyWeights::default()),
+        (
+            "all with wrap",
+            EnergyWeights {
+                wrap: 10.0,
+                ..EnergyWeights::default()
+            },
+        ),
     ] {
         let energy = GraspEnergy {
             hand: &hand,
@@ -75,6 +85,7 @@ fn gradient_matches_finite_differences() {
             g[12] = limits.upper[3] + 0.05;
             let (t, grad) = energy.energy_and_gradient(&g, &s.contacts).unwrap();
             checked_pen |= t.pen > 0.0 && t.joints > 0.0;
+            checked_wrap |= name == "wrap" && t.wrap > 0.0 && grad.iter().any(|g| *g != 0.0);
             let h = 1e-6;
             let mut worst: f64 = 0.0;
             for k in 0..g.len() {
@@ -97,6 +108,7 @@ fn gradient_matches_finite_differences() {
         checked_pen,
         "no sample exercised penetration and joint-limit terms"
     );
+    assert!(checked_wrap, "no sample drew a link onto the surface");
 }
 
 /// Outside the box `may_be_inside` bounds, the field is non-negative at every point tried, and the

@@ -88,8 +88,12 @@ fn a_grasp_is_accepted_only_when_every_engine_accepts_it() {
     };
     let progress = job.run_object(&task, true, |_| {}).unwrap();
     let mut judged_twice = 0;
+    let fingerprint = job.object_fingerprint(&task).unwrap();
     for chunk in 0..progress.chunks {
-        let record = job.read_chunk(&task.name, chunk).unwrap().unwrap();
+        let record = job
+            .read_chunk(&task.name, chunk, &fingerprint)
+            .unwrap()
+            .unwrap();
         for a in &record.attempts {
             let rapier = a.strict.as_ref().is_some_and(|s| s.success && s.clean)
                 && a.isaac.as_ref().is_some_and(|s| s.success)

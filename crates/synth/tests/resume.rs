@@ -86,8 +86,29 @@ fn resume_after_interruption_equals_uninterrupted_run() {
     )
     .unwrap();
     assert!(matches!(
-        c.read_chunk(&task.name, 0),
+        c.read_chunk(&task.name, 0, &c.object_fingerprint(&task).unwrap()),
         Err(SynthError::Chunk { .. })
     ));
     std::fs::remove_dir_all(&root).ok();
+}
+
+/// The heavy-object energy is resolved per object before fingerprinting: an object below the mass
+/// keeps the fingerprint of a configuration without the option (so the chunks of a run made
+/// without it stay valid), one above gets the wrap term and a fingerprint of its own.
+#[test]
+fn heavy_objects_get_their_own_energy_and_fingerprint() {
+    let config = JobConfig::new(0, Optimizer::parse("anneal", 1600).unwrap());
+    let heavy = config
+        .heavy
+        .expect("the default treats heavy objects apart");
+    let without = JobConfig {
+        heavy: None,
+        ..config.clone()
+    };
+    let light = config.for_mass(0.5 * heavy.from_mass_kg);
+    assert_eq!(light, without);
+    assert_eq!(light.fingerprint(), without.fingerprint());
+    let big = config.for_mass(heavy.from_mass_kg);
+    assert_eq!(big.weights.wrap, heavy.wrap);
+    assert_ne!(big.fingerprint(), without.fingerprint());
 }
