@@ -172,6 +172,16 @@ pub enum Load {
     Acceleration(f64),
 }
 
+impl Load {
+    /// The same kind of load, `factor` times as strong.
+    pub fn scaled(self, factor: f64) -> Load {
+        match self {
+            Load::ForcePerVolume(v) => Load::ForcePerVolume(v * factor),
+            Load::Acceleration(a) => Load::Acceleration(a * factor),
+        }
+    }
+}
+
 /// The closure squeeze: one Adam step on the finger joints that pushes the hand surface points near the
 /// object along their normals.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

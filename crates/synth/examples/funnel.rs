@@ -17,7 +17,7 @@ use std::time::Instant;
 use hand::HandModel;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sim::protocol::{Load, ProtocolParams};
+use sim::protocol::ProtocolParams;
 use synth::accept::finalize_grasp;
 use synth::job::ObjectTask;
 use synth::margin::MarginTest;
@@ -65,10 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .iter()
         .map(|&f| {
             let params = sim::Protocol::Strict.params(60);
-            let load = match params.load {
-                Load::Acceleration(a) => Load::Acceleration(a * f),
-                Load::ForcePerVolume(v) => Load::ForcePerVolume(v * f),
-            };
+            let load = params.load.scaled(f);
             sim::Evaluator::with_params(ProtocolParams { load, ..params }, model.clone())
         })
         .collect::<Result<Vec<_>, _>>()?;

@@ -179,16 +179,11 @@ impl<'a> GraspEnergy<'a> {
                         (lp, s)
                     })
                     .min_by(|a, b| a.1.distance.total_cmp(&b.1.distance));
-                if let Some((lp, s)) = nearest {
-                    if s.distance > 0.0 && s.distance < WRAP_REACH {
-                        t.wrap += s.distance;
-                        if want_grad {
-                            pts.push(lp);
-                            grads.push(scale(s.gradient, w.wrap));
-                        }
-                    } else if s.distance >= WRAP_REACH {
-                        t.wrap += WRAP_REACH;
-                    }
+                let Some((lp, s)) = nearest else { continue };
+                t.wrap += s.distance.clamp(0.0, WRAP_REACH);
+                if want_grad && s.distance > 0.0 && s.distance < WRAP_REACH {
+                    pts.push(lp);
+                    grads.push(scale(s.gradient, w.wrap));
                 }
             }
         }

@@ -209,9 +209,8 @@ pub struct ChunkRecord {
 
 /// An object prepared for synthesis.
 pub struct PreparedObject {
-    /// The object's mass at `strict`'s density (kg), and the energy weights and fingerprint of
-    /// its configuration ([`JobConfig::for_mass`]).
-    pub mass_kg: f64,
+    /// The energy weights and fingerprint of the object's configuration ([`JobConfig::for_mass`]
+    /// of its mass at `strict`'s density).
     pub weights: EnergyWeights,
     pub fingerprint: String,
     pub field: TrilinearField,
@@ -299,8 +298,7 @@ impl SynthJob {
             return Err(fault("mesh file does not exist".into()));
         }
         let mesh = load_mesh(&task.mesh).map_err(|e| fault(e.to_string()))?;
-        let mass_kg = strict_mass(&mesh);
-        let config = self.config.for_mass(mass_kg);
+        let config = self.config.for_mass(strict_mass(&mesh));
         let options = SdfOptions {
             resolution: self.config.sdf_resolution,
             padding: self.config.sdf_padding,
@@ -312,7 +310,6 @@ impl SynthJob {
         let model = ObjectModel::new(task.name.clone(), mesh.clone(), &decomposition)
             .map_err(|e| fault(e.to_string()))?;
         Ok(PreparedObject {
-            mass_kg,
             weights: config.weights,
             fingerprint: config.fingerprint(),
             field: TrilinearField::from_grid(&grid),

@@ -10,7 +10,7 @@ use geom::vec3::Vec3;
 use hand::pose::{axis_angle, IDENTITY};
 use hand::{HandModel, Pose};
 use serde::{Deserialize, Serialize};
-use sim::protocol::{Load, ProtocolParams};
+use sim::protocol::ProtocolParams;
 use sim::{Engine, Evaluator, ObjectModel, Protocol};
 
 use crate::accept::{round, SimVerdict};
@@ -77,11 +77,10 @@ impl MarginTest {
         engine: Engine,
     ) -> Result<Self> {
         let params = Protocol::Strict.params(push_steps);
-        let load = match params.load {
-            Load::Acceleration(a) => Load::Acceleration(a * config.load_factor),
-            Load::ForcePerVolume(f) => Load::ForcePerVolume(f * config.load_factor),
+        let heavier = ProtocolParams {
+            load: params.load.scaled(config.load_factor),
+            ..params
         };
-        let heavier = ProtocolParams { load, ..params };
         Ok(MarginTest {
             config,
             heavier: Evaluator::with_params(heavier, hand.clone())?.on(engine)?,

@@ -19,6 +19,8 @@
 //!   MFJ3 flexes, made orthogonal to the palm's long axis `z`; the palm centre is the mean of the palm
 //!   surface points that face that way.
 
+use std::collections::BTreeMap;
+
 use geom::vec3::{add, dot, norm, normalize, scale, sub, Vec3};
 use hand::{HandModel, LinkPoint, Pose, Shape};
 use rand::Rng;
@@ -161,7 +163,7 @@ pub struct SynthHand {
     pub palm: PalmFrame,
     /// The joint posture initialisation jitters around.
     pub canonical: Vec<f64>,
-    /// The pads (candidates facing the grasp centre) of each link that has any, grouped by link.
+    /// The pads (candidates facing the grasp centre) of each link that has any, by link index.
     pub link_pads: Vec<Vec<usize>>,
     /// Every candidate index, the thumb's pads and the other pads (see [`ContactRule`]).
     anywhere: Vec<usize>,
@@ -270,20 +272,11 @@ impl SynthHand {
                 model.name()
             )));
         }
-        let mut link_pads: Vec<Vec<usize>> = Vec::new();
-        let mut pad_links: Vec<usize> = Vec::new();
-        let mut pads: Vec<usize> = thumb_pads.iter().chain(&opposing_pads).copied().collect();
-        pads.sort_unstable();
-        for c in pads {
-            let link = candidates[c].link;
-            match pad_links.iter().position(|&l| l == link) {
-                Some(k) => link_pads[k].push(c),
-                None => {
-                    pad_links.push(link);
-                    link_pads.push(vec![c]);
-                }
-            }
+        let mut by_link: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+        for &c in thumb_pads.iter().chain(&opposing_pads) {
+            by_link.entry(candidates[c].link).or_default().push(c);
         }
+        let link_pads = by_link.into_values().collect();
         Ok(SynthHand {
             link_pads,
             candidate_normals,
