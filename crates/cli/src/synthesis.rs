@@ -68,6 +68,10 @@ pub struct Args {
     #[arg(long = "engine", value_delimiter = ',', default_values_t = defaults().engines,
           value_parser = crate::choice::parser::<sim::Engine>())]
     engines: Vec<sim::Engine>,
+    /// Share of the attempts that start from a neighbour of a grasp the object already kept, once
+    /// it has one; 0: every attempt from the initial distribution (as runs made before the search).
+    #[arg(long, default_value_t = defaults().neighbour_share)]
+    neighbour_share: f64,
     /// No progress bar (log lines instead).
     #[arg(long)]
     no_progress: bool,
@@ -94,6 +98,7 @@ impl Args {
             hand: self.hand.clone(),
             cache_dir: self.cache_dir.clone(),
             engines: self.engines.clone(),
+            neighbour_share: self.neighbour_share,
         }
     }
 }

@@ -26,6 +26,13 @@ pub struct ObjectEntry {
     pub strict_clean: usize,
     /// Attempts that passed every test (before de-duplication).
     pub accepted: usize,
+    /// Attempts started from a kept grasp ([`crate::neighbours`]), and how many of them passed
+    /// every test.
+    pub neighbour_attempts: usize,
+    pub neighbour_accepted: usize,
+    /// Kept grasps found from the initial distribution: the roots of the lineages the kept
+    /// neighbours descend from.
+    pub lineages: usize,
     pub unique: usize,
     pub kept: usize,
     pub cpu_seconds: f64,
@@ -46,6 +53,9 @@ pub struct GraspEntry {
     pub object: String,
     pub chunk: usize,
     pub attempt: usize,
+    /// The kept grasp of the same object its attempt started from (its position in the object's
+    /// kept grasps, in this file's order); `None`: from the initial distribution.
+    pub parent: Option<usize>,
     pub energy: f64,
     pub e_fc: f64,
     pub e_dis: f64,
@@ -83,6 +93,8 @@ pub struct Totals {
     pub strict_passed: usize,
     pub strict_clean: usize,
     pub accepted: usize,
+    pub neighbour_attempts: usize,
+    pub neighbour_accepted: usize,
     pub cpu_seconds: f64,
     pub wall_seconds: f64,
     /// Kept grasps per CPU hour.
@@ -161,6 +173,9 @@ pub fn write_dataset(
             strict_passed: p.strict_passed,
             strict_clean: p.strict_clean,
             accepted: p.accepted,
+            neighbour_attempts: p.neighbour_attempts,
+            neighbour_accepted: p.neighbour_accepted,
+            lineages: kept.iter().filter(|(_, a, _)| a.parent.is_none()).count(),
             unique: p.unique,
             kept: kept.len(),
             cpu_seconds: p.cpu_seconds,
@@ -178,6 +193,7 @@ pub fn write_dataset(
                 object: p.task.name.clone(),
                 chunk: c,
                 attempt: a.attempt,
+                parent: a.parent,
                 energy: a.energy.total,
                 e_fc: a.energy.fc,
                 e_dis: a.energy.dis,
@@ -207,6 +223,8 @@ pub fn write_dataset(
         strict_passed,
         strict_clean: objects.iter().map(|o| o.strict_clean).sum(),
         accepted,
+        neighbour_attempts: objects.iter().map(|o| o.neighbour_attempts).sum(),
+        neighbour_accepted: objects.iter().map(|o| o.neighbour_accepted).sum(),
         cpu_seconds: cpu,
         wall_seconds: objects.iter().map(|o| o.wall_seconds).sum(),
         accepted_per_cpu_hour: (cpu > 0.0).then(|| grasps.len() as f64 / cpu * 3600.0),

@@ -1,6 +1,8 @@
 //! A resumable synthesis job. Each object's attempts are grouped in chunks of `chunk_size`; attempt
-//! `a` of chunk `c` of object `o` draws from its own generator seeded by `(seed, o, c, a)`, so a chunk's
-//! content does not depend on the thread count, on the order objects run in, or on interruptions.
+//! `a` of chunk `c` of object `o` draws from its own generator seeded by `(seed, o, c, a)` and, with
+//! the neighbourhood search ([`crate::neighbours`]), may start from a grasp the object kept in the
+//! chunks before `c`, so a chunk's content depends only on the seed, the object and the chunks
+//! before it: not on the thread count, on the order objects run in, or on interruptions.
 //! A finished chunk is written atomically to `OUT/chunks/<object>/chunk_<c>.json`; a restarted job
 //! reads the chunks present and computes only the missing ones, so nothing is lost or duplicated.
 //! An object is done when its accepted, de-duplicated grasps reach the target (or the attempt budget
@@ -30,12 +32,13 @@ use crate::field::{
 };
 use crate::init::{InitConfig, Initializer};
 use crate::margin::MarginRecord;
+use crate::neighbours::{NeighbourSearch, Parents};
 use crate::object_points::ObjectPoints;
 use crate::optim::Optimizer;
 use crate::synth_hand::SynthHand;
 
 /// Format version of chunk files and manifests.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 
 /// Everything that determines a job's grasps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -64,6 +67,10 @@ pub struct JobConfig {
     /// mass keeps the chunks of a run made without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heavy: Option<HeavyObjects>,
+    /// Attempts that start from a grasp the object already kept ([`crate::neighbours`]); `None`:
+    /// every attempt starts from the initial distribution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub neighbours: Option<NeighbourSearch>,
 }
 
 /// Heavy objects are synthesised with the wrap term ([`crate::energy`]): at `strict`'s density
@@ -104,6 +111,7 @@ impl JobConfig {
             give_up_attempts: 4000,
             give_up_yield: 0.02,
             heavy: Some(HeavyObjects::default()),
+            neighbours: Some(NeighbourSearch::default()),
         }
     }
 
@@ -171,6 +179,10 @@ pub struct ObjectTask {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AttemptRecord {
     pub attempt: usize,
+    /// The kept grasp (its position among the object's kept grasps) this attempt started from;
+    /// `None`: from the initial distribution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parent: Option<usize>,
     pub energy: EnergyTerms,
     pub prefilter: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -231,6 +243,9 @@ pub struct ObjectProgress {
     pub strict_passed: usize,
     pub strict_clean: usize,
     pub accepted: usize,
+    /// Attempts started from a kept grasp, and how many of them were accepted.
+    pub neighbour_attempts: usize,
+    pub neighbour_accepted: usize,
     /// Kept grasps (unique, at most `target`) with their `(chunk, attempt)` and record.
     pub kept: Vec<(usize, AttemptRecord)>,
     /// Unique accepted grasps before truncation to the target.
@@ -332,21 +347,32 @@ impl SynthJob {
         }
     }
 
-    /// One attempt: initialise, optimise, pre-filter, simulate.
+    /// One attempt: initialise (or start from a neighbour of one of the grasps the object kept,
+    /// [`JobConfig::neighbours`]), optimise, pre-filter, simulate.
     pub fn run_attempt(
         &self,
         obj: &PreparedObject,
         object: &str,
         chunk: usize,
         attempt: usize,
+        kept: &Parents,
     ) -> AttemptRecord {
         let mut rng = attempt_rng(self.config.seed, object, chunk, attempt);
         let energy = self.energy(obj);
-        let result = Initializer::new(&self.hand, &obj.vertices, self.config.init)
-            .and_then(|init| self.config.optimizer.run(&energy, &init, &mut rng));
+        let search = self.config.neighbours;
+        let parent = search.and_then(|n| n.draw_parent(kept, &mut rng));
+        let result = match (search, parent) {
+            (Some(n), Some(i)) => {
+                let centre = obj.model.frame().to_scene().inverse().translation;
+                n.neighbour(&energy, &self.config.init, kept.grasps[i], centre, &mut rng)
+            }
+            _ => Initializer::new(&self.hand, &obj.vertices, self.config.init)
+                .and_then(|init| self.config.optimizer.run(&energy, &init, &mut rng)),
+        };
         let index = chunk * self.config.chunk_size + attempt;
         let mut record = AttemptRecord {
             attempt: index,
+            parent,
             energy: EnergyTerms::default(),
             prefilter: false,
             isaac: None,
@@ -388,13 +414,20 @@ impl SynthJob {
         record
     }
 
-    /// Computes chunk `chunk` (attempts in parallel, results in attempt order).
-    pub fn compute_chunk(&self, obj: &PreparedObject, object: &str, chunk: usize) -> ChunkRecord {
+    /// Computes chunk `chunk` (attempts in parallel, results in attempt order), given the grasps
+    /// the object kept in the chunks before it.
+    pub fn compute_chunk(
+        &self,
+        obj: &PreparedObject,
+        object: &str,
+        chunk: usize,
+        kept: &Parents,
+    ) -> ChunkRecord {
         let cpu0 = process_cpu_seconds();
         let wall = Instant::now();
         let attempts: Vec<AttemptRecord> = (0..self.config.chunk_size)
             .into_par_iter()
-            .map(|a| self.run_attempt(obj, object, chunk, a))
+            .map(|a| self.run_attempt(obj, object, chunk, a, kept))
             .collect();
         let wall_seconds = wall.elapsed().as_secs_f64();
         let cpu_seconds = match (cpu0, process_cpu_seconds()) {
@@ -476,6 +509,8 @@ impl SynthJob {
             strict_passed: 0,
             strict_clean: 0,
             accepted: 0,
+            neighbour_attempts: 0,
+            neighbour_accepted: 0,
             kept: Vec::new(),
             unique: 0,
             cpu_seconds: 0.0,
@@ -501,7 +536,14 @@ impl SynthJob {
                     let obj = prepared.as_ref().ok_or_else(|| {
                         SynthError::InvalidArgument(format!("object {} not prepared", task.name))
                     })?;
-                    let rec = self.compute_chunk(obj, &task.name, p.chunks);
+                    let kept = Parents::new(
+                        p.kept
+                            .iter()
+                            .filter_map(|(_, a)| a.grasp.as_deref())
+                            .collect(),
+                        &p.kept.iter().map(|(_, a)| a.parent).collect::<Vec<_>>(),
+                    )?;
+                    let rec = self.compute_chunk(obj, &task.name, p.chunks, &kept);
                     self.write_chunk(&rec)?;
                     rec
                 }
@@ -518,6 +560,10 @@ impl SynthJob {
                 p.strict_passed += strict.is_some_and(|v| v.success) as usize;
                 p.strict_clean += strict.is_some_and(|v| v.success && v.clean) as usize;
                 p.accepted += a.accepted as usize;
+                if a.parent.is_some() {
+                    p.neighbour_attempts += 1;
+                    p.neighbour_accepted += a.accepted as usize;
+                }
                 let Some(g) = a.grasp.as_deref().filter(|_| a.accepted) else {
                     continue;
                 };

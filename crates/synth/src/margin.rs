@@ -92,12 +92,14 @@ impl MarginTest {
     pub fn run(&self, strict: &Evaluator, object: &ObjectModel, grasp: &[f64]) -> MarginRecord {
         let hand = strict.hand();
         let c = self.config;
+        let s = 1.0 / 3f64.sqrt();
         let cases: [(&str, Vec<f64>, &Evaluator); 4] = [
             ("root shift", shifted(grasp, c.root_shift_m), strict),
             (
                 "root turn",
                 turned(
                     grasp,
+                    [s, -s, s],
                     c.root_turn_deg.to_radians(),
                     object.frame().to_scene().inverse().translation,
                 ),
@@ -146,11 +148,10 @@ fn shifted(grasp: &[f64], by: f64) -> Vec<f64> {
     .carry_grasp(grasp)
 }
 
-/// The hand turned by `angle` about `(1, -1, 1) / sqrt(3)` through `centre`:
+/// The hand turned by `angle` about the unit `axis` through `centre`:
 /// `x -> T (x - c) + c`, so `R' = T R`, `t' = c + T (t - c)`.
-fn turned(grasp: &[f64], angle: f64, centre: Vec3) -> Vec<f64> {
-    let s = 1.0 / 3f64.sqrt();
-    let rotation = axis_angle([s, -s, s], angle);
+pub(crate) fn turned(grasp: &[f64], axis: Vec3, angle: f64, centre: Vec3) -> Vec<f64> {
+    let rotation = axis_angle(axis, angle);
     let about = Pose {
         rotation,
         translation: [0.0; 3],

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::dataset::{write_dataset, Manifest};
 use crate::error::{Result, SynthError};
 use crate::job::{JobConfig, ObjectProgress, ObjectTask, SynthJob};
+use crate::neighbours::NeighbourSearch;
 use crate::optim::Optimizer;
 use crate::synth_hand::SynthHand;
 use sim::job::multidex_mesh_path;
@@ -51,6 +52,10 @@ pub struct DatasetRun {
     pub cache_dir: Option<PathBuf>,
     /// The engines every physics test of the acceptance runs on (a grasp must pass on each).
     pub engines: Vec<sim::Engine>,
+    /// Share of the attempts that start from a grasp the object already kept, once it has one
+    /// ([`crate::neighbours`]); 0 turns the search off (the configuration, and so the chunks, of
+    /// a run made before it existed).
+    pub neighbour_share: f64,
 }
 
 impl DatasetRun {
@@ -82,6 +87,7 @@ impl DatasetRun {
             hand: None,
             cache_dir: None,
             engines: crate::accept::AcceptanceConfig::default().engines,
+            neighbour_share: NeighbourSearch::default().share,
         }
     }
 }
@@ -200,6 +206,12 @@ pub fn run_synth(args: &DatasetRun, progress: &dyn Progress) -> Result<SynthSumm
             args.optimizer
         ))
     })?;
+    if !(0.0..=1.0).contains(&args.neighbour_share) {
+        return Err(SynthError::InvalidArgument(format!(
+            "--neighbour-share {}: expected a share in [0, 1]",
+            args.neighbour_share
+        )));
+    }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let split = read_split(&args.split)?;
     for o in &args.only {
@@ -261,6 +273,10 @@ pub fn run_synth(args: &DatasetRun, progress: &dyn Progress) -> Result<SynthSumm
         ..JobConfig::new(args.seed, optimizer)
     };
     config.acceptance.engines = args.engines.clone();
+    config.neighbours = (args.neighbour_share > 0.0).then(|| NeighbourSearch {
+        share: args.neighbour_share,
+        ..NeighbourSearch::default()
+    });
     let hand = load_synth_hand(args.hand.as_deref())?;
     let job = SynthJob::new(config, hand, &args.out, &cache)?;
     let pool = rayon::ThreadPoolBuilder::new()
