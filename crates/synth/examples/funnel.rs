@@ -21,7 +21,7 @@ use sim::protocol::ProtocolParams;
 use synth::accept::finalize_grasp;
 use synth::job::ObjectTask;
 use synth::margin::MarginTest;
-use synth::{GraspEnergy, Initializer, JobConfig, Optimizer, SynthHand, SynthJob};
+use synth::{Initializer, JobConfig, Optimizer, SynthHand, SynthJob};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -86,12 +86,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             target: n,
         };
         let prepared = job.prepare(&task)?;
-        let energy = GraspEnergy {
-            hand: &hand,
-            field: &prepared.field,
-            object_points: &prepared.surface,
-            weights: prepared.weights,
-        };
+        let energy = job.energy(&prepared);
         let init = Initializer::new(&hand, &prepared.vertices, config.init)?;
         for a in 0..n {
             let mut rng = ChaCha8Rng::seed_from_u64(a as u64);

@@ -14,7 +14,7 @@ use hand::io::GraspFile;
 use hand::HandModel;
 use synth::accept::{finalize_grasp, near_duplicate};
 use synth::job::{attempt_rng, ObjectTask};
-use synth::{GraspEnergy, JobConfig, NeighbourSearch, Optimizer, SynthHand, SynthJob};
+use synth::{JobConfig, NeighbourSearch, Optimizer, SynthHand, SynthJob};
 
 fn knob(name: &str, default: f64) -> Result<f64, Box<dyn std::error::Error>> {
     Ok(match std::env::var(name) {
@@ -55,12 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             target: 1,
         };
         let prepared = job.prepare(&task)?;
-        let energy = GraspEnergy {
-            hand: &hand,
-            field: &prepared.field,
-            object_points: &prepared.surface,
-            weights: prepared.weights,
-        };
+        let energy = job.energy(&prepared);
         let centre = prepared.model.frame().to_scene().inverse().translation;
         let parents: Vec<&[f64]> = file
             .grasps

@@ -338,7 +338,8 @@ impl SynthJob {
         })
     }
 
-    fn energy<'a>(&'a self, obj: &'a PreparedObject) -> GraspEnergy<'a> {
+    /// The synthesis energy of `obj` with this job's hand and the object's weights.
+    pub fn energy<'a>(&'a self, obj: &'a PreparedObject) -> GraspEnergy<'a> {
         GraspEnergy {
             hand: &self.hand,
             field: &obj.field,

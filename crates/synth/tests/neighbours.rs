@@ -5,9 +5,7 @@ use geom::shared_data_dir;
 use synth::accept::finalize_grasp;
 use synth::job::{attempt_rng, AttemptRecord};
 use synth::pipeline::load_synth_hand;
-use synth::{
-    GraspEnergy, Initializer, JobConfig, NeighbourSearch, ObjectTask, Optimizer, Parents, SynthJob,
-};
+use synth::{Initializer, JobConfig, NeighbourSearch, ObjectTask, Optimizer, Parents, SynthJob};
 
 fn comparable(mut r: AttemptRecord) -> String {
     r.attempt = 0;
@@ -41,12 +39,7 @@ fn attempts_from_a_kept_grasp_name_it_reproduce_and_stay_near_it() {
     let fresh = job.run_attempt(&object, &task.name, 0, 0, &Parents::default());
     assert_eq!(fresh.parent, None);
 
-    let energy = GraspEnergy {
-        hand: &job.hand,
-        field: &object.field,
-        object_points: &object.surface,
-        weights: object.weights,
-    };
+    let energy = job.energy(&object);
     let init = Initializer::new(&job.hand, &object.vertices, job.config.init).unwrap();
     let mut rng = attempt_rng(0, &task.name, 0, 0);
     let optimised = job.config.optimizer.run(&energy, &init, &mut rng).unwrap();
