@@ -88,6 +88,11 @@ impl SceneFrame {
         &self.to_scene
     }
 
+    /// The solid's centre of mass in input coordinates: the scene frame's origin, carried back.
+    pub fn centre_of_mass(&self) -> Vec3 {
+        self.to_scene.inverse().translation
+    }
+
     /// The loads in the order the test runs them: the index of each input-frame direction in
     /// [`DIRECTIONS`] and that direction in the scene frame.
     pub fn loads(&self) -> &[(usize, Vec3); 6] {

@@ -56,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let prepared = job.prepare(&task)?;
         let energy = job.energy(&prepared);
-        let centre = prepared.model.frame().to_scene().inverse().translation;
+        let centre = prepared.model.frame().centre_of_mass();
         let parents: Vec<&[f64]> = file
             .grasps
             .iter()

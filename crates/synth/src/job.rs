@@ -364,7 +364,7 @@ impl SynthJob {
         let parent = search.and_then(|n| n.draw_parent(kept, &mut rng));
         let result = match (search, parent) {
             (Some(n), Some(i)) => {
-                let centre = obj.model.frame().to_scene().inverse().translation;
+                let centre = obj.model.frame().centre_of_mass();
                 n.neighbour(&energy, &self.config.init, kept.grasps[i], centre, &mut rng)
             }
             _ => Initializer::new(&self.hand, &obj.vertices, self.config.init)

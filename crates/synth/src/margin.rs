@@ -101,7 +101,7 @@ impl MarginTest {
                     grasp,
                     [s, -s, s],
                     c.root_turn_deg.to_radians(),
-                    object.frame().to_scene().inverse().translation,
+                    object.frame().centre_of_mass(),
                 ),
                 strict,
             ),

@@ -84,32 +84,30 @@ pub struct Parents<'a> {
 impl<'a> Parents<'a> {
     /// The kept `grasps` with the parent of each (`parents[i] < i`, `None` for a fresh grasp).
     pub fn new(grasps: Vec<&'a [f64]>, parents: &[Option<usize>]) -> Result<Self> {
-        let mut root_of: Vec<usize> = Vec::with_capacity(parents.len());
-        let mut lineages: Vec<Vec<usize>> = Vec::new();
-        let mut lineage_of_root: Vec<Option<usize>> = vec![None; parents.len()];
-        for (i, parent) in parents.iter().enumerate() {
-            let root = match *parent {
-                None => i,
-                Some(p) if p < i => root_of[p],
-                Some(p) => {
-                    return Err(SynthError::InvalidArgument(format!(
-                        "kept grasp {i} names parent {p}, which is not an earlier kept grasp"
-                    )))
-                }
-            };
-            root_of.push(root);
-            let lineage = *lineage_of_root[root].get_or_insert_with(|| {
-                lineages.push(Vec::new());
-                lineages.len() - 1
-            });
-            lineages[lineage].push(i);
-        }
         if grasps.len() != parents.len() {
             return Err(SynthError::InvalidArgument(format!(
                 "{} kept grasps but {} parents",
                 grasps.len(),
                 parents.len()
             )));
+        }
+        let mut lineages: Vec<Vec<usize>> = Vec::new();
+        let mut lineage_of: Vec<usize> = Vec::with_capacity(parents.len());
+        for (i, parent) in parents.iter().enumerate() {
+            let lineage = match *parent {
+                None => {
+                    lineages.push(Vec::new());
+                    lineages.len() - 1
+                }
+                Some(p) if p < i => lineage_of[p],
+                Some(p) => {
+                    return Err(SynthError::InvalidArgument(format!(
+                        "kept grasp {i} names parent {p}, which is not an earlier kept grasp"
+                    )))
+                }
+            };
+            lineage_of.push(lineage);
+            lineages[lineage].push(i);
         }
         Ok(Parents { grasps, lineages })
     }

@@ -52,7 +52,7 @@ fn attempts_from_a_kept_grasp_name_it_reproduce_and_stay_near_it() {
     assert_eq!(comparable(child), comparable(again));
 
     let search = job.config.neighbours.unwrap();
-    let centre = object.model.frame().to_scene().inverse().translation;
+    let centre = object.model.frame().centre_of_mass();
     for a in 0..4 {
         let mut rng = attempt_rng(1, &task.name, 1, a);
         let n = search
