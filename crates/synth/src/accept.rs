@@ -59,6 +59,32 @@ impl Default for AcceptanceConfig {
     }
 }
 
+impl AcceptanceConfig {
+    /// The rule in words, from these thresholds (the manifest's `acceptance_rule`).
+    pub fn rule(&self) -> String {
+        let m = &self.margin;
+        let engines: Vec<&str> = self.engines.iter().map(|e| e.name()).collect();
+        format!(
+            "energy pre-filter: deepest hand point at most {:.1} mm inside the object, every contact \
+             within {:.1} mm of its surface, self-penetration at most {:.1} mm; then on each engine \
+             of [{}], each test only after the one before passed: strict success with the hand at \
+             most {:.1} mm inside (clean), isaac success, and strict success in each of four \
+             perturbed runs (root moved {:.1} mm, hand turned {:.1} degrees about the object's \
+             centre of mass, joints closed {:.3} rad, load times {:.2}); {} steps per push",
+            1e3 * self.max_penetration,
+            1e3 * self.max_contact_distance,
+            1e3 * self.max_self_penetration,
+            engines.join(", "),
+            sim::protocol::MAX_PENETRATION_MM,
+            1e3 * m.root_shift_m,
+            m.root_turn_deg,
+            m.joint_shift_rad,
+            m.load_factor,
+            self.push_steps,
+        )
+    }
+}
+
 /// One physics verdict, compacted from [`GraspReport`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimVerdict {
@@ -319,4 +345,38 @@ pub fn dedup(hand: &HandModel, grasps: &[&[f64]], th: &DedupThresholds) -> Vec<u
         }
     }
     kept
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rule_states_the_configured_thresholds_and_engines() {
+        let config = AcceptanceConfig {
+            max_penetration: 0.003,
+            margin: MarginConfig {
+                root_shift_m: 0.002,
+                load_factor: 1.5,
+                ..MarginConfig::default()
+            },
+            engines: vec![Engine::Rapier, Engine::Mujoco],
+            ..AcceptanceConfig::default()
+        };
+        let rule = config.rule();
+        for part in [
+            "at most 3.0 mm inside the object",
+            "within 10.0 mm",
+            "[rapier, mujoco]",
+            "at most 2.0 mm inside (clean)",
+            "root moved 2.0 mm",
+            "turned 1.0 degrees",
+            "closed 0.010 rad",
+            "load times 1.50",
+            "60 steps per push",
+        ] {
+            assert!(rule.contains(part), "{part:?} missing from {rule:?}");
+        }
+        assert!(AcceptanceConfig::default().rule().contains("[rapier]"));
+    }
 }

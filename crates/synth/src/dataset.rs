@@ -120,6 +120,9 @@ pub struct Manifest {
     pub seed: u64,
     pub fingerprint: String,
     pub config: JobConfig,
+    /// What a grasp must pass to enter the set ([`crate::accept::AcceptanceConfig::rule`]).
+    #[serde(default)]
+    pub acceptance_rule: String,
     pub totals: Totals,
     pub objects: Vec<ObjectEntry>,
     /// Objects listed as not holdable by this hand under `strict` with margin.
@@ -245,6 +248,7 @@ pub fn write_dataset(
         seed: config.seed,
         fingerprint: config.fingerprint(),
         config: config.clone(),
+        acceptance_rule: config.acceptance.rule(),
         totals,
         objects,
         not_holdable,
