@@ -362,12 +362,12 @@ impl SynthJob {
         let energy = self.energy(obj);
         let search = self.config.neighbours;
         let parent = search.and_then(|n| n.draw_parent(kept, &mut rng));
-        let result = match (search, parent) {
-            (Some(n), Some(i)) => {
+        let result = match search.zip(parent) {
+            Some((n, i)) => {
                 let centre = obj.model.frame().centre_of_mass();
                 n.neighbour(&energy, &self.config.init, kept.grasps[i], centre, &mut rng)
             }
-            _ => Initializer::new(&self.hand, &obj.vertices, self.config.init)
+            None => Initializer::new(&self.hand, &obj.vertices, self.config.init)
                 .and_then(|init| self.config.optimizer.run(&energy, &init, &mut rng)),
         };
         let index = chunk * self.config.chunk_size + attempt;

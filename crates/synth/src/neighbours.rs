@@ -181,13 +181,7 @@ mod tests {
 
     fn stored_grasp(hand: &HandModel) -> Vec<f64> {
         let mut g = vec![0.03, -0.02, 0.25, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
-        g.extend(
-            hand.limits()
-                .lower
-                .iter()
-                .zip(&hand.limits().upper)
-                .map(|(l, u)| 0.5 * (l + u)),
-        );
+        g.extend(hand.limits().midpoint());
         g
     }
 
